@@ -1,0 +1,110 @@
+//! Command line (contract §3): what the user typed (clap structs, one file per command),
+//! dispatched to the library. Human text goes to stderr; `--json` prints exactly one object
+//! on stdout.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use crate::error::Result;
+
+pub mod bench;
+pub mod build;
+pub mod drive;
+pub mod export;
+pub mod inspect;
+pub mod plan;
+pub mod query;
+pub mod stats;
+
+/// Robot configuration spaces from point clouds: build, plan, drive, export.
+#[derive(Parser, Debug)]
+#[command(name = "confmap", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The subcommands. With none, `confmap` runs `build` on the default scene.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Build the C-space of a scene into a `.cspace` file.
+    Build(build::Args),
+    /// Show a `.cspace` file's header and occupancy summary.
+    Inspect(inspect::Args),
+    /// Look up one configuration in a `.cspace` file.
+    Query(query::Args),
+    /// Plan a collision-free path (thesis ch. 3).
+    Plan(plan::Args),
+    /// Random start/target runs of the planner (thesis §3.2.1).
+    Stats(stats::Args),
+    /// Simulate End Damping on a scenario (thesis ch. 4).
+    Drive(drive::Args),
+    /// Export a `.cspace` for controllers and people (C header, npy, png, rects).
+    Export(export::Args),
+    /// Benchmarks with ratios against baselines measured in the same run.
+    Bench(bench::Args),
+}
+
+/// Entry point used by `main.rs`.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match dispatch(cli.command.unwrap_or_else(|| Command::Build(build::Args::default()))) {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+/// Run one command; returns the exit code for outcomes that are not errors (e.g. no path: 1).
+pub fn dispatch(cmd: Command) -> Result<u8> {
+    match cmd {
+        Command::Build(a) => build::run(a),
+        Command::Inspect(a) => inspect::run(a),
+        Command::Query(a) => query::run(a),
+        Command::Plan(a) => plan::run(a),
+        Command::Stats(a) => stats::run(a),
+        Command::Drive(a) => drive::run(a),
+        Command::Export(a) => export::run(a),
+        Command::Bench(a) => bench::run(a),
+    }
+}
+
+/// Print exactly one JSON object on stdout.
+pub fn emit_json(v: &serde_json::Value) {
+    println!("{}", serde_json::to_string_pretty(v).expect("json"));
+}
+
+/// Parse a comma-separated list of angles, naming the flag on error.
+pub fn parse_angles(flag: &str, s: &str) -> Result<Vec<f64>> {
+    s.split(',')
+        .map(|t| {
+            let t = t.trim();
+            t.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| crate::error::Error::input(format!("{flag}: `{t}` is not a number")))
+        })
+        .collect()
+}
+
+/// A progress bar on stderr, hidden when stderr is not a terminal (indicatif does that).
+pub fn progress(len: u64, msg: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(len);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}")
+            .unwrap()
+            .progress_chars("=> "),
+    );
+    pb.set_message(msg.to_string());
+    pb
+}

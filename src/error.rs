@@ -1,0 +1,97 @@
+//! Typed errors. Every error says which file, field or value is wrong; the binary maps
+//! [`Error::exit_code`] to the process exit status (contract §3: 1 runtime, 2 bad input).
+
+use std::path::{Path, PathBuf};
+
+/// What went wrong, and whose fault it is.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Bad usage or bad input (a scene, a `.cspace`, an argument): exit code 2.
+    #[error("{0}")]
+    Input(String),
+    /// A failure while doing valid work (I/O on output, GPU lost, no path found): exit code 1.
+    #[error("{0}")]
+    Runtime(String),
+}
+
+/// Result alias used across the library.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// Bad input: message should name the file/field/value.
+    pub fn input(msg: impl Into<String>) -> Self {
+        Error::Input(msg.into())
+    }
+    /// Runtime failure.
+    pub fn runtime(msg: impl Into<String>) -> Self {
+        Error::Runtime(msg.into())
+    }
+    /// Reading an input file failed (missing, unreadable): bad input.
+    pub fn read(path: &Path, e: std::io::Error) -> Self {
+        Error::Input(format!("{}: cannot read: {e}", path.display()))
+    }
+    /// Writing an output failed: runtime.
+    pub fn write(path: &Path, e: std::io::Error) -> Self {
+        Error::Runtime(format!("{}: cannot write: {e}", path.display()))
+    }
+    /// Process exit code per contract §3.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Error::Input(_) => 2,
+            Error::Runtime(_) => 1,
+        }
+    }
+    /// Prefix the message with context (keeps the kind).
+    pub fn context(self, ctx: impl std::fmt::Display) -> Self {
+        match self {
+            Error::Input(m) => Error::Input(format!("{ctx}: {m}")),
+            Error::Runtime(m) => Error::Runtime(format!("{ctx}: {m}")),
+        }
+    }
+}
+
+/// Write `bytes` to `path` atomically: a temporary file in the same folder, fsync, rename.
+/// A crash never leaves a half-written file under the final name (contract §2).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomic_with(path, |f| {
+        use std::io::Write;
+        f.write_all(bytes)
+    })
+}
+
+/// Like [`write_atomic`], with a writer callback for large or streamed outputs.
+pub fn write_atomic_with(
+    path: &Path,
+    fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<()> {
+    use std::io::Write;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir).map_err(|e| Error::write(&dir, e))?;
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::input(format!("{}: not a file name", path.display())))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| -> std::io::Result<()> {
+        let f = std::fs::File::create(&tmp)?;
+        let mut w = std::io::BufWriter::new(f);
+        fill(&mut w)?;
+        w.flush()?;
+        w.get_ref().sync_all()?;
+        Ok(())
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::write(path, e));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::write(path, e)
+    })
+}

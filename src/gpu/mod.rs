@@ -1,0 +1,1 @@
+//! GPU backend: WGSL compute kernels through wgpu (issue 3).

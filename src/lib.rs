@@ -1,0 +1,22 @@
+//! confmap: robot configuration spaces from point clouds (thesis ch. 2), path planning on them
+//! (ch. 3), and End Damping collision avoidance for manually driven turrets (ch. 4).
+//!
+//! The module layout follows the pipeline:
+//! `scene` (TOML, meshes, sampling, kinematics) → `build` (reference | cpu | gpu) →
+//! `cspace` (bitmap, `.cspace` file) → `plan` | `damp` | `export`.
+
+pub mod bench;
+pub mod build;
+pub mod cli;
+pub mod cspace;
+pub mod damp;
+pub mod error;
+pub mod export;
+#[cfg(feature = "gpu")]
+pub mod gpu;
+pub mod math;
+pub mod plan;
+pub mod render;
+pub mod scene;
+
+pub use error::{Error, Result};

@@ -1,0 +1,1 @@
+//! Raster pictures: a small RGB canvas, lines, rectangles, a bitmap font, colour maps, PNG.

@@ -1,0 +1,1 @@
+//! Scenes (contract §1): TOML, meshes, point clouds, sampling, kinematics.
