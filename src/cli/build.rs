@@ -1,18 +1,24 @@
 //! `confmap build [SCENE] [-o FILE] [--backend …] [--clearance] [--certified] [--json]`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
+use serde_json::{json, Value};
+
+use crate::build::{self, Backend, BuildOptions, BuildOutput};
+use crate::cspace::CSpaceFile;
 use crate::error::{Error, Result};
+use crate::scene::Scene;
 
 /// Default scene (contract §3).
 pub const DEFAULT_SCENE: &str = "meshes/double_turret/scene.toml";
 
 /// Build a C-space.
-#[derive(clap::Args, Debug, Default)]
+#[derive(clap::Args, Debug)]
 pub struct Args {
     /// Scene TOML (default: the bundled double turret).
     pub scene: Option<PathBuf>,
-    /// Output file (default `out/<name>.cspace`; with `[[cspace]]` groups, a folder prefix).
+    /// Output file (default `out/<name>.cspace`). With `[[cspace]]` groups: a folder, or a file
+    /// name whose stem gets `-<group>` appended.
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
     /// auto | gpu | cpu | reference.
@@ -29,6 +35,199 @@ pub struct Args {
     pub json: bool,
 }
 
-pub fn run(_a: Args) -> Result<u8> {
-    Err(Error::runtime("build: in progress"))
+impl Default for Args {
+    fn default() -> Self {
+        Args {
+            scene: None,
+            output: None,
+            backend: "auto".into(),
+            clearance: false,
+            certified: false,
+            json: false,
+        }
+    }
+}
+
+pub fn run(a: Args) -> Result<u8> {
+    let backend: Backend = a.backend.parse()?;
+    let scene_path = a
+        .scene
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_SCENE));
+    let scene = Scene::load(&scene_path)?;
+    let opts = BuildOptions {
+        clearance: a.clearance,
+        certified: a.certified,
+        progress: true,
+    };
+    let targets: Vec<(Scene, PathBuf)> = if scene.groups.is_empty() {
+        let out = a
+            .output
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(format!("out/{}.cspace", scene.name)));
+        vec![(scene.clone(), out)]
+    } else {
+        scene
+            .groups
+            .iter()
+            .map(|g| {
+                let sub = scene.group_scene(g);
+                let out = group_output(a.output.as_deref(), &scene.name, &g.name);
+                (sub, out)
+            })
+            .collect()
+    };
+    let mut reports = Vec::new();
+    for (sc, out) in &targets {
+        eprintln!(
+            "build: scene `{}` ({} bodies, {} points, {} checked pairs), {} configurations → {}",
+            sc.name,
+            sc.bodies.len(),
+            sc.point_count(),
+            sc.pairs.len(),
+            sc.axes().iter().map(|x| x.count).product::<usize>(),
+            out.display()
+        );
+        let res = run_backend(sc, backend, &opts)?;
+        let disp = build::certify::displacement_per_step(sc);
+        write_file(sc, &res, &opts, &disp, out)?;
+        eprintln!(
+            "build: {} backend, {:.3} s, {} of {} colliding, band {}; worst displacement per step: {}",
+            res.backend,
+            res.seconds,
+            res.occupancy.count_ones(),
+            res.occupancy.len(),
+            res.band,
+            disp.iter().map(|(n, d)| format!("{n} {d:.2} mm")).collect::<Vec<_>>().join(", ")
+        );
+        reports.push(json!({
+            "configs": res.occupancy.len(),
+            "colliding": res.occupancy.count_ones(),
+            "seconds": res.seconds,
+            "backend": res.backend,
+            "adapter": res.adapter.clone().unwrap_or(Value::Null),
+            "output": out.display().to_string(),
+            "band": res.band,
+            "certified": opts.certified,
+            "clearance": opts.clearance,
+            "displacement_per_step_mm": disp_json(&disp),
+        }));
+    }
+    if a.json {
+        let mut v = reports[0].clone();
+        if reports.len() > 1 {
+            // One object: the first group's keys summed over groups, and each group's report.
+            let sum = |k: &str| {
+                reports
+                    .iter()
+                    .map(|r| r[k].as_f64().unwrap_or(0.0))
+                    .sum::<f64>()
+            };
+            v["configs"] = json!(sum("configs") as u64);
+            v["colliding"] = json!(sum("colliding") as u64);
+            v["band"] = json!(sum("band") as u64);
+            v["seconds"] = json!(sum("seconds"));
+            v["output"] = json!(reports
+                .iter()
+                .map(|r| r["output"].clone())
+                .collect::<Vec<_>>());
+            v["groups"] = Value::Array(reports);
+        }
+        crate::cli::emit_json(&v);
+    }
+    Ok(0)
+}
+
+fn disp_json(d: &[(String, f64)]) -> Value {
+    Value::Object(d.iter().map(|(n, v)| (n.clone(), json!(v))).collect())
+}
+
+fn group_output(out: Option<&Path>, scene: &str, group: &str) -> PathBuf {
+    match out {
+        None => PathBuf::from(format!("out/{scene}-{group}.cspace")),
+        Some(p) if p.is_dir() || p.extension().is_none() => {
+            p.join(format!("{scene}-{group}.cspace"))
+        }
+        Some(p) => {
+            let stem = p
+                .file_stem()
+                .map(|s| s.to_string_lossy().to_string())
+                .unwrap_or_default();
+            p.with_file_name(format!("{stem}-{group}.cspace"))
+        }
+    }
+}
+
+/// Run the chosen backend (auto: a hardware GPU if there is one, else the CPU, saying which).
+pub fn run_backend(scene: &Scene, backend: Backend, opts: &BuildOptions) -> Result<BuildOutput> {
+    match backend {
+        Backend::Cpu => Ok(build::build_cpu(scene, opts)),
+        Backend::Reference => {
+            eprintln!("build: the reference backend is the thesis algorithm as written: very slow on large grids");
+            Ok(build::reference::build_reference(scene, opts))
+        }
+        Backend::Gpu => gpu_backend(scene, opts, false),
+        Backend::Auto => gpu_backend(scene, opts, true),
+    }
+}
+
+#[cfg(not(feature = "gpu"))]
+fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool) -> Result<BuildOutput> {
+    if auto {
+        eprintln!("build: backend auto → cpu (this binary was built without the `gpu` feature)");
+        Ok(build::build_cpu(scene, opts))
+    } else {
+        Err(Error::runtime(
+            "--backend gpu: this binary was built without the `gpu` feature",
+        ))
+    }
+}
+
+#[cfg(feature = "gpu")]
+fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool) -> Result<BuildOutput> {
+    if auto {
+        eprintln!("build: backend auto → cpu (the GPU backend is not available yet)");
+        Ok(build::build_cpu(scene, opts))
+    } else {
+        let _ = scene;
+        let _ = opts;
+        Err(Error::runtime(
+            "--backend gpu: the GPU backend is not built yet; use --backend cpu",
+        ))
+    }
+}
+
+/// Write the `.cspace` file for a build (atomic).
+pub fn write_file(
+    scene: &Scene,
+    res: &BuildOutput,
+    opts: &BuildOptions,
+    disp: &[(String, f64)],
+    out: &Path,
+) -> Result<()> {
+    let mut f = CSpaceFile::new(
+        &scene.name,
+        &scene.sha256,
+        scene.safe_distance,
+        scene.point_spacing,
+        scene.clearance_cap,
+        scene.axes(),
+        res.occupancy.clone(),
+        res.clearance.clone(),
+    );
+    f.header.certified = opts.certified;
+    f.header.extra.insert("backend".into(), json!(res.backend));
+    f.header.extra.insert("band".into(), json!(res.band));
+    f.header
+        .extra
+        .insert("displacement_per_step_mm".into(), disp_json(disp));
+    f.header.extra.insert(
+        "bodies".into(),
+        json!(scene
+            .bodies
+            .iter()
+            .map(|b| json!({"name": b.name, "points": b.points.len()}))
+            .collect::<Vec<_>>()),
+    );
+    f.write(out)
 }

@@ -1,1 +1,364 @@
-//! Scenes (contract §1): TOML, meshes, point clouds, sampling, kinematics.
+//! Scenes (contract §1): the TOML file, meshes and point clouds, surface sampling, kinematics.
+//!
+//! [`Scene::load`] parses and validates everything a build needs; errors name the file and
+//! the field or value that is wrong.
+
+pub mod kinematics;
+pub mod mesh;
+pub mod sample;
+mod toml_types;
+
+use std::path::{Path, PathBuf};
+
+use sha2::{Digest, Sha256};
+
+use crate::cspace::Axis;
+use crate::error::{Error, Result};
+use crate::math::Vec3;
+pub use kinematics::Joint;
+
+/// Largest grid a build accepts: the clearance array alone is 6 bytes a configuration in memory.
+pub const MAX_CONFIGS: u64 = 1 << 32;
+
+/// A body: a point cloud in world coordinates at the zero pose, carried by a joint or fixed.
+#[derive(Clone, Debug)]
+pub struct Body {
+    pub name: String,
+    /// Index into [`Scene::joints`], or `None` for a fixed body.
+    pub joint: Option<usize>,
+    /// Sample points, world frame at the zero pose [mm].
+    pub points: Vec<Vec3>,
+    /// Where the points came from (for messages).
+    pub source: PathBuf,
+}
+
+/// A `[[cspace]]` group (contract §4): a subset of joints, one output file.
+#[derive(Clone, Debug)]
+pub struct Group {
+    pub name: String,
+    pub joints: Vec<usize>,
+}
+
+/// A loaded, validated scene.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub name: String,
+    pub path: PathBuf,
+    /// SHA-256 of the scene file's bytes.
+    pub sha256: String,
+    pub safe_distance: f64,
+    pub point_spacing: Option<f64>,
+    pub clearance_cap: f64,
+    pub joints: Vec<Joint>,
+    pub bodies: Vec<Body>,
+    /// Checked pairs `(a, b)` with `a < b`, body indices (contract §1).
+    pub pairs: Vec<(usize, usize)>,
+    pub groups: Vec<Group>,
+}
+
+impl Scene {
+    /// Load and validate a scene file and every mesh it names.
+    pub fn load(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
+        let sha256 = hex(&Sha256::digest(text.as_bytes()));
+        let raw: toml_types::SceneToml = toml::from_str(&text).map_err(|e| {
+            Error::input(format!("{}: {}", path.display(), e.to_string().trim_end()))
+        })?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        build_scene(raw, path, dir, sha256)
+    }
+
+    /// Axes of the full C-space, one per joint, in declaration order.
+    pub fn axes(&self) -> Vec<Axis> {
+        self.joints.iter().map(|j| j.axis.clone()).collect()
+    }
+
+    /// Joint chain of a body, root first (empty for a fixed body).
+    pub fn chain(&self, body: usize) -> Vec<usize> {
+        match self.bodies[body].joint {
+            None => vec![],
+            Some(j) => self.joint_chain(j),
+        }
+    }
+
+    /// Ancestors of joint `j` and `j` itself, root first.
+    pub fn joint_chain(&self, j: usize) -> Vec<usize> {
+        let mut out = vec![j];
+        let mut cur = j;
+        while let Some(p) = self.joints[cur].parent {
+            out.push(p);
+            cur = p;
+        }
+        out.reverse();
+        out
+    }
+
+    /// The sub-scene of a `[[cspace]]` group (contract §4): the group's joints only, the fixed
+    /// bodies, and the bodies whose whole chain lies in the group.
+    pub fn group_scene(&self, g: &Group) -> Scene {
+        let keep_joint: Vec<bool> = (0..self.joints.len())
+            .map(|j| g.joints.contains(&j))
+            .collect();
+        let mut new_index = vec![usize::MAX; self.joints.len()];
+        let mut joints = Vec::new();
+        for (j, jt) in self.joints.iter().enumerate() {
+            if keep_joint[j] {
+                new_index[j] = joints.len();
+                let mut jt = jt.clone();
+                jt.parent = jt.parent.map(|p| new_index[p]);
+                joints.push(jt);
+            }
+        }
+        let mut bodies = Vec::new();
+        let mut body_map = vec![usize::MAX; self.bodies.len()];
+        for (b, body) in self.bodies.iter().enumerate() {
+            if self.chain(b).iter().all(|&j| keep_joint[j]) {
+                body_map[b] = bodies.len();
+                let mut nb = body.clone();
+                nb.joint = body.joint.map(|j| new_index[j]);
+                bodies.push(nb);
+            }
+        }
+        let pairs = self
+            .pairs
+            .iter()
+            .filter(|(a, b)| body_map[*a] != usize::MAX && body_map[*b] != usize::MAX)
+            .map(|(a, b)| (body_map[*a], body_map[*b]))
+            .collect();
+        Scene {
+            name: format!("{}-{}", self.name, g.name),
+            joints,
+            bodies,
+            pairs,
+            groups: vec![],
+            ..self.clone()
+        }
+    }
+
+    /// Total sample points.
+    pub fn point_count(&self) -> usize {
+        self.bodies.iter().map(|b| b.points.len()).sum()
+    }
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn build_scene(
+    raw: toml_types::SceneToml,
+    path: &Path,
+    dir: &Path,
+    sha256: String,
+) -> Result<Scene> {
+    let f = path.display().to_string();
+    let err = |m: String| Error::input(format!("{f}: {m}"));
+    if raw.name.trim().is_empty() {
+        return Err(err("`name` is empty".into()));
+    }
+    if !(raw.safe_distance.is_finite() && raw.safe_distance > 0.0) {
+        return Err(err(format!(
+            "`safe_distance` = {} must be finite and > 0",
+            raw.safe_distance
+        )));
+    }
+    let cap = raw.clearance_cap.unwrap_or(100.0);
+    if !(cap.is_finite() && cap > 0.0) {
+        return Err(err(format!(
+            "`clearance_cap` = {cap} must be finite and > 0"
+        )));
+    }
+    if cap > 65504.0 {
+        return Err(err(format!(
+            "`clearance_cap` = {cap} exceeds the f16 range (65504)"
+        )));
+    }
+    // Joints.
+    let mut joints: Vec<Joint> = Vec::new();
+    for (k, j) in raw.joint.iter().enumerate() {
+        let at = format!("[[joint]] #{} `{}`", k + 1, j.name);
+        if j.name.is_empty() || j.name == "world" {
+            return Err(err(format!("{at}: invalid joint name")));
+        }
+        if joints.iter().any(|o| o.name == j.name) {
+            return Err(err(format!("{at}: duplicate joint name")));
+        }
+        let parent = if j.parent == "world" {
+            None
+        } else {
+            match joints.iter().position(|o| o.name == j.parent) {
+                Some(p) => Some(p),
+                None => {
+                    let later = raw.joint.iter().skip(k).any(|o| o.name == j.parent);
+                    return Err(err(if later || j.parent == j.name {
+                        format!(
+                            "{at}: parent `{}` is not declared before it (cycle or wrong order)",
+                            j.parent
+                        )
+                    } else {
+                        format!("{at}: unknown parent `{}`", j.parent)
+                    }));
+                }
+            }
+        };
+        joints.push(Joint::from_toml(j, parent).map_err(|m| err(format!("{at}: {m}")))?);
+    }
+    let total: u64 = joints
+        .iter()
+        .try_fold(1u64, |acc, j| acc.checked_mul(j.axis.count as u64))
+        .unwrap_or(u64::MAX);
+    if total > MAX_CONFIGS {
+        return Err(err(format!(
+            "the grid has {total} configurations, more than the {MAX_CONFIGS} a build can hold in memory"
+        )));
+    }
+    // Bodies.
+    let mut bodies: Vec<Body> = Vec::new();
+    for (k, b) in raw.body.iter().enumerate() {
+        let at = format!("[[body]] #{} `{}`", k + 1, b.name);
+        if b.name.is_empty() || bodies.iter().any(|o| o.name == b.name) {
+            return Err(err(format!("{at}: empty or duplicate body name")));
+        }
+        let joint = if b.joint == "world" {
+            None
+        } else {
+            Some(
+                joints
+                    .iter()
+                    .position(|j| j.name == b.joint)
+                    .ok_or_else(|| err(format!("{at}: unknown joint `{}`", b.joint)))?,
+            )
+        };
+        let t = b.translate.unwrap_or([0.0; 3]);
+        if t.iter().any(|v| !v.is_finite()) {
+            return Err(err(format!(
+                "{at}: `translate` has a NaN or infinite value"
+            )));
+        }
+        let t = Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32);
+        let (points, source) = match (&b.mesh, &b.points) {
+            (Some(m), None) => {
+                let spacing = raw.point_spacing.ok_or_else(|| {
+                    err(format!("{at}: has a mesh, so `point_spacing` is required"))
+                })?;
+                let p = dir.join(m);
+                let tris = mesh::load_mesh(&p)?;
+                let tris: Vec<[Vec3; 3]> = tris.into_iter().map(|t3| t3.map(|v| v + t)).collect();
+                (
+                    sample::sample_surface(&tris, sample::covering_radius(spacing)),
+                    p,
+                )
+            }
+            (None, Some(pc)) => {
+                let p = dir.join(pc);
+                let pts = mesh::load_points(&p)?;
+                (pts.into_iter().map(|v| v + t).collect(), p)
+            }
+            (Some(_), Some(_)) => {
+                return Err(err(format!(
+                    "{at}: give either `mesh` or `points`, not both"
+                )))
+            }
+            (None, None) => return Err(err(format!("{at}: needs `mesh` or `points`"))),
+        };
+        if points.is_empty() {
+            return Err(err(format!("{at}: {} has no points", source.display())));
+        }
+        bodies.push(Body {
+            name: b.name.clone(),
+            joint,
+            points,
+            source,
+        });
+    }
+    // Safe distance vs spacing: thesis Eq. 2.17.
+    if let Some(dm) = raw.point_spacing {
+        if !(dm.is_finite() && dm > 0.0) {
+            return Err(err(format!(
+                "`point_spacing` = {dm} must be finite and > 0"
+            )));
+        }
+        let need = 3f64.sqrt() / 2.0 * dm;
+        if raw.body.iter().any(|b| b.mesh.is_some()) && raw.safe_distance < need - 1e-12 {
+            return Err(err(format!(
+                "`safe_distance` = {} is below √3/2·point_spacing = {need:.4} mm (thesis Eq. 2.17): touching surfaces could be missed",
+                raw.safe_distance
+            )));
+        }
+    }
+    // Ignored pairs.
+    let mut ignored = Vec::new();
+    for (k, ig) in raw.ignore.iter().enumerate() {
+        let find = |n: &str| {
+            bodies
+                .iter()
+                .position(|b| b.name == n)
+                .ok_or_else(|| err(format!("[[ignore]] #{}: unknown body `{n}`", k + 1)))
+        };
+        let (a, b) = (find(&ig.a)?, find(&ig.b)?);
+        ignored.push((a.min(b), a.max(b)));
+    }
+    // Checked pairs (contract §1).
+    let mut pairs = Vec::new();
+    for a in 0..bodies.len() {
+        for b in a + 1..bodies.len() {
+            let (ja, jb) = (bodies[a].joint, bodies[b].joint);
+            let skip = match (ja, jb) {
+                (None, None) => true,
+                (Some(x), Some(y)) => {
+                    x == y || joints[x].parent == Some(y) || joints[y].parent == Some(x)
+                }
+                _ => false,
+            };
+            if !skip && !ignored.contains(&(a, b)) {
+                pairs.push((a, b));
+            }
+        }
+    }
+    // Groups.
+    let mut groups = Vec::new();
+    for (k, g) in raw.cspace.iter().enumerate() {
+        let at = format!("[[cspace]] #{} `{}`", k + 1, g.name);
+        if g.name.is_empty() || groups.iter().any(|o: &Group| o.name == g.name) {
+            return Err(err(format!("{at}: empty or duplicate group name")));
+        }
+        let mut js = Vec::new();
+        for n in &g.joints {
+            let j = joints
+                .iter()
+                .position(|j| &j.name == n)
+                .ok_or_else(|| err(format!("{at}: unknown joint `{n}`")))?;
+            if js.contains(&j) {
+                return Err(err(format!("{at}: joint `{n}` listed twice")));
+            }
+            js.push(j);
+        }
+        for &j in &js {
+            if let Some(p) = joints[j].parent {
+                if !js.contains(&p) {
+                    return Err(err(format!(
+                        "{at}: joint `{}` needs its parent `{}` in the group",
+                        joints[j].name, joints[p].name
+                    )));
+                }
+            }
+        }
+        js.sort();
+        groups.push(Group {
+            name: g.name.clone(),
+            joints: js,
+        });
+    }
+    Ok(Scene {
+        name: raw.name,
+        path: path.to_path_buf(),
+        sha256,
+        safe_distance: raw.safe_distance,
+        point_spacing: raw.point_spacing,
+        clearance_cap: cap,
+        joints,
+        bodies,
+        pairs,
+        groups,
+    })
+}

@@ -1,0 +1,259 @@
+//! Regenerates the bundled scenes under `meshes/` (their meshes and scene files):
+//! `cargo run --example gen_meshes`.
+//!
+//! The thesis gives no CAD, only heights and point counts (§2.2 Table 2.2, §3.4, §3.2.3), so
+//! the shapes are boxes sized to those figures. The formats vary on purpose (binary and ASCII
+//! STL, OBJ, PLY) so every loader is exercised by the bundled scenes.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+type V = [f32; 3];
+type Tri = [V; 3];
+
+/// Axis-aligned box `[lo, hi]` as 12 outward triangles.
+fn cuboid(lo: V, hi: V) -> Vec<Tri> {
+    let c = |i: usize| -> V {
+        [
+            if i & 1 == 0 { lo[0] } else { hi[0] },
+            if i & 2 == 0 { lo[1] } else { hi[1] },
+            if i & 4 == 0 { lo[2] } else { hi[2] },
+        ]
+    };
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    quads
+        .iter()
+        .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
+        .collect()
+}
+
+fn normal(t: &Tri) -> V {
+    let u = [t[1][0] - t[0][0], t[1][1] - t[0][1], t[1][2] - t[0][2]];
+    let v = [t[2][0] - t[0][0], t[2][1] - t[0][1], t[2][2] - t[0][2]];
+    let n = [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ];
+    let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt().max(1e-30);
+    [n[0] / l, n[1] / l, n[2] / l]
+}
+
+fn write_stl_binary(path: &Path, tris: &[Tri]) {
+    let mut out = vec![0u8; 80];
+    out.extend_from_slice(&(tris.len() as u32).to_le_bytes());
+    for t in tris {
+        for v in std::iter::once(normal(t)).chain(t.iter().copied()) {
+            for x in v {
+                out.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        out.extend_from_slice(&[0, 0]);
+    }
+    std::fs::write(path, out).unwrap();
+}
+
+fn write_stl_ascii(path: &Path, name: &str, tris: &[Tri]) {
+    let mut s = format!("solid {name}\n");
+    for t in tris {
+        let n = normal(t);
+        writeln!(
+            s,
+            "  facet normal {} {} {}\n    outer loop",
+            n[0], n[1], n[2]
+        )
+        .unwrap();
+        for v in t {
+            writeln!(s, "      vertex {} {} {}", v[0], v[1], v[2]).unwrap();
+        }
+        s.push_str("    endloop\n  endfacet\n");
+    }
+    writeln!(s, "endsolid {name}").unwrap();
+    std::fs::write(path, s).unwrap();
+}
+
+fn write_obj(path: &Path, tris: &[Tri]) {
+    let mut s = String::from("# confmap gen_meshes\n");
+    for t in tris {
+        for v in t {
+            writeln!(s, "v {} {} {}", v[0], v[1], v[2]).unwrap();
+        }
+    }
+    for k in 0..tris.len() {
+        writeln!(s, "f {} {} {}", 3 * k + 1, 3 * k + 2, 3 * k + 3).unwrap();
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+fn write_ply(path: &Path, tris: &[Tri]) {
+    let mut s = format!(
+        "ply\nformat ascii 1.0\ncomment confmap gen_meshes\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+        3 * tris.len(),
+        tris.len()
+    );
+    for t in tris {
+        for v in t {
+            writeln!(s, "{} {} {}", v[0], v[1], v[2]).unwrap();
+        }
+    }
+    for k in 0..tris.len() {
+        writeln!(s, "3 {} {} {}", 3 * k, 3 * k + 1, 3 * k + 2).unwrap();
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+/// Turret parts at the origin, barrel along +z at the zero pose (traverse 0°, elevation 0°).
+/// Height 305 mm (thesis §2.2); trunnion (elevation pivot) at y = 270.
+const TRUNNION_Y: f32 = 270.0;
+fn hull() -> Vec<Tri> {
+    let mut t = cuboid([-15.0, 0.0, -15.0], [15.0, 245.0, 15.0]); // column
+    t.extend(cuboid([-40.0, 245.0, -30.0], [40.0, 305.0, 30.0])); // head
+    t
+}
+fn gun() -> Vec<Tri> {
+    let mut t = cuboid([-8.0, 262.0, 30.0], [8.0, 278.0, 450.0]); // barrel, 450 mm from trunnion
+    t.extend(cuboid([-15.0, 258.0, -20.0], [15.0, 282.0, 30.0])); // breech
+    t
+}
+fn pole(height: f32) -> Vec<Tri> {
+    cuboid([-13.0, 0.0, -13.0], [13.0, height, 13.0])
+}
+fn wall(height: f32) -> Vec<Tri> {
+    cuboid([-75.0, 0.0, -10.0], [75.0, height, 10.0])
+}
+
+fn turret_toml(s: &mut String, k: usize, x: f32, step: f32) {
+    let emax = 60.0;
+    writeln!(
+        s,
+        "[[joint]]\nname = \"t{k}\"\nparent = \"world\"\naxis = [0.0, 1.0, 0.0]\npivot = [{x:.1}, 0.0, 0.0]\nmin = 0.0\nmax = {:.1}\nstep = {step:.1}\nwrap = true\n",
+        360.0 - step
+    )
+    .unwrap();
+    writeln!(
+        s,
+        "[[joint]]\nname = \"e{k}\"\nparent = \"t{k}\"\naxis = [-1.0, 0.0, 0.0]   # positive elevation raises the barrel\npivot = [{x:.1}, {TRUNNION_Y:.1}, 0.0]\nmin = -10.0\nmax = {emax:.1}\nstep = {step:.1}\n"
+    )
+    .unwrap();
+    writeln!(s, "[[body]]\nname = \"H{k}\"\njoint = \"t{k}\"\nmesh = \"../parts/hull.stl\"\ntranslate = [{x:.1}, 0.0, 0.0]\n").unwrap();
+    writeln!(s, "[[body]]\nname = \"G{k}\"\njoint = \"e{k}\"\nmesh = \"../parts/gun.stl\"\ntranslate = [{x:.1}, 0.0, 0.0]\n").unwrap();
+}
+
+fn obstacle_toml(s: &mut String, name: &str, mesh: &str, x: f32, z: f32) {
+    writeln!(s, "[[body]]\nname = \"{name}\"\njoint = \"world\"\nmesh = \"../parts/{mesh}\"\ntranslate = [{x:.1}, 0.0, {z:.1}]\n").unwrap();
+}
+
+fn header(name: &str, what: &str) -> String {
+    format!(
+        "# {what}\n# Generated by `cargo run --example gen_meshes`; edit that file, not this one.\nname = \"{name}\"\nsafe_distance = 5.0     # δ [mm] (thesis §2.2)\npoint_spacing = 5.0     # d_m [mm]\nclearance_cap = 100.0\n\n"
+    )
+}
+
+fn double_turret(step: f32, name: &str) -> String {
+    let mut s = header(
+        name,
+        &format!(
+            "Double turret after thesis §2.2/§3.2: two turrets, five obstacles, {step}° grid."
+        ),
+    );
+    turret_toml(&mut s, 1, -300.0, step);
+    turret_toml(&mut s, 2, 300.0, step);
+    for (n, m, x, z) in [
+        ("O1", "pole350.obj", -300.0, 300.0),
+        ("O2", "pole350.obj", 300.0, 300.0),
+        ("O3", "pole350.obj", -300.0, -300.0),
+        ("O4", "wall485.ply", 0.0, -360.0),
+        ("O5", "pole350.obj", 300.0, -300.0),
+    ] {
+        obstacle_toml(&mut s, n, m, x, z);
+    }
+    s
+}
+
+fn triple_turret() -> String {
+    let mut s = header(
+        "triple-turret",
+        "Aligned triple turret after thesis §3.4: three turrets, eight obstacles, 5° grid.",
+    );
+    for (k, x) in [(1, -600.0), (2, 0.0), (3, 600.0)] {
+        turret_toml(&mut s, k, x, 5.0);
+    }
+    for (n, m, x, z) in [
+        ("O1", "pole350.obj", -600.0, -300.0),
+        ("O2", "pole250.obj", -300.0, 300.0),
+        ("O3", "wall485.ply", 0.0, -360.0),
+        ("O4", "pole330.obj", 300.0, 300.0),
+        ("O5", "pole350.obj", 600.0, -300.0),
+        ("O6", "pole330.obj", -900.0, 0.0),
+        ("O7", "pole250.obj", 900.0, 0.0),
+        ("O8", "pole350.obj", 300.0, -350.0),
+    ] {
+        obstacle_toml(&mut s, n, m, x, z);
+    }
+    s.push_str("[[cspace]]\nname = \"pair12\"\njoints = [\"t1\", \"e1\", \"t2\", \"e2\"]\n\n");
+    s.push_str("[[cspace]]\nname = \"pair23\"\njoints = [\"t2\", \"e2\", \"t3\", \"e3\"]\n");
+    s
+}
+
+/// Dual-arm SCARA after thesis §3.2.3: two planar 2-link arms in one layer, limits Eq. 3.18/3.19,
+/// 5° grid → 22×26×22×26. Link lengths are ours (the thesis cites [20] without dimensions).
+fn scara() -> String {
+    let mut s = header(
+        "dual-arm-scara",
+        "Dual-arm SCARA after thesis §3.2.3 (limits Eq. 3.18/3.19), 22×26×22×26 grid.",
+    );
+    let arms = [
+        (1, 2, 0.0f32, 80.0, 185.0, -150.0, -25.0),
+        (3, 4, 300.0, -5.0, 100.0, 25.0, 150.0),
+    ];
+    for (a, b, x, min1, max1, min2, max2) in arms {
+        writeln!(s, "[[joint]]\nname = \"a{a}\"\nparent = \"world\"\naxis = [0.0, 1.0, 0.0]\npivot = [{x:.1}, 0.0, 0.0]\nmin = {min1:.1}\nmax = {max1:.1}\nstep = 5.0\n").unwrap();
+        writeln!(s, "[[joint]]\nname = \"a{b}\"\nparent = \"a{a}\"\naxis = [0.0, 1.0, 0.0]\npivot = [{:.1}, 0.0, 0.0]\nmin = {min2:.1}\nmax = {max2:.1}\nstep = 5.0\n", x + 200.0).unwrap();
+        writeln!(s, "[[body]]\nname = \"L{a}\"\njoint = \"a{a}\"\nmesh = \"link.stl\"\ntranslate = [{x:.1}, 0.0, 0.0]\n").unwrap();
+        writeln!(s, "[[body]]\nname = \"L{b}\"\njoint = \"a{b}\"\nmesh = \"link.stl\"\ntranslate = [{:.1}, 0.0, 0.0]\n", x + 200.0).unwrap();
+    }
+    s
+}
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes");
+    let parts = root.join("parts");
+    std::fs::create_dir_all(&parts).unwrap();
+    write_stl_binary(&parts.join("hull.stl"), &hull());
+    write_stl_ascii(&parts.join("gun.stl"), "gun", &gun());
+    for h in [250.0, 330.0, 350.0] {
+        write_obj(&parts.join(format!("pole{h}.obj")), &pole(h));
+    }
+    write_ply(&parts.join("wall485.ply"), &wall(485.0));
+    for (dir, file, text) in [
+        (
+            "double_turret",
+            "scene.toml",
+            double_turret(2.0, "double-turret"),
+        ),
+        (
+            "double_turret",
+            "scene_5deg.toml",
+            double_turret(5.0, "double-turret-5deg"),
+        ),
+        ("triple_turret", "scene.toml", triple_turret()),
+        ("dual_arm_scara", "scene.toml", scara()),
+    ] {
+        std::fs::create_dir_all(root.join(dir)).unwrap();
+        std::fs::write(root.join(dir).join(file), text).unwrap();
+    }
+    // SCARA link: 200 mm between pivots, 40 mm wide, 30 mm high, rounded ends left square.
+    std::fs::create_dir_all(root.join("dual_arm_scara")).unwrap();
+    write_stl_binary(
+        &root.join("dual_arm_scara").join("link.stl"),
+        &cuboid([-20.0, 0.0, -20.0], [220.0, 30.0, 20.0]),
+    );
+    println!("wrote {}", root.display());
+}

@@ -1,0 +1,196 @@
+//! The `cpu` backend: pair tables on their sub-grids (`pairs`), sphere-tree queries
+//! (`query`), all cores (rayon). Exact over the sample points (thesis Eq. 2.16).
+
+use rayon::prelude::*;
+
+use super::pairs::{embed_offsets, PairJob};
+use super::query::{self, Contact, BAND_MM};
+use super::sphere_tree::SphereTree;
+use super::{PairTable, CODE_BAND, CODE_COLLIDE, CODE_DEEP};
+use crate::cspace::Grid;
+use crate::math::{DIso, Iso, Vec3A};
+use crate::scene::Scene;
+
+/// Per-scene data shared by all pair evaluations.
+pub struct Prepared {
+    pub trees: Vec<SphereTree>,
+    /// Per joint, the rotation `R(θ)` for every grid value (f64).
+    pub tables: Vec<Vec<DIso>>,
+}
+
+impl Prepared {
+    pub fn new(scene: &Scene) -> Prepared {
+        Prepared {
+            trees: scene
+                .bodies
+                .par_iter()
+                .map(|b| SphereTree::build(&b.points))
+                .collect(),
+            tables: scene.joints.iter().map(|j| j.table_f64()).collect(),
+        }
+    }
+
+    /// Poses of a chain over its own sub-grid (row-major over the chain's joints), composed
+    /// in f64, stored f32.
+    pub fn chain_poses(&self, scene: &Scene, chain: &[usize]) -> Vec<Iso> {
+        let g = Grid::new(
+            chain
+                .iter()
+                .map(|&j| scene.joints[j].axis.clone())
+                .collect(),
+        );
+        (0..g.len())
+            .map(|i| {
+                let idx = g.unindex(i);
+                let mut t = DIso::IDENTITY;
+                for (k, &j) in chain.iter().enumerate() {
+                    t = t * self.tables[j][idx[k]];
+                }
+                to_f32(&t)
+            })
+            .collect()
+    }
+}
+
+pub fn to_f32(t: &DIso) -> Iso {
+    Iso::from_mat3_translation(t.matrix3.as_mat3(), t.translation.as_vec3())
+}
+
+/// Classify one relative pose: code bits and clearance.
+#[inline]
+fn classify(ta: &SphereTree, tb: &SphereTree, t: &Iso, thr: f32, cap: Option<f32>) -> (u8, f32) {
+    match cap {
+        None => match query::threshold(ta, tb, t, thr) {
+            Contact::Free => (0, f32::INFINITY),
+            Contact::Near(d) => (if d <= thr { CODE_COLLIDE } else { 0 } | CODE_BAND, d),
+            Contact::Hit => (CODE_COLLIDE | CODE_DEEP, 0.0),
+        },
+        Some(cap) => {
+            let d = query::min_distance(ta, tb, t, cap.max(thr + 2.0 * BAND_MM));
+            (code_of_distance(d, thr), d.min(cap))
+        }
+    }
+}
+
+/// Code bits of an exact minimum distance against threshold `thr`.
+#[inline]
+pub fn code_of_distance(d: f32, thr: f32) -> u8 {
+    let mut c = 0;
+    if d <= thr {
+        c |= CODE_COLLIDE;
+    }
+    if (d - thr).abs() <= BAND_MM {
+        c |= CODE_BAND;
+    } else if d < thr {
+        c |= CODE_DEEP;
+    }
+    c
+}
+
+/// Evaluate one pair over its sub-grid. `cap`: compute clearance saturated there.
+pub fn eval_pair(scene: &Scene, prep: &Prepared, job: &PairJob, cap: Option<f32>) -> PairTable {
+    let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
+    let (ta, tb) = (&prep.trees[job.a], &prep.trees[job.b]);
+    let n = job.grid(scene).len();
+    let mut codes = vec![0u8; n];
+    let mut clr = cap.map(|c| vec![c; n]);
+    let thr = job.thr;
+    // Cull radius: beyond it the pair is free and saturated.
+    let reach = cap.map_or(thr + BAND_MM, |c| c.max(thr + 2.0 * BAND_MM));
+    let disjoint = ca.iter().all(|j| !cb.contains(j));
+    if disjoint {
+        let pa = prep.chain_poses(scene, &ca);
+        let pb = prep.chain_poses(scene, &cb);
+        let pb_inv: Vec<Iso> = pb.iter().map(|t| t.inverse()).collect();
+        let (ra, rb) = (ta.root().radius, tb.root().radius);
+        let wa: Vec<Vec3A> = pa
+            .iter()
+            .map(|t| t.transform_point3a(ta.root().center().into()))
+            .collect();
+        let wb: Vec<Vec3A> = pb
+            .iter()
+            .map(|t| t.transform_point3a(tb.root().center().into()))
+            .collect();
+        let off_a = embed_offsets(scene, &ca, &job.joints);
+        let off_b = embed_offsets(scene, &cb, &job.joints);
+        let nb = pb.len();
+        let eval_row = |ia: usize, out_c: &mut [u8], mut out_d: Option<&mut [f32]>| {
+            for ib in 0..nb {
+                if (wa[ia] - wb[ib]).length() - ra - rb > reach {
+                    continue;
+                }
+                let t = pb_inv[ib] * pa[ia];
+                let (c, d) = classify(ta, tb, &t, thr, cap);
+                out_c[ib] = c;
+                if let Some(o) = out_d.as_deref_mut() {
+                    o[ib] = d;
+                }
+            }
+        };
+        let contiguous = off_b.iter().enumerate().all(|(i, &o)| o == i)
+            && off_a.iter().enumerate().all(|(i, &o)| o == i * nb);
+        if contiguous {
+            match clr.as_mut() {
+                Some(cl) => codes
+                    .par_chunks_mut(nb)
+                    .zip(cl.par_chunks_mut(nb))
+                    .enumerate()
+                    .for_each(|(ia, (c, d))| eval_row(ia, c, Some(d))),
+                None => codes
+                    .par_chunks_mut(nb)
+                    .enumerate()
+                    .for_each(|(ia, c)| eval_row(ia, c, None)),
+            }
+        } else {
+            let rows: Vec<(Vec<u8>, Vec<f32>)> = (0..pa.len())
+                .into_par_iter()
+                .map(|ia| {
+                    let mut c = vec![0u8; nb];
+                    let mut d = vec![cap.unwrap_or(0.0); nb];
+                    eval_row(ia, &mut c, cap.map(|_| d.as_mut_slice()));
+                    (c, d)
+                })
+                .collect();
+            for (ia, (c, d)) in rows.iter().enumerate() {
+                for ib in 0..nb {
+                    let k = off_a[ia] + off_b[ib];
+                    codes[k] = c[ib];
+                    if let Some(cl) = clr.as_mut() {
+                        cl[k] = d[ib];
+                    }
+                }
+            }
+        }
+    } else {
+        // Chains share joints: compose both poses per configuration.
+        let g = job.grid(scene);
+        let pose = |idx: &[usize], chain: &[usize]| {
+            let mut t = DIso::IDENTITY;
+            for &j in chain {
+                let k = job.joints.iter().position(|x| *x == j).unwrap();
+                t = t * prep.tables[j][idx[k]];
+            }
+            t
+        };
+        let results: Vec<(u8, f32)> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let idx = g.unindex(i);
+                let t = to_f32(&(pose(&idx, &cb).inverse() * pose(&idx, &ca)));
+                let (c, d) = classify(ta, tb, &t, thr, cap);
+                (c, cap.map_or(d, |cp| d.min(cp)))
+            })
+            .collect();
+        for (i, (c, d)) in results.into_iter().enumerate() {
+            codes[i] = c;
+            if let Some(cl) = clr.as_mut() {
+                cl[i] = d;
+            }
+        }
+    }
+    PairTable {
+        joints: job.joints.clone(),
+        codes,
+        clearance: clr,
+    }
+}

@@ -1,0 +1,167 @@
+//! Bounding-sphere tree over one body's points, in the body's own (zero-pose) frame.
+//!
+//! The exact acceleration structure of the `cpu` backend (issue 2 item 4b) and, uploaded as
+//! is, of the GPU kernels: a binary tree in depth-first order with `#[repr(C)]` nodes that
+//! WGSL reads directly. Culling with it is conservative: radii are inflated by a relative
+//! epsilon so float rounding can never prune a pair that is within the threshold.
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::math::Vec3;
+
+/// Points per leaf at most.
+pub const LEAF_SIZE: usize = 8;
+
+/// One node. Keep in sync with `struct Node` in `shaders/common.wgsl`.
+///
+/// Internal node: `count == 0`, left child is the next node (`index + 1`), right child is
+/// `right_or_first`. Leaf: points `right_or_first .. right_or_first + count` of
+/// [`SphereTree::points`].
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Node {
+    pub center: [f32; 3],
+    pub radius: f32,
+    pub right_or_first: u32,
+    pub count: u32,
+    pub _pad: [u32; 2],
+}
+
+impl Node {
+    pub fn center(&self) -> Vec3 {
+        Vec3::from_array(self.center)
+    }
+    pub fn is_leaf(&self) -> bool {
+        self.count > 0
+    }
+}
+
+/// A sphere tree: nodes in depth-first order, points reordered so each leaf is contiguous.
+#[derive(Clone, Debug)]
+pub struct SphereTree {
+    pub nodes: Vec<Node>,
+    pub points: Vec<Vec3>,
+}
+
+impl SphereTree {
+    /// Build by median split on the longest box axis.
+    pub fn build(points: &[Vec3]) -> SphereTree {
+        assert!(!points.is_empty(), "sphere tree of no points");
+        let mut pts = points.to_vec();
+        let mut nodes = Vec::with_capacity(2 * points.len() / LEAF_SIZE + 2);
+        let n = pts.len();
+        build_rec(&mut pts, 0, n, &mut nodes);
+        SphereTree { nodes, points: pts }
+    }
+
+    /// The root sphere.
+    pub fn root(&self) -> &Node {
+        &self.nodes[0]
+    }
+
+    /// Invariant checker: every point of a subtree lies in its node's sphere, every point is
+    /// in exactly one leaf, child links are in range.
+    pub fn check(&self) -> Result<(), String> {
+        let mut covered = vec![0u8; self.points.len()];
+        self.check_rec(0, &mut covered)?;
+        if covered.iter().any(|&c| c != 1) {
+            return Err("a point is in no leaf or in several".into());
+        }
+        Ok(())
+    }
+
+    fn check_rec(&self, i: usize, covered: &mut [u8]) -> Result<(Vec<usize>, usize), String> {
+        let nd = self.nodes.get(i).ok_or("node index out of range")?;
+        let (pts, end) = if nd.is_leaf() {
+            let a = nd.right_or_first as usize;
+            let b = a + nd.count as usize;
+            if b > self.points.len() {
+                return Err("leaf range out of bounds".into());
+            }
+            for c in &mut covered[a..b] {
+                *c += 1;
+            }
+            ((a..b).collect(), i + 1)
+        } else {
+            let (mut l, lend) = self.check_rec(i + 1, covered)?;
+            if lend != nd.right_or_first as usize {
+                return Err(format!(
+                    "node {i}: right child {} is not after the left subtree {lend}",
+                    nd.right_or_first
+                ));
+            }
+            let (r, rend) = self.check_rec(nd.right_or_first as usize, covered)?;
+            l.extend(r);
+            (l, rend)
+        };
+        for &p in &pts {
+            if (self.points[p] - nd.center()).length() > nd.radius {
+                return Err(format!("node {i}: point {p} outside its sphere"));
+            }
+        }
+        Ok((pts, end))
+    }
+}
+
+fn build_rec(pts: &mut [Vec3], lo: usize, hi: usize, nodes: &mut Vec<Node>) {
+    let slice = &mut pts[lo..hi];
+    let (mut mn, mut mx) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for p in slice.iter() {
+        mn = mn.min(*p);
+        mx = mx.max(*p);
+    }
+    let c = (mn + mx) * 0.5;
+    let r = slice
+        .iter()
+        .map(|p| (*p - c).length())
+        .fold(0.0f32, f32::max);
+    // Inflate so rounding in a transformed centre never hides a contact.
+    let r = r * (1.0 + 1e-5) + 1e-4 * (1.0 + c.abs().max_element());
+    let me = nodes.len();
+    nodes.push(Node {
+        center: c.to_array(),
+        radius: r,
+        right_or_first: lo as u32,
+        count: (hi - lo) as u32,
+        _pad: [0; 2],
+    });
+    if hi - lo <= LEAF_SIZE {
+        return;
+    }
+    let ext = mx - mn;
+    let axis = if ext.x >= ext.y && ext.x >= ext.z {
+        0
+    } else if ext.y >= ext.z {
+        1
+    } else {
+        2
+    };
+    let mid = (hi - lo) / 2;
+    slice.select_nth_unstable_by(mid, |a, b| a[axis].total_cmp(&b[axis]));
+    nodes[me].count = 0;
+    build_rec(pts, lo, lo + mid, nodes);
+    nodes[me].right_or_first = nodes.len() as u32;
+    build_rec(pts, lo + mid, hi, nodes);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    #[test]
+    fn trees_are_well_formed() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for n in [1usize, 2, 7, 8, 9, 100, 1000] {
+            let pts: Vec<Vec3> = (0..n)
+                .map(|_| {
+                    Vec3::new(
+                        rng.random_range(-500.0..500.0),
+                        rng.random_range(0.0..50.0),
+                        rng.random_range(-5.0..5.0),
+                    )
+                })
+                .collect();
+            SphereTree::build(&pts).check().unwrap();
+        }
+    }
+}

@@ -1,0 +1,106 @@
+//! Forward kinematics (contract §1, thesis Eq. 2.9–2.12): a body carried by `J_k` with
+//! ancestors `J_1 … J_{k−1}` moves as `p(θ) = R_1(θ_1) ∘ … ∘ R_k(θ_k)(p)`, the child rotation
+//! applied first (Eq. 2.12: barrel elevation, then traverse with the hull).
+
+use super::toml_types::JointToml;
+use crate::cspace::axis::ANGLE_EPS;
+use crate::cspace::Axis;
+use crate::math::{DIso, DMat3, DVec3, Iso, Vec3};
+
+/// A revolute joint: rotation about the line through `pivot` along `dir` (zero-pose world frame).
+#[derive(Clone, Debug)]
+pub struct Joint {
+    pub name: String,
+    pub parent: Option<usize>,
+    /// Unit direction.
+    pub dir: DVec3,
+    pub pivot: DVec3,
+    /// The grid of this joint's C-space axis.
+    pub axis: Axis,
+}
+
+impl Joint {
+    pub(super) fn from_toml(j: &JointToml, parent: Option<usize>) -> Result<Joint, String> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !finite(&j.axis) || !finite(&j.pivot) || !finite(&[j.min, j.max, j.step]) {
+            return Err("NaN or infinite value in axis, pivot, min, max or step".into());
+        }
+        let dir = DVec3::from_array(j.axis);
+        if dir.length() < 1e-12 {
+            return Err("`axis` is the zero vector".into());
+        }
+        if j.step <= 0.0 {
+            return Err(format!("`step` = {} must be > 0", j.step));
+        }
+        if j.max < j.min {
+            return Err(format!("`max` = {} is below `min` = {}", j.max, j.min));
+        }
+        let n = (j.max - j.min) / j.step;
+        if (n - n.round()).abs() > 1e-6 {
+            return Err(format!(
+                "(max − min) / step = ({} − {}) / {} = {n} is not a whole number",
+                j.max, j.min, j.step
+            ));
+        }
+        let count = n.round() as usize + 1;
+        if j.wrap && (j.max - j.min + j.step - 360.0).abs() > ANGLE_EPS {
+            return Err(format!(
+                "`wrap = true` needs max − min + step = 360, got {}",
+                j.max - j.min + j.step
+            ));
+        }
+        Ok(Joint {
+            name: j.name.clone(),
+            parent,
+            dir: dir.normalize(),
+            pivot: DVec3::from_array(j.pivot),
+            axis: Axis {
+                name: j.name.clone(),
+                min: j.min,
+                step: j.step,
+                count,
+                wrap: j.wrap,
+            },
+        })
+    }
+
+    /// `R(θ)` about this joint's line, f64 (thesis Eq. 2.9–2.11 generalised to any axis).
+    pub fn rotation_f64(&self, deg: f64) -> DIso {
+        let r = DMat3::from_axis_angle(self.dir, deg.to_radians());
+        DIso::from_mat3_translation(r, self.pivot - r * self.pivot)
+    }
+
+    /// `R(θ)`, f32.
+    pub fn rotation(&self, deg: f64) -> Iso {
+        let d = self.rotation_f64(deg);
+        Iso::from_mat3_translation(d.matrix3.as_mat3(), d.translation.as_vec3())
+    }
+
+    /// Rotation table for every grid value of this joint, f64.
+    pub fn table_f64(&self) -> Vec<DIso> {
+        (0..self.axis.count)
+            .map(|i| self.rotation_f64(self.axis.value(i)))
+            .collect()
+    }
+}
+
+/// Pose of a body carried by `chain` (root first) at grid indices `idx[k]` of `chain[k]`,
+/// composed in f64 from per-joint tables: `R_1 ∘ … ∘ R_k`.
+pub fn chain_pose_f64(
+    tables: &[Vec<DIso>],
+    chain: &[usize],
+    idx_of: impl Fn(usize) -> usize,
+) -> DIso {
+    let mut t = DIso::IDENTITY;
+    for &j in chain {
+        t = t * tables[j][idx_of(j)];
+    }
+    t
+}
+
+/// Apply a transform to f32 points in f64.
+pub fn transform_points_f64(t: &DIso, pts: &[Vec3]) -> Vec<DVec3> {
+    pts.iter()
+        .map(|p| t.transform_point3(p.as_dvec3()))
+        .collect()
+}
