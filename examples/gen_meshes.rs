@@ -11,27 +11,42 @@ use std::path::Path;
 type V = [f32; 3];
 type Tri = [V; 3];
 
-/// Axis-aligned box `[lo, hi]` as 12 outward triangles.
+/// Largest cell edge [mm] when a box face is cut into a grid: right isosceles cells of this size
+/// sample at the lattice spacing the covering guarantee needs for d_m = 5 mm (see
+/// `scene::sample`), so the bundled clouds come out near the thesis's point counts.
+const CELL: f32 = 11.8;
+
+/// Axis-aligned box `[lo, hi]`, each face cut into a grid of near-square cells, two outward
+/// triangles a cell.
 fn cuboid(lo: V, hi: V) -> Vec<Tri> {
-    let c = |i: usize| -> V {
-        [
-            if i & 1 == 0 { lo[0] } else { hi[0] },
-            if i & 2 == 0 { lo[1] } else { hi[1] },
-            if i & 4 == 0 { lo[2] } else { hi[2] },
-        ]
-    };
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    quads
-        .iter()
-        .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
-        .collect()
+    let mut out = Vec::new();
+    // Each face: fixed axis `f` at value lo/hi, spanned by axes `u`, `v` (right-handed for +f).
+    for (f, u, v) in [(0usize, 1usize, 2usize), (1, 2, 0), (2, 0, 1)] {
+        for (val, flip) in [(lo[f], true), (hi[f], false)] {
+            let nu = ((hi[u] - lo[u]) / CELL).ceil().max(1.0) as usize;
+            let nv = ((hi[v] - lo[v]) / CELL).ceil().max(1.0) as usize;
+            let pt = |i: usize, j: usize| -> V {
+                let mut p = [0.0; 3];
+                p[f] = val;
+                p[u] = lo[u] + (hi[u] - lo[u]) * i as f32 / nu as f32;
+                p[v] = lo[v] + (hi[v] - lo[v]) * j as f32 / nv as f32;
+                p
+            };
+            for i in 0..nu {
+                for j in 0..nv {
+                    let (a, b, c, d) = (pt(i, j), pt(i + 1, j), pt(i + 1, j + 1), pt(i, j + 1));
+                    if flip {
+                        out.push([a, c, b]);
+                        out.push([a, d, c]);
+                    } else {
+                        out.push([a, b, c]);
+                        out.push([a, c, d]);
+                    }
+                }
+            }
+        }
+    }
+    out
 }
 
 fn normal(t: &Tri) -> V {
@@ -113,17 +128,17 @@ fn write_ply(path: &Path, tris: &[Tri]) {
 /// Height 305 mm (thesis §2.2); trunnion (elevation pivot) at y = 270.
 const TRUNNION_Y: f32 = 270.0;
 fn hull() -> Vec<Tri> {
-    let mut t = cuboid([-15.0, 0.0, -15.0], [15.0, 245.0, 15.0]); // column
-    t.extend(cuboid([-40.0, 245.0, -30.0], [40.0, 305.0, 30.0])); // head
+    let mut t = cuboid([-11.8, 0.0, -11.8], [11.8, 246.0, 11.8]); // column
+    t.extend(cuboid([-41.3, 246.0, -29.5], [41.3, 305.0, 29.5])); // head, 305 mm high, 305 mm high
     t
 }
 fn gun() -> Vec<Tri> {
-    let mut t = cuboid([-8.0, 262.0, 30.0], [8.0, 278.0, 450.0]); // barrel, 450 mm from trunnion
-    t.extend(cuboid([-15.0, 258.0, -20.0], [15.0, 282.0, 30.0])); // breech
+    let mut t = cuboid([-5.9, 264.1, 30.0], [5.9, 275.9, 450.0]); // barrel, 450 mm from trunnion
+    t.extend(cuboid([-11.8, 258.2, -17.2], [11.8, 281.8, 30.0])); // breech, inside the head, inside the head
     t
 }
 fn pole(height: f32) -> Vec<Tri> {
-    cuboid([-13.0, 0.0, -13.0], [13.0, height, 13.0])
+    cuboid([-11.8, 0.0, -11.8], [11.8, height, 11.8])
 }
 fn wall(height: f32) -> Vec<Tri> {
     cuboid([-75.0, 0.0, -10.0], [75.0, height, 10.0])

@@ -3,6 +3,7 @@
 
 use rayon::prelude::*;
 
+use super::capsule::{self, Capsule};
 use super::pairs::{embed_offsets, PairJob};
 use super::query::{self, Contact, BAND_MM};
 use super::sphere_tree::SphereTree;
@@ -14,6 +15,7 @@ use crate::scene::Scene;
 /// Per-scene data shared by all pair evaluations.
 pub struct Prepared {
     pub trees: Vec<SphereTree>,
+    pub capsules: Vec<Capsule>,
     /// Per joint, the rotation `R(θ)` for every grid value (f64).
     pub tables: Vec<Vec<DIso>>,
 }
@@ -25,6 +27,11 @@ impl Prepared {
                 .bodies
                 .par_iter()
                 .map(|b| SphereTree::build(&b.points))
+                .collect(),
+            capsules: scene
+                .bodies
+                .iter()
+                .map(|b| Capsule::fit(&b.points))
                 .collect(),
             tables: scene.joints.iter().map(|j| j.table_f64()).collect(),
         }
@@ -58,15 +65,22 @@ pub fn to_f32(t: &DIso) -> Iso {
 
 /// Classify one relative pose: code bits and clearance.
 #[inline]
-fn classify(ta: &SphereTree, tb: &SphereTree, t: &Iso, thr: f32, cap: Option<f32>) -> (u8, f32) {
+fn classify(
+    ta: &SphereTree,
+    tb: &SphereTree,
+    t: &Iso,
+    thr: f32,
+    cap: Option<f32>,
+    hint: &mut query::Hint,
+) -> (u8, f32) {
     match cap {
-        None => match query::threshold(ta, tb, t, thr) {
+        None => match query::threshold(ta, tb, t, thr, hint) {
             Contact::Free => (0, f32::INFINITY),
             Contact::Near(d) => (if d <= thr { CODE_COLLIDE } else { 0 } | CODE_BAND, d),
             Contact::Hit => (CODE_COLLIDE | CODE_DEEP, 0.0),
         },
         Some(cap) => {
-            let d = query::min_distance(ta, tb, t, cap.max(thr + 2.0 * BAND_MM));
+            let d = query::min_distance(ta, tb, t, cap.max(thr + 2.0 * BAND_MM), hint);
             (code_of_distance(d, thr), d.min(cap))
         }
     }
@@ -111,16 +125,23 @@ pub fn eval_pair(scene: &Scene, prep: &Prepared, job: &PairJob, cap: Option<f32>
             .iter()
             .map(|t| t.transform_point3a(tb.root().center().into()))
             .collect();
+        let (cap_a, cap_b) = (&prep.capsules[job.a], &prep.capsules[job.b]);
+        let sa: Vec<_> = pa.iter().map(|t| cap_a.transformed(t)).collect();
+        let sb: Vec<_> = pb.iter().map(|t| cap_b.transformed(t)).collect();
         let off_a = embed_offsets(scene, &ca, &job.joints);
         let off_b = embed_offsets(scene, &cb, &job.joints);
         let nb = pb.len();
         let eval_row = |ia: usize, out_c: &mut [u8], mut out_d: Option<&mut [f32]>| {
+            let mut hint = [0u32; 2];
             for ib in 0..nb {
-                if (wa[ia] - wb[ib]).length() - ra - rb > reach {
+                // Cheapest first: root spheres, then capsules, then the trees.
+                if (wa[ia] - wb[ib]).length() - ra - rb > reach
+                    || capsule::lower_bound(sa[ia], cap_a.radius, sb[ib], cap_b.radius) > reach
+                {
                     continue;
                 }
                 let t = pb_inv[ib] * pa[ia];
-                let (c, d) = classify(ta, tb, &t, thr, cap);
+                let (c, d) = classify(ta, tb, &t, thr, cap, &mut hint);
                 out_c[ib] = c;
                 if let Some(o) = out_d.as_deref_mut() {
                     o[ib] = d;
@@ -174,12 +195,15 @@ pub fn eval_pair(scene: &Scene, prep: &Prepared, job: &PairJob, cap: Option<f32>
         };
         let results: Vec<(u8, f32)> = (0..n)
             .into_par_iter()
-            .map(|i| {
-                let idx = g.unindex(i);
-                let t = to_f32(&(pose(&idx, &cb).inverse() * pose(&idx, &ca)));
-                let (c, d) = classify(ta, tb, &t, thr, cap);
-                (c, cap.map_or(d, |cp| d.min(cp)))
-            })
+            .map_init(
+                || [0u32; 2],
+                |hint, i| {
+                    let idx = g.unindex(i);
+                    let t = to_f32(&(pose(&idx, &cb).inverse() * pose(&idx, &ca)));
+                    let (c, d) = classify(ta, tb, &t, thr, cap, hint);
+                    (c, cap.map_or(d, |cp| d.min(cp)))
+                },
+            )
             .collect();
         for (i, (c, d)) in results.into_iter().enumerate() {
             codes[i] = c;

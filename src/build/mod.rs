@@ -3,6 +3,7 @@
 //! All give the same bits except configurations whose distance lies within
 //! [`query::BAND_MM`] of δ.
 
+pub mod capsule;
 pub mod certify;
 pub mod combine;
 pub mod cpu;
@@ -105,13 +106,28 @@ pub fn build_cpu(scene: &Scene, opts: &BuildOptions) -> BuildOutput {
     let tables: Vec<PairTable> = jobs
         .iter()
         .map(|j| {
+            let t1 = Instant::now();
             let t = cpu::eval_pair(scene, &prep, j, cap);
             pb.inc(t.codes.len() as u64);
+            if trace() {
+                eprintln!(
+                    "trace: pair {}-{} on {} configs: {:.3} s",
+                    scene.bodies[j.a].name,
+                    scene.bodies[j.b].name,
+                    t.codes.len(),
+                    t1.elapsed().as_secs_f64()
+                );
+            }
             t
         })
         .collect();
     pb.finish_and_clear();
     finish(scene, tables, cap, t0, "cpu", None)
+}
+
+/// `CONFMAP_TRACE=1` prints per-stage timings on stderr.
+pub fn trace() -> bool {
+    std::env::var_os("CONFMAP_TRACE").is_some_and(|v| v != "0")
 }
 
 /// Fold pair tables and pack the result.
@@ -124,7 +140,11 @@ pub fn finish(
     adapter: Option<serde_json::Value>,
 ) -> BuildOutput {
     let all: Vec<usize> = (0..scene.joints.len()).collect();
+    let t1 = Instant::now();
     let full = combine::fold(scene, tables, &all, cap);
+    if trace() {
+        eprintln!("trace: fold {:.3} s", t1.elapsed().as_secs_f64());
+    }
     let (occupancy, band) = pack_codes(&full.codes);
     let clearance = full.clearance.map(|c| {
         let cap = cap.unwrap_or(f32::INFINITY);

@@ -48,11 +48,25 @@ fn split_a(na: &Node, nb: &Node) -> bool {
     !na.is_leaf() && (nb.is_leaf() || na.radius >= nb.radius)
 }
 
+/// A witness pair `[index in a.points, index in b.points]` from a neighbouring configuration.
+/// Checking it first settles most colliding configurations at once and tightens the bound of
+/// [`min_distance`]; it never changes a result, only how fast it is found.
+pub type Hint = [u32; 2];
+
+#[inline]
+fn hint_d2(a: &SphereTree, b: &SphereTree, t: &Iso, h: &Hint) -> f32 {
+    let p = t.transform_point3a(Vec3A::from(a.points[h[0] as usize]));
+    (p - Vec3A::from(b.points[h[1] as usize])).length_squared()
+}
+
 /// Threshold query: is any pair `|T·p − q| ≤ thr`? Reports pairs within the band as `Near`.
-pub fn threshold(a: &SphereTree, b: &SphereTree, t: &Iso, thr: f32) -> Contact {
+pub fn threshold(a: &SphereTree, b: &SphereTree, t: &Iso, thr: f32, hint: &mut Hint) -> Contact {
     let hi = thr + BAND_MM;
     let lo2 = (thr - BAND_MM).max(0.0).powi(2);
     let hi2 = hi * hi;
+    if hint_d2(a, b, t, hint) < lo2 {
+        return Contact::Hit;
+    }
     let mut near = f32::INFINITY;
     let mut stack = [(0u32, 0u32); STACK];
     let mut sp = 1usize;
@@ -69,12 +83,13 @@ pub fn threshold(a: &SphereTree, b: &SphereTree, t: &Iso, thr: f32) -> Contact {
             for (k, p) in a.points[fa..fa + na.count as usize].iter().enumerate() {
                 pa[k] = t.transform_point3a(Vec3A::from(*p));
             }
-            for q in &b.points[fb..fb + nb.count as usize] {
+            for (jq, q) in b.points[fb..fb + nb.count as usize].iter().enumerate() {
                 let q = Vec3A::from(*q);
-                for p in &pa[..na.count as usize] {
+                for (jp, p) in pa[..na.count as usize].iter().enumerate() {
                     let d2 = (*p - q).length_squared();
                     if d2 <= hi2 {
                         if d2 < lo2 {
+                            *hint = [(fa + jp) as u32, (fb + jq) as u32];
                             return Contact::Hit;
                         }
                         near = near.min(d2);
@@ -100,9 +115,9 @@ pub fn threshold(a: &SphereTree, b: &SphereTree, t: &Iso, thr: f32) -> Contact {
 }
 
 /// Minimum pair distance, saturated at `cap` (branch and bound).
-pub fn min_distance(a: &SphereTree, b: &SphereTree, t: &Iso, cap: f32) -> f32 {
-    let mut best2 = cap * cap;
-    let mut best = cap;
+pub fn min_distance(a: &SphereTree, b: &SphereTree, t: &Iso, cap: f32, hint: &mut Hint) -> f32 {
+    let mut best2 = (cap * cap).min(hint_d2(a, b, t, hint));
+    let mut best = best2.sqrt();
     let mut stack = [(0u32, 0u32); STACK];
     let mut sp = 1usize;
     let mut pa = [Vec3A::ZERO; super::sphere_tree::LEAF_SIZE];
@@ -118,10 +133,14 @@ pub fn min_distance(a: &SphereTree, b: &SphereTree, t: &Iso, cap: f32) -> f32 {
             for (k, p) in a.points[fa..fa + na.count as usize].iter().enumerate() {
                 pa[k] = t.transform_point3a(Vec3A::from(*p));
             }
-            for q in &b.points[fb..fb + nb.count as usize] {
+            for (jq, q) in b.points[fb..fb + nb.count as usize].iter().enumerate() {
                 let q = Vec3A::from(*q);
-                for p in &pa[..na.count as usize] {
-                    best2 = best2.min((*p - q).length_squared());
+                for (jp, p) in pa[..na.count as usize].iter().enumerate() {
+                    let d2 = (*p - q).length_squared();
+                    if d2 < best2 {
+                        best2 = d2;
+                        *hint = [(fa + jp) as u32, (fb + jq) as u32];
+                    }
                 }
             }
             best = best2.sqrt();

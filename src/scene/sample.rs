@@ -5,7 +5,7 @@
 //! Each triangle is split into `n²` similar sub-triangles; the lattice of their vertices
 //! covers the triangle with radius `ρ(T)/n`, where `ρ(T)` is the exact covering radius of a
 //! triangle by its own vertices ([`vertex_covering_radius`]). Slivers are first cut by
-//! longest-edge bisection so their sample count grows with length, not with length².
+//! cut into strips so their sample count grows with length, not with length².
 
 use std::collections::HashSet;
 
@@ -50,24 +50,25 @@ fn sample_triangle(t: [Vec3; 3], r: f32, depth: u32, emit: &mut impl FnMut(Vec3)
         emit(c);
         return;
     }
-    // Sliver: altitude onto the longest edge small against that edge → bisect it.
+    // Sliver: cut it into strips across its length, so the sample count grows with its
+    // length rather than its length² (a similar lattice would be as dense across as along).
     let edges = [(b - a).length(), (c - b).length(), (a - c).length()];
-    let (k, &longest) = edges
-        .iter()
-        .enumerate()
-        .max_by(|x, y| x.1.total_cmp(y.1))
-        .unwrap();
-    let area2 = (b - a).cross(c - a).length();
-    let altitude = if longest > 0.0 { area2 / longest } else { 0.0 };
-    if altitude * 3.0 < longest {
-        let (p, q, o) = match k {
-            0 => (a, b, c),
-            1 => (b, c, a),
-            _ => (c, a, b),
+    let shortest = edges.iter().copied().fold(f32::INFINITY, f32::min);
+    let longest = edges.iter().copied().fold(0.0f32, f32::max);
+    if longest > 2.0 * shortest.max(r) {
+        // V is opposite the shortest edge XY; P_i on VX and Q_i on VY.
+        let (v, x, y) = match edges.iter().position(|&e| e == shortest).unwrap() {
+            0 => (c, a, b),
+            1 => (a, b, c),
+            _ => (b, c, a),
         };
-        let m = (p + q) * 0.5;
-        sample_triangle([p, m, o], r, depth + 1, emit);
-        sample_triangle([m, q, o], r, depth + 1, emit);
+        let k = (longest / shortest.max(r)).ceil().min(4096.0) as u32;
+        let at = |e: Vec3, i: u32| v + (e - v) * (i as f32 / k as f32);
+        for i in 0..k {
+            let (p0, q0, p1, q1) = (at(x, i), at(y, i), at(x, i + 1), at(y, i + 1));
+            sample_triangle([p0, q0, p1], r, depth + 1, emit);
+            sample_triangle([q0, q1, p1], r, depth + 1, emit);
+        }
         return;
     }
     let n = (rho / r).ceil() as u32;
