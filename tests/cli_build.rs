@@ -1,0 +1,336 @@
+//! The real binary on scenes in fresh temp dirs: the happy path, every bad input the contract
+//! lists (clear message, exit 2, nothing written), and corrupted files for inspect/query.
+
+use std::path::Path;
+use std::process::Command;
+
+fn confmap(dir: &Path, args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_confmap"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+const BOX_STL: &str = "solid b
+facet normal 0 0 1
+outer loop
+vertex 0 0 0
+vertex 20 0 0
+vertex 0 20 0
+endloop
+endfacet
+facet normal 0 0 1
+outer loop
+vertex 20 0 0
+vertex 20 20 0
+vertex 0 20 0
+endloop
+endfacet
+endsolid b
+";
+
+/// A two-joint arm over a fixed plate; `patch` edits the TOML text.
+fn scene(dir: &Path, patch: impl Fn(String) -> String) -> std::path::PathBuf {
+    std::fs::write(dir.join("plate.stl"), BOX_STL).unwrap();
+    let text = r#"name = "arm"
+safe_distance = 2.0
+point_spacing = 2.0
+
+[[joint]]
+name = "j1"
+parent = "world"
+axis = [0.0, 1.0, 0.0]
+pivot = [0.0, 0.0, 0.0]
+min = 0.0
+max = 330.0
+step = 30.0
+wrap = true
+
+[[joint]]
+name = "j2"
+parent = "j1"
+axis = [1.0, 0.0, 0.0]
+pivot = [0.0, 0.0, 0.0]
+min = -30.0
+max = 30.0
+step = 15.0
+
+[[body]]
+name = "link"
+joint = "j2"
+mesh = "plate.stl"
+translate = [5.0, 0.0, 10.0]
+
+[[body]]
+name = "floor"
+joint = "world"
+mesh = "plate.stl"
+translate = [0.0, 0.0, 25.0]
+"#
+    .to_string();
+    let p = dir.join("scene.toml");
+    std::fs::write(&p, patch(text)).unwrap();
+    p
+}
+
+#[test]
+fn build_inspect_query_happy_path() {
+    let d = tempfile::tempdir().unwrap();
+    scene(d.path(), |s| s);
+    let (code, out, err) = confmap(
+        d.path(),
+        &[
+            "build",
+            "scene.toml",
+            "--backend",
+            "cpu",
+            "--clearance",
+            "--json",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for k in [
+        "configs",
+        "colliding",
+        "seconds",
+        "backend",
+        "adapter",
+        "output",
+        "band",
+    ] {
+        assert!(v.get(k).is_some(), "build --json lacks `{k}`");
+    }
+    assert_eq!(v["configs"], 60);
+    assert_eq!(v["backend"], "cpu");
+    assert!(v["adapter"].is_null());
+    assert!(d.path().join("out/arm.cspace").exists());
+    let (code, out, _) = confmap(d.path(), &["inspect", "out/arm.cspace", "--json"]);
+    assert_eq!(code, 0);
+    let h: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for k in [
+        "format",
+        "version",
+        "scene",
+        "scene_sha256",
+        "safe_distance",
+        "axes",
+        "sections",
+        "colliding",
+        "free_fraction",
+    ] {
+        assert!(h.get(k).is_some(), "inspect --json lacks `{k}`");
+    }
+    assert_eq!(h["colliding"], v["colliding"]);
+    let (code, out, _) = confmap(
+        d.path(),
+        &["query", "out/arm.cspace", "--at", "-31,14", "--json"],
+    );
+    assert_eq!(code, 0);
+    let q: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(q["index"], serde_json::json!([11, 3]));
+    assert_eq!(q["angles"], serde_json::json!([330.0, 15.0]));
+    assert!(q["collision"].is_boolean() && q["clearance_mm"].is_number());
+    // Bad queries: exit 2.
+    for (at, msg) in [
+        ("1,2,3", "3 angles given"),
+        ("0,45", "outside"),
+        ("0,x", "not a number"),
+    ] {
+        let (code, _, err) = confmap(d.path(), &["query", "out/arm.cspace", "--at", at]);
+        assert_eq!(code, 2, "{at}");
+        assert!(err.contains(msg), "{at}: {err}");
+    }
+    // Reference gives the same bits on this small grid.
+    let (code, out2, err) = confmap(
+        d.path(),
+        &[
+            "build",
+            "scene.toml",
+            "--backend",
+            "reference",
+            "-o",
+            "ref.cspace",
+            "--json",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let r: serde_json::Value = serde_json::from_str(&out2).unwrap();
+    assert_eq!(r["colliding"], v["colliding"]);
+}
+
+#[test]
+fn bad_scenes_exit_2_and_write_nothing() {
+    let cases: Vec<(&str, Box<dyn Fn(String) -> String>, &str)> = vec![
+        (
+            "unknown field",
+            Box::new(|s| s.replace("translate = [5.0", "colour = 1\ntranslate = [5.0")),
+            "unknown field",
+        ),
+        (
+            "unknown parent",
+            Box::new(|s| s.replace("parent = \"j1\"", "parent = \"nope\"")),
+            "unknown parent `nope`",
+        ),
+        (
+            "cycle",
+            Box::new(|s| s.replace("parent = \"world\"", "parent = \"j2\"")),
+            "cycle",
+        ),
+        (
+            "zero axis",
+            Box::new(|s| s.replace("axis = [1.0, 0.0, 0.0]", "axis = [0.0, 0.0, 0.0]")),
+            "zero vector",
+        ),
+        (
+            "non-integral grid",
+            Box::new(|s| s.replace("step = 15.0", "step = 7.0")),
+            "not a whole number",
+        ),
+        (
+            "wrap without full turn",
+            Box::new(|s| s.replace("max = 330.0", "max = 300.0")),
+            "wrap",
+        ),
+        (
+            "unknown joint",
+            Box::new(|s| s.replace("joint = \"j2\"", "joint = \"j9\"")),
+            "unknown joint `j9`",
+        ),
+        (
+            "missing mesh",
+            Box::new(|s| s.replacen("mesh = \"plate.stl\"", "mesh = \"gone.stl\"", 1)),
+            "gone.stl: cannot read",
+        ),
+        (
+            "unreadable mesh",
+            Box::new(|s| s.replacen("mesh = \"plate.stl\"", "mesh = \"junk.obj\"", 1)),
+            "junk.obj",
+        ),
+        (
+            "empty mesh",
+            Box::new(|s| s.replacen("mesh = \"plate.stl\"", "mesh = \"empty.stl\"", 1)),
+            "no triangles",
+        ),
+        (
+            "NaN coordinates",
+            Box::new(|s| s.replacen("mesh = \"plate.stl\"", "points = \"nan.xyz\"", 1)),
+            "NaN",
+        ),
+        (
+            "NaN translate",
+            Box::new(|s| {
+                s.replace(
+                    "translate = [5.0, 0.0, 10.0]",
+                    "translate = [nan, 0.0, 10.0]",
+                )
+            }),
+            "NaN",
+        ),
+        (
+            "grid too large",
+            Box::new(|s| {
+                s.replace("step = 30.0", "step = 0.0001")
+                    .replace("max = 330.0", "max = 359.9999")
+                    .replace("step = 15.0", "step = 0.00001")
+                    .replace("max = 30.0", "max = 29.99999")
+            }),
+            "configurations",
+        ),
+        (
+            "δ below Eq. 2.17",
+            Box::new(|s| s.replace("safe_distance = 2.0", "safe_distance = 1.5")),
+            "Eq. 2.17",
+        ),
+        (
+            "no point spacing",
+            Box::new(|s| s.replace("point_spacing = 2.0\n", "")),
+            "point_spacing",
+        ),
+        (
+            "not TOML",
+            Box::new(|s| s.replace("name = \"arm\"", "name = ")),
+            "scene.toml",
+        ),
+    ];
+    for (what, patch, msg) in cases {
+        let d = tempfile::tempdir().unwrap();
+        std::fs::write(d.path().join("junk.obj"), "v 1 2\nf 1 2 x\n").unwrap();
+        std::fs::write(d.path().join("empty.stl"), "solid e\nendsolid e\n").unwrap();
+        std::fs::write(d.path().join("nan.xyz"), "0 0 0\nnan 1 2\n").unwrap();
+        scene(d.path(), patch);
+        let (code, _, err) = confmap(d.path(), &["build", "scene.toml", "--backend", "cpu"]);
+        assert_eq!(code, 2, "{what}: exit {code}, stderr {err}");
+        assert!(err.contains(msg), "{what}: message lacks `{msg}`: {err}");
+        assert!(
+            err.contains("scene.toml")
+                || err.contains(".stl")
+                || err.contains(".obj")
+                || err.contains(".xyz"),
+            "{what}: no file named: {err}"
+        );
+        assert!(!d.path().join("out").exists(), "{what}: wrote output");
+    }
+}
+
+#[test]
+fn bad_usage_and_corrupted_files_exit_2() {
+    let d = tempfile::tempdir().unwrap();
+    scene(d.path(), |s| s);
+    assert_eq!(
+        confmap(d.path(), &["build", "scene.toml", "--backend", "fast"]).0,
+        2
+    );
+    assert_eq!(confmap(d.path(), &["nonsense"]).0, 2);
+    assert_eq!(
+        confmap(d.path(), &["build", "scene.toml", "--backend", "cpu"]).0,
+        0
+    );
+    let good = std::fs::read(d.path().join("out/arm.cspace")).unwrap();
+    let mut bad = good.clone();
+    let n = bad.len();
+    bad[n - 1] ^= 1;
+    std::fs::write(d.path().join("crc.cspace"), &bad).unwrap();
+    std::fs::write(d.path().join("short.cspace"), &good[..good.len() / 2]).unwrap();
+    std::fs::write(d.path().join("magic.cspace"), b"NOTACSPACEFILE__").unwrap();
+    for (f, msg) in [
+        ("crc.cspace", "CRC-32"),
+        ("short.cspace", "truncated"),
+        ("magic.cspace", "bad magic"),
+        ("none.cspace", "cannot read"),
+    ] {
+        for cmd in [vec!["inspect", f], vec!["query", f, "--at", "0,0"]] {
+            let (code, _, err) = confmap(d.path(), &cmd);
+            assert_eq!(code, 2, "{cmd:?}");
+            assert!(err.contains(msg) && err.contains(f), "{cmd:?}: {err}");
+        }
+    }
+}
+
+#[test]
+fn no_arguments_builds_the_default_scene() {
+    // `cargo run --release` alone: build on meshes/double_turret/scene.toml → out/double-turret.cspace.
+    let d = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for sub in ["meshes/double_turret", "meshes/parts"] {
+        std::fs::create_dir_all(d.path().join(sub)).unwrap();
+        for e in std::fs::read_dir(root.join(sub)).unwrap() {
+            let e = e.unwrap();
+            std::fs::copy(e.path(), d.path().join(sub).join(e.file_name())).unwrap();
+        }
+    }
+    let (code, _, err) = confmap(d.path(), &[]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("auto"),
+        "auto must say which backend it used: {err}"
+    );
+    let f = confmap::cspace::CSpaceFile::read(&d.path().join("out/double-turret.cspace")).unwrap();
+    assert_eq!(f.configs(), 41_990_400);
+}
