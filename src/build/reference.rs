@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 use super::cpu::code_of_distance;
 use super::pairs::PairJob;
-use super::{BuildOptions, BuildOutput, PairTable, CODE_BAND, CODE_DEEP};
+use super::{BuildOptions, BuildOutput, PairTable, CODE_DEEP};
 use crate::cspace::Grid;
 use crate::math::{DIso, DVec3};
 use crate::scene::Scene;
@@ -97,13 +97,23 @@ pub fn eval_config(
     idx: &[usize],
     cap: Option<f64>,
 ) -> (u8, f64) {
+    eval_with(scene, jobs, cap, |j| prep.tables[j][idx[j]])
+}
+
+/// CheckCollision at arbitrary joint angles [deg] (off the grid too), e.g. to check that the
+/// motion between two certified cells is free.
+pub fn eval_angles(scene: &Scene, jobs: &[PairJob], angles: &[f64], cap: Option<f64>) -> (u8, f64) {
+    eval_with(scene, jobs, cap, |j| scene.joints[j].rotation_f64(angles[j]))
+}
+
+fn eval_with(scene: &Scene, jobs: &[PairJob], cap: Option<f64>, rot: impl Fn(usize) -> DIso) -> (u8, f64) {
     // Alg. 2.1 line 5: update the moving clouds at this configuration.
     let mut world: Vec<Option<Vec<DVec3>>> = vec![None; scene.bodies.len()];
     let mut cloud = |b: usize| -> Vec<DVec3> {
         if world[b].is_none() {
             let mut t = DIso::IDENTITY;
             for j in scene.chain(b) {
-                t = t * prep.tables[j][idx[j]];
+                t = t * rot(j);
             }
             world[b] = Some(
                 scene.bodies[b]
@@ -178,7 +188,6 @@ pub fn build_reference(scene: &Scene, opts: &BuildOptions) -> BuildOutput {
     let codes: Vec<u8> = res.iter().map(|r| r.0).collect();
     let clearance = cap.map(|c| res.iter().map(|r| r.1.min(c) as f32).collect());
     let all: Vec<usize> = (0..scene.joints.len()).collect();
-    let _ = CODE_BAND;
     let table = PairTable {
         joints: all,
         codes,
