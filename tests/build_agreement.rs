@@ -93,33 +93,84 @@ fn cpu_matches_reference_on_bundled_scenes() {
 /// overlap), random boxes on them and fixed ones, coarse grids.
 fn random_scene(dir: &std::path::Path, rng: &mut impl Rng, k: usize) -> std::path::PathBuf {
     use std::fmt::Write;
-    let mut s = format!("name = \"random{k}\"\nsafe_distance = {:.2}\npoint_spacing = 4.0\nclearance_cap = 40.0\n", rng.random_range(3.5..9.0));
+    let mut s = format!(
+        "name = \"random{k}\"\nsafe_distance = {:.2}\npoint_spacing = 4.0\nclearance_cap = 40.0\n",
+        rng.random_range(3.5..9.0)
+    );
     let nj = rng.random_range(1..=3);
     for j in 0..nj {
-        let parent = if j == 0 || rng.random_bool(0.3) { "world".to_string() } else { format!("j{}", rng.random_range(0..j)) };
+        let parent = if j == 0 || rng.random_bool(0.3) {
+            "world".to_string()
+        } else {
+            format!("j{}", rng.random_range(0..j))
+        };
         let wrap = rng.random_bool(0.5);
-        let (min, step, count) = if wrap { (0.0, 360.0 / rng.random_range(6..14) as f64, 0) } else { (rng.random_range(-60..0) as f64, rng.random_range(5..25) as f64, rng.random_range(3..9)) };
-        let max = if wrap { 360.0 - step } else { min + step * (count - 1) as f64 };
-        let ax: [f64; 3] = [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)];
-        let pv: [f64; 3] = [rng.random_range(-30.0..30.0), rng.random_range(-30.0..30.0), rng.random_range(-30.0..30.0)];
+        let (min, step, count) = if wrap {
+            (0.0, 360.0 / rng.random_range(6..14) as f64, 0)
+        } else {
+            (
+                rng.random_range(-60..0) as f64,
+                rng.random_range(5..25) as f64,
+                rng.random_range(3..9),
+            )
+        };
+        let max = if wrap {
+            360.0 - step
+        } else {
+            min + step * (count - 1) as f64
+        };
+        let ax: [f64; 3] = [
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        ];
+        let pv: [f64; 3] = [
+            rng.random_range(-30.0..30.0),
+            rng.random_range(-30.0..30.0),
+            rng.random_range(-30.0..30.0),
+        ];
         writeln!(s, "[[joint]]\nname = \"j{j}\"\nparent = \"{parent}\"\naxis = {ax:?}\npivot = {pv:?}\nmin = {min}\nmax = {max}\nstep = {step}\nwrap = {wrap}\n").unwrap();
     }
     let nb = rng.random_range(2..=4);
     for b in 0..nb {
-        let joint = if b == 0 || rng.random_bool(0.7) { format!("j{}", rng.random_range(0..nj)) } else { "world".into() };
-        let lo: [f32; 3] = [rng.random_range(-60.0..30.0), rng.random_range(-60.0..30.0), rng.random_range(-60.0..30.0)];
-        let sz: [f32; 3] = [rng.random_range(2.0..50.0), rng.random_range(2.0..50.0), rng.random_range(2.0..20.0)];
+        let joint = if b == 0 || rng.random_bool(0.7) {
+            format!("j{}", rng.random_range(0..nj))
+        } else {
+            "world".into()
+        };
+        let lo: [f32; 3] = [
+            rng.random_range(-60.0..30.0),
+            rng.random_range(-60.0..30.0),
+            rng.random_range(-60.0..30.0),
+        ];
+        let sz: [f32; 3] = [
+            rng.random_range(2.0..50.0),
+            rng.random_range(2.0..50.0),
+            rng.random_range(2.0..20.0),
+        ];
         let mesh = dir.join(format!("b{b}.obj"));
         let mut obj = String::new();
         for i in 0..8 {
-            let c = |a: usize| if i & (1 << a) == 0 { lo[a] } else { lo[a] + sz[a] };
+            let c = |a: usize| {
+                if i & (1 << a) == 0 {
+                    lo[a]
+                } else {
+                    lo[a] + sz[a]
+                }
+            };
             writeln!(obj, "v {} {} {}", c(0), c(1), c(2)).unwrap();
         }
-        for f in ["1 3 4 2", "5 6 8 7", "1 2 6 5", "3 7 8 4", "1 5 7 3", "2 4 8 6"] {
+        for f in [
+            "1 3 4 2", "5 6 8 7", "1 2 6 5", "3 7 8 4", "1 5 7 3", "2 4 8 6",
+        ] {
             writeln!(obj, "f {f}").unwrap();
         }
         std::fs::write(&mesh, obj).unwrap();
-        writeln!(s, "[[body]]\nname = \"B{b}\"\njoint = \"{joint}\"\nmesh = \"b{b}.obj\"\n").unwrap();
+        writeln!(
+            s,
+            "[[body]]\nname = \"B{b}\"\njoint = \"{joint}\"\nmesh = \"b{b}.obj\"\n"
+        )
+        .unwrap();
     }
     let p = dir.join("scene.toml");
     std::fs::write(&p, s).unwrap();
@@ -130,7 +181,7 @@ fn random_scene(dir: &std::path::Path, rng: &mut impl Rng, k: usize) -> std::pat
 fn cpu_matches_reference_on_random_scenes() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2024);
     let (mut band, mut total, mut scenes) = (0, 0, 0);
-    for k in 0..cases(12) {
+    for k in 0..cases(24) {
         let d = tempfile::tempdir().unwrap();
         let p = random_scene(d.path(), &mut rng, k);
         let scene = Scene::load(&p).unwrap();
@@ -139,7 +190,16 @@ fn cpu_matches_reference_on_random_scenes() {
         }
         scenes += 1;
         for (clearance, certified) in [(false, false), (true, false), (false, true)] {
-            let (b, t) = compare(&scene, BuildOptions { clearance, certified, progress: false }, 60, k as u64);
+            let (b, t) = compare(
+                &scene,
+                BuildOptions {
+                    clearance,
+                    certified,
+                    progress: false,
+                },
+                60,
+                k as u64,
+            );
             band += b;
             total += t;
         }
@@ -153,7 +213,13 @@ fn moves_between_adjacent_free_certified_cells_are_free() {
     // Sample the straight joint-space segment between adjacent free certified cells densely
     // with the reference at off-grid angles: nothing may come within δ.
     let scene = Scene::load(std::path::Path::new("meshes/double_turret/scene_5deg.toml")).unwrap();
-    let out = build::build_cpu(&scene, &BuildOptions { certified: true, ..Default::default() });
+    let out = build::build_cpu(
+        &scene,
+        &BuildOptions {
+            certified: true,
+            ..Default::default()
+        },
+    );
     let plain = build::build_cpu(&scene, &BuildOptions::default());
     assert!(out.occupancy.count_ones() >= plain.occupancy.count_ones());
     let g = Grid::new(scene.axes());
@@ -192,7 +258,11 @@ fn moves_between_adjacent_free_certified_cells_are_free() {
                 })
                 .collect();
             let (code, d) = reference::eval_angles(&scene, &jobs, &ang, None);
-            assert_eq!(code & CODE_COLLIDE, 0, "move {a0:?} → {a1:?} collides at {ang:?} (d = {d})");
+            assert_eq!(
+                code & CODE_COLLIDE,
+                0,
+                "move {a0:?} → {a1:?} collides at {ang:?} (d = {d})"
+            );
         }
         checked += 1;
     }

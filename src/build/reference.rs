@@ -103,10 +103,17 @@ pub fn eval_config(
 /// CheckCollision at arbitrary joint angles [deg] (off the grid too), e.g. to check that the
 /// motion between two certified cells is free.
 pub fn eval_angles(scene: &Scene, jobs: &[PairJob], angles: &[f64], cap: Option<f64>) -> (u8, f64) {
-    eval_with(scene, jobs, cap, |j| scene.joints[j].rotation_f64(angles[j]))
+    eval_with(scene, jobs, cap, |j| {
+        scene.joints[j].rotation_f64(angles[j])
+    })
 }
 
-fn eval_with(scene: &Scene, jobs: &[PairJob], cap: Option<f64>, rot: impl Fn(usize) -> DIso) -> (u8, f64) {
+fn eval_with(
+    scene: &Scene,
+    jobs: &[PairJob],
+    cap: Option<f64>,
+    rot: impl Fn(usize) -> DIso,
+) -> (u8, f64) {
     // Alg. 2.1 line 5: update the moving clouds at this configuration.
     let mut world: Vec<Option<Vec<DVec3>>> = vec![None; scene.bodies.len()];
     let mut cloud = |b: usize| -> Vec<DVec3> {

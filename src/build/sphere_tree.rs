@@ -10,7 +10,7 @@ use bytemuck::{Pod, Zeroable};
 use crate::math::Vec3;
 
 /// Points per leaf at most.
-pub const LEAF_SIZE: usize = 8;
+pub const LEAF_SIZE: usize = 16;
 
 /// One node. Keep in sync with `struct Node` in `shaders/common.wgsl`.
 ///

@@ -1,21 +1,101 @@
 //! `confmap bench [--json]`: speed figures with ratios against baselines run in the same process.
 
+use std::path::PathBuf;
+
+use serde_json::{json, Value};
+
 use crate::error::{Error, Result};
 
 /// Run the benchmarks.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Which suite: `build` (W1), `planner`, `damp`, or `all`.
+    /// Which suite: `build` (W1 on the cpu backend against the reference), or `all`.
     #[arg(long, default_value = "build")]
     pub suite: String,
     /// Shortcut for `--suite planner`.
     #[arg(long)]
     pub planner: bool,
+    /// Scene for the build suite (default: the bundled double turret at 2°, W1).
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Timed runs per figure (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub runs: usize,
+    /// Random configurations timed on the reference backend.
+    #[arg(long, default_value_t = 200)]
+    pub reference_samples: usize,
     /// One JSON object on stdout.
     #[arg(long)]
     pub json: bool,
 }
 
-pub fn run(_a: Args) -> Result<u8> {
-    Err(Error::runtime("bench: in progress"))
+pub fn run(a: Args) -> Result<u8> {
+    let suite = if a.planner {
+        "planner"
+    } else {
+        a.suite.as_str()
+    };
+    if a.runs == 0 || a.reference_samples == 0 {
+        return Err(Error::input(
+            "--runs and --reference-samples must be at least 1",
+        ));
+    }
+    let mut out = serde_json::Map::new();
+    let want = |s: &str| suite == s || suite == "all";
+    if !["build", "all"].contains(&suite) {
+        return Err(Error::input(format!(
+            "--suite: unknown suite `{suite}` (build, all)"
+        )));
+    }
+    if want("build") {
+        let scene = a
+            .scene
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(crate::cli::build::DEFAULT_SCENE));
+        eprintln!(
+            "bench: W1 = {} on the cpu backend, {} runs; reference on {} random configurations",
+            scene.display(),
+            a.runs,
+            a.reference_samples
+        );
+        let w1 = crate::bench::w1(&scene, a.runs, a.reference_samples)?;
+        print_w1(&w1);
+        out.insert("w1".into(), w1);
+    }
+    if a.json {
+        crate::cli::emit_json(&Value::Object(out));
+    }
+    let _ = json!(null);
+    Ok(0)
+}
+
+fn print_w1(v: &Value) {
+    let f = |p: &str| v.pointer(p).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
+    eprintln!(
+        "W1 {} ({} configurations, {} points, {} pairs, {} threads):",
+        v["scene"], v["configs"], v["points"], v["pairs"], v["threads"]
+    );
+    eprintln!(
+        "  cpu occupancy : median {:.3} s, {:.3e} configs/s, peak RSS {:.0} MiB",
+        f("/cpu_occupancy/median_s"),
+        f("/cpu_occupancy/configs_per_s"),
+        f("/cpu_occupancy/peak_rss_mib")
+    );
+    eprintln!(
+        "  cpu clearance : median {:.3} s, {:.3e} configs/s, peak RSS {:.0} MiB",
+        f("/cpu_clearance/median_s"),
+        f("/cpu_clearance/configs_per_s"),
+        f("/cpu_clearance/peak_rss_mib")
+    );
+    eprintln!(
+        "  reference     : {:.3} ms per configuration ({} sampled) → {:.1} h extrapolated",
+        f("/reference/per_config_s") * 1e3,
+        v["reference"]["configs_sampled"],
+        f("/reference/extrapolated_s") / 3600.0
+    );
+    eprintln!(
+        "  cpu vs reference: {:.3e} × faster per configuration (thesis: 179 h → {:.2e} ×)",
+        f("/speedup_cpu_vs_reference"),
+        f("/speedup_vs_thesis")
+    );
 }
