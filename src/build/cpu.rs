@@ -103,6 +103,17 @@ pub fn code_of_distance(d: f32, thr: f32) -> u8 {
 
 /// Evaluate one pair over its sub-grid. `cap`: compute clearance saturated there.
 pub fn eval_pair(scene: &Scene, prep: &Prepared, job: &PairJob, cap: Option<f32>) -> PairTable {
+    eval_pair_progress(scene, prep, job, cap, &indicatif::ProgressBar::hidden())
+}
+
+/// [`eval_pair`], advancing `pb` by the configurations done.
+pub fn eval_pair_progress(
+    scene: &Scene,
+    prep: &Prepared,
+    job: &PairJob,
+    cap: Option<f32>,
+    progress: &indicatif::ProgressBar,
+) -> PairTable {
     let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
     let (ta, tb) = (&prep.trees[job.a], &prep.trees[job.b]);
     let n = job.grid(scene).len();
@@ -147,6 +158,7 @@ pub fn eval_pair(scene: &Scene, prep: &Prepared, job: &PairJob, cap: Option<f32>
                     o[ib] = d;
                 }
             }
+            progress.inc(nb as u64);
         };
         let contiguous = off_b.iter().enumerate().all(|(i, &o)| o == i)
             && off_a.iter().enumerate().all(|(i, &o)| o == i * nb);

@@ -107,8 +107,9 @@ pub fn build_cpu(scene: &Scene, opts: &BuildOptions) -> BuildOutput {
         .iter()
         .map(|j| {
             let t1 = Instant::now();
-            let t = cpu::eval_pair(scene, &prep, j, cap);
-            pb.inc(t.codes.len() as u64);
+            let before = pb.position();
+            let t = cpu::eval_pair_progress(scene, &prep, j, cap, &pb);
+            pb.set_position(before + t.codes.len() as u64);
             if trace() {
                 eprintln!(
                     "trace: pair {}-{} on {} configs: {:.3} s",
