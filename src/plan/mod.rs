@@ -1,1 +1,27 @@
-//! Path planning on C-space sections and the full grid (thesis ch. 3). Issue 4.
+//! Path planning on C-space sections and the full grid (thesis ch. 3).
+//!
+//! - [`grid_map`]: angles ↔ grid indices (Eq. 3.6/3.7, Eq. 3.12).
+//! - [`section`]: 2-D sections of an n-D occupancy bitmap (§3.1.2).
+//! - [`path`]: the [`Path`] type and its invariant checker, used by every test.
+//! - [`full`]: `--method full`, an exact minimum-move search over the whole n-D grid
+//!   (bit-parallel bidirectional BFS wavefront); not in the thesis.
+//! - [`astar`], [`rct`]: `--method rct`, thesis Alg. 3.1/3.2 with rectangular / circular /
+//!   torus sections (Eq. 3.13/3.14) and the converging options of §3.2.1.
+//! - [`chain`]: aligned multi-turret chains (§3.3/§3.4, Alg. 3.3 SuperPos, Table 3.4).
+//! - [`stats`]: the §3.2.1 random runs; [`bench`]: timings beside thesis Table 3.3.
+//!
+//! Moves (contract, thesis-map "A* connectivity"): one move changes every axis by −1, 0 or +1
+//! grid step at once (Chebyshev neighbourhood: 8 neighbours in 2-D, 80 in 4-D), wrap-aware on
+//! full-turn axes; a path's cost is its number of moves.
+
+pub mod astar;
+pub mod full;
+pub mod grid_map;
+pub mod path;
+pub mod rct;
+pub mod section;
+pub mod synth;
+
+pub use full::FullPlanner;
+pub use path::Path;
+pub use rct::{Converge, RctOptions, RctResult};

@@ -1,0 +1,179 @@
+//! Randomized acceptance tests of the planners on synthetic C-spaces (issue 4): every path
+//! passes the invariant checker, `full` equals an independent BFS, `full` ≤ every rct option,
+//! and fast ≥ medium ≥ optimum per query.
+//!
+//! Count: `CONFMAP_TEST_CASES` (default 40 C-spaces, each with several queries).
+
+use std::collections::VecDeque;
+
+use confmap::cspace::{Axis, Bitmap, Grid};
+use confmap::plan::rct::{self, Converge, RctOptions};
+use confmap::plan::{synth, FullPlanner};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn cases() -> usize {
+    std::env::var("CONFMAP_TEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(40)
+}
+
+/// Plain queue BFS over linear indices with the contract's moves, written independently of
+/// the planner: neighbours by explicit per-axis arithmetic.
+fn bfs_len(grid: &Grid, occ: &Bitmap, s: &[usize], t: &[usize]) -> Option<usize> {
+    let dims = grid.dims();
+    let mut dist = vec![usize::MAX; grid.len()];
+    let si = grid.index(s);
+    let ti = grid.index(t);
+    if occ.get(si) || occ.get(ti) {
+        return None;
+    }
+    dist[si] = 0;
+    let mut q = VecDeque::from([si]);
+    while let Some(u) = q.pop_front() {
+        if u == ti {
+            return Some(dist[u]);
+        }
+        let c = grid.unindex(u);
+        for o in 0..3usize.pow(dims as u32) {
+            let mut r = o;
+            let mut nb = c.clone();
+            let mut ok = true;
+            for k in 0..dims {
+                let d = (r % 3) as i64 - 1;
+                r /= 3;
+                let n = grid.axes[k].count as i64;
+                let mut v = c[k] as i64 + d;
+                if grid.axes[k].wrap {
+                    v = (v + n) % n;
+                } else if v < 0 || v >= n {
+                    ok = false;
+                    break;
+                }
+                nb[k] = v as usize;
+            }
+            if !ok {
+                continue;
+            }
+            let i = grid.index(&nb);
+            if !occ.get(i) && dist[i] == usize::MAX {
+                dist[i] = dist[u] + 1;
+                q.push_back(i);
+            }
+        }
+    }
+    None
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Wraps {
+    All,
+    None,
+    Mixed,
+}
+
+fn random_grid(rng: &mut ChaCha8Rng, dims: usize, wraps: Wraps) -> Grid {
+    let max = match dims {
+        2 => 24,
+        3 => 12,
+        _ => 8,
+    };
+    let axes: Vec<Axis> = (0..dims)
+        .map(|k| {
+            let wrap = match wraps {
+                Wraps::All => true,
+                Wraps::None => false,
+                Wraps::Mixed => k % 2 == 0,
+            };
+            synth::axis(&format!("a{k}"), rng.random_range(2..=max), wrap)
+        })
+        .collect();
+    Grid::new(axes)
+}
+
+#[test]
+fn full_and_rct_on_random_cspaces() {
+    let mut rng = ChaCha8Rng::seed_from_u64(0x4_2025);
+    let mut found = [0usize; 2];
+    for case in 0..cases() {
+        let dims = 2 + case % 3;
+        let wraps = [Wraps::All, Wraps::None, Wraps::Mixed][(case / 3) % 3];
+        let grid = random_grid(&mut rng, dims, wraps);
+        let occ = synth::blobs(
+            &grid,
+            rng.random_range(0.05..0.45),
+            (0.1, 0.35),
+            rng.random(),
+        );
+        if occ.count_ones() == occ.len() {
+            continue;
+        }
+        let full = FullPlanner::new(&grid, &occ);
+        let cells = synth::random_free(&grid, &occ, &mut rng, 12);
+        for q in cells.chunks(2) {
+            let (s, t) = (&q[0], &q[1]);
+            let counts: Vec<usize> = grid.axes.iter().map(|a| a.count).collect();
+            let ctx = format!("case {case} dims {dims} {wraps:?} {counts:?} {s:?}→{t:?}");
+            let want = bfs_len(&grid, &occ, s, t);
+            let (p, _) = full.plan(s, t);
+            assert_eq!(p.as_ref().map(|p| p.steps()), want, "full vs BFS, {ctx}");
+            found[want.is_some() as usize] += 1;
+            if let Some(p) = &p {
+                p.assert_valid(&grid, &occ, s, t);
+            }
+            let mut lens = Vec::new();
+            for c in Converge::ALL {
+                let r = rct::plan(&grid, &occ, s, t, &RctOptions::thesis(dims, c)).unwrap();
+                if let Some(rp) = &r.path {
+                    rp.check_bitmap(&grid, &occ, s, t)
+                        .unwrap_or_else(|e| panic!("rct {c:?}: {e}, {ctx}"));
+                    let w = want.expect("rct found a path BFS did not");
+                    assert!(
+                        w <= rp.steps(),
+                        "full {w} > rct {c:?} {}, {ctx}",
+                        rp.steps()
+                    );
+                    // Every successful sequence tried, too.
+                    for seq in &r.tried {
+                        if let Some(st) = seq.steps {
+                            assert!(w <= st, "{ctx}");
+                        }
+                    }
+                }
+                lens.push(r.path.map(|p| p.steps()));
+            }
+            let same =
+                lens[0].is_some() == lens[1].is_some() && lens[1].is_some() == lens[2].is_some();
+            assert!(
+                same,
+                "all options find a path or none does: {lens:?}, {ctx}"
+            );
+            if let [Some(f), Some(m), Some(o)] = lens[..] {
+                assert!(f >= m && m >= o, "fast {f} medium {m} optimum {o}, {ctx}");
+            }
+        }
+    }
+    assert!(
+        found[1] > 0 && found[0] > 0,
+        "the mix has reachable and unreachable queries: {found:?}"
+    );
+}
+
+#[test]
+fn full_on_thesis_shaped_grid() {
+    // 72×15×72×15 with ~20 % blob obstacles, against the independent BFS on a few queries.
+    let grid = Grid::new(synth::double_turret_axes());
+    let occ = synth::blobs(&grid, 0.2, (0.05, 0.2), 7);
+    let full = FullPlanner::new(&grid, &occ);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let n = (cases() / 10).max(2);
+    for q in synth::random_free(&grid, &occ, &mut rng, 2 * n).chunks(2) {
+        let want = bfs_len(&grid, &occ, &q[0], &q[1]);
+        let (p, _) = full.plan(&q[0], &q[1]);
+        assert_eq!(p.as_ref().map(|p| p.steps()), want);
+        if let Some(p) = p {
+            p.assert_valid(&grid, &occ, &q[0], &q[1]);
+        }
+    }
+}
