@@ -15,11 +15,15 @@
 //! full-turn axes; a path's cost is its number of moves.
 
 pub mod astar;
+pub mod bench;
+pub mod chain;
 pub mod full;
 pub mod grid_map;
+pub mod output;
 pub mod path;
 pub mod rct;
 pub mod section;
+pub mod stats;
 pub mod synth;
 
 pub use full::FullPlanner;
