@@ -6,25 +6,31 @@
 //!
 //! Moves are the contract's: ±1/0 on both axes at once (8-connected), each costing 1. The
 //! heuristic is the Chebyshev distance, admissible and consistent for these moves, so A*
-//! returns a minimum-move path on the tiled map. Ties on `f` go to the larger `g` (deeper
-//! nodes first), which keeps the open list small on open maps.
-
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+//! returns a minimum-move path on the tiled map. The open list is a bucket queue on `f`
+//! (integer costs), last in first out within a bucket, so ties go to recently reached, deep
+//! nodes, which keeps the search narrow on open maps.
 
 use super::section::Section;
 
 /// Reusable A* buffers (sized on first use, stamped so that nothing is cleared per query).
 #[derive(Default, Debug)]
 pub struct AStar {
+    /// The tiled map with a one-cell blocked border, row-major, `cols + 2` wide.
+    map: Vec<bool>,
+    rows: usize,
+    cols: usize,
     g: Vec<u32>,
     parent: Vec<u32>,
     seen: Vec<u32>,
     closed: Vec<u32>,
     stamp: u32,
-    heap: BinaryHeap<Reverse<(u32, u32, u32)>>,
+    /// Bucket queue on `f` (moves cost 1, so `f` is a small integer that never decreases with a
+    /// consistent heuristic); last in, first out within a bucket, which prefers deep nodes.
+    buckets: Vec<Vec<u32>>,
     /// Nodes expanded by the last query.
     pub expanded: usize,
+    /// The last query emptied its open list: its closed set is the start's whole component.
+    pub exhausted: bool,
 }
 
 impl AStar {
@@ -33,25 +39,41 @@ impl AStar {
         Self::default()
     }
 
-    /// A* from `start` to `target` on the `tiles[0] × tiles[1]` tiled map of `sec`, both in
-    /// tiled coordinates. Returns the tiled cells of a minimum-move path, start and target
-    /// included, or `None` when there is none (or an end is blocked).
-    pub fn run(
-        &mut self,
-        sec: &Section,
-        tiles: [usize; 2],
-        start: (usize, usize),
-        target: (usize, usize),
-    ) -> Option<Vec<(usize, usize)>> {
+    /// Alg. 3.2 line 1: lay out `repmat(MAP2D, tiles[0], tiles[1])` of `sec` (with a blocked
+    /// border, so that moves need no bounds checks) for the following [`AStar::run`] calls.
+    pub fn load(&mut self, sec: &Section, tiles: [usize; 2]) {
         let (s1, s2) = (sec.counts[0], sec.counts[1]);
-        let (rows, cols) = (s1 * tiles[0], s2 * tiles[1]);
-        let len = rows * cols;
+        self.rows = s1 * tiles[0];
+        self.cols = s2 * tiles[1];
+        let w = self.cols + 2;
+        let len = (self.rows + 2) * w;
+        self.map.clear();
+        self.map.resize(len, true);
+        for i in 0..self.rows {
+            let src = &sec.blocked[(i % s1) * s2..(i % s1 + 1) * s2];
+            let row = &mut self.map[(i + 1) * w + 1..(i + 1) * w + 1 + self.cols];
+            for (t, chunk) in row.chunks_mut(s2).enumerate() {
+                let _ = t;
+                chunk.copy_from_slice(src);
+            }
+        }
         if self.g.len() < len {
             self.g.resize(len, 0);
             self.parent.resize(len, 0);
             self.seen.resize(len, 0);
             self.closed.resize(len, 0);
         }
+    }
+
+    /// A* from `start` to `target`, tiled coordinates, on the map of the last
+    /// [`AStar::load`]. Returns the tiled cells of a minimum-move path, start and target
+    /// included, or `None` when there is none (or an end is blocked).
+    pub fn run(
+        &mut self,
+        start: (usize, usize),
+        target: (usize, usize),
+    ) -> Option<Vec<(usize, usize)>> {
+        let w = self.cols + 2;
         self.stamp = self.stamp.wrapping_add(1);
         if self.stamp == 0 {
             self.seen.iter_mut().for_each(|v| *v = 0);
@@ -60,20 +82,45 @@ impl AStar {
         }
         let stamp = self.stamp;
         self.expanded = 0;
-        self.heap.clear();
-        let blocked = |i: usize, j: usize| sec.is_blocked(i % s1, j % s2);
-        if blocked(start.0, start.1) || blocked(target.0, target.1) {
+        self.exhausted = false;
+        for b in &mut self.buckets {
+            b.clear();
+        }
+        let id = |(i, j): (usize, usize)| ((i + 1) * w + j + 1) as u32;
+        let (s, t) = (id(start), id(target));
+        if self.map[s as usize] || self.map[t as usize] {
             return None;
         }
-        let h = |i: usize, j: usize| i.abs_diff(target.0).max(j.abs_diff(target.1)) as u32;
-        let id = |i: usize, j: usize| (i * cols + j) as u32;
-        let s = id(start.0, start.1);
-        let t = id(target.0, target.1);
+        let (ti, tj) = (t as usize / w, t as usize % w);
+        let h = |v: usize| (v / w).abs_diff(ti).max((v % w).abs_diff(tj)) as u32;
+        let offs: [isize; 8] = {
+            let w = w as isize;
+            [-w - 1, -w, -w + 1, -1, 1, w - 1, w, w + 1]
+        };
         self.g[s as usize] = 0;
         self.seen[s as usize] = stamp;
         self.parent[s as usize] = s;
-        self.heap.push(Reverse((h(start.0, start.1), u32::MAX, s)));
-        while let Some(Reverse((_, _, u))) = self.heap.pop() {
+        let f0 = h(s as usize) as usize;
+        let mut f = f0;
+        let push = |b: &mut Vec<Vec<u32>>, f: usize, v: u32| {
+            if b.len() <= f - f0 {
+                b.resize_with(f - f0 + 1, Vec::new);
+            }
+            b[f - f0].push(v);
+        };
+        push(&mut self.buckets, f0, s);
+        loop {
+            let Some(u) = (loop {
+                match self.buckets.get_mut(f - f0) {
+                    None => break None,
+                    Some(b) => match b.pop() {
+                        Some(u) => break Some(u),
+                        None => f += 1,
+                    },
+                }
+            }) else {
+                break;
+            };
             let ui = u as usize;
             if self.closed[ui] == stamp {
                 continue;
@@ -82,45 +129,39 @@ impl AStar {
             self.expanded += 1;
             if u == t {
                 let mut cells = Vec::with_capacity(self.g[ui] as usize + 1);
-                let mut v = u;
+                let mut v = u as usize;
                 loop {
-                    cells.push(((v as usize) / cols, (v as usize) % cols));
-                    if v == s {
+                    cells.push((v / w - 1, v % w - 1));
+                    if v == s as usize {
                         break;
                     }
-                    v = self.parent[v as usize];
+                    v = self.parent[v] as usize;
                 }
                 cells.reverse();
                 return Some(cells);
             }
-            let (i, j) = (ui / cols, ui % cols);
             let gn = self.g[ui] + 1;
-            for di in -1isize..=1 {
-                let ni = i as isize + di;
-                if ni < 0 || ni >= rows as isize {
+            for &o in &offs {
+                let v = (ui as isize + o) as usize;
+                if self.map[v] || self.closed[v] == stamp {
                     continue;
                 }
-                for dj in -1isize..=1 {
-                    let nj = j as isize + dj;
-                    if (di == 0 && dj == 0) || nj < 0 || nj >= cols as isize {
-                        continue;
-                    }
-                    let (ni, nj) = (ni as usize, nj as usize);
-                    let v = id(ni, nj) as usize;
-                    if self.closed[v] == stamp || blocked(ni, nj) {
-                        continue;
-                    }
-                    if self.seen[v] != stamp || gn < self.g[v] {
-                        self.seen[v] = stamp;
-                        self.g[v] = gn;
-                        self.parent[v] = u;
-                        self.heap
-                            .push(Reverse((gn + h(ni, nj), u32::MAX - gn, v as u32)));
-                    }
+                if self.seen[v] != stamp || gn < self.g[v] {
+                    self.seen[v] = stamp;
+                    self.g[v] = gn;
+                    self.parent[v] = u;
+                    push(&mut self.buckets, (gn + h(v)) as usize, v as u32);
                 }
             }
         }
+        self.exhausted = true;
         None
+    }
+
+    /// After an exhausted query: is tiled cell `(i, j)` in the start's component?
+    pub fn in_component(&self, (i, j): (usize, usize)) -> bool {
+        debug_assert!(self.exhausted);
+        self.closed[(i + 1) * (self.cols + 2) + j + 1] == self.stamp
     }
 }
 
@@ -146,13 +187,17 @@ mod tests {
     fn finds_shortest_and_detours() {
         let s = sec(&["....", ".##.", "...."], [false, false]);
         let mut a = AStar::new();
-        let p = a.run(&s, [1, 1], (1, 0), (1, 3)).unwrap();
+        a.load(&s, [1, 1]);
+        let p = a.run((1, 0), (1, 3)).unwrap();
         assert_eq!(p.len() - 1, 3);
         let s = sec(&["..#..", "..#..", "..#.."], [false, true]);
-        assert!(a.run(&s, [1, 1], (1, 0), (1, 4)).is_none());
+        a.load(&s, [1, 1]);
+        assert!(a.run((1, 0), (1, 4)).is_none());
+        assert!(a.exhausted && a.in_component((0, 1)) && !a.in_component((0, 3)));
         // On 3 tiles along the wrapped column axis, the way round exists: start in the middle
         // tile (Eq. 3.13), target in the left one (Eq. 3.14).
-        let p = a.run(&s, [1, 3], (1, 5), (1, 4)).unwrap();
+        a.load(&s, [1, 3]);
+        let p = a.run((1, 5), (1, 4)).unwrap();
         assert_eq!(p.len() - 1, 1);
     }
 }

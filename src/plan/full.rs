@@ -72,39 +72,51 @@ impl Side {
     }
 }
 
-/// Word `w` of `x & m` (or `x & !m` when `inv`) shifted towards higher bit indices by `s` bits.
-#[inline(always)]
-fn shl_at(x: &[u64], m: &[u64], inv: bool, w: usize, q: usize, r: u32) -> u64 {
-    let get = |i: usize| {
-        let mm = if inv { !m[i] } else { m[i] };
-        x[i] & mm
-    };
-    let mut v = 0;
-    if w >= q {
-        v = get(w - q) << r;
-        if r != 0 && w > q {
-            v |= get(w - q - 1) >> (64 - r);
-        }
+/// `out |= src << s` over the whole word array (towards higher bit indices; bits shifted in
+/// are 0). The interior loop has no branches, so it vectorises.
+fn or_shl(out: &mut [u64], src: &[u64], s: usize) {
+    let (q, r) = (s / 64, (s % 64) as u32);
+    let n = out.len();
+    if q >= n {
+        return;
     }
-    v
+    if r == 0 {
+        for (o, &x) in out[q..].iter_mut().zip(&src[..n - q]) {
+            *o |= x;
+        }
+        return;
+    }
+    out[q] |= src[0] << r;
+    for ((o, &lo), &hi) in out[q + 1..]
+        .iter_mut()
+        .zip(&src[..n - q - 1])
+        .zip(&src[1..n - q])
+    {
+        *o |= (hi << r) | (lo >> (64 - r));
+    }
 }
 
-/// Word `w` of `x & m` (or `x & !m`) shifted towards lower bit indices by `s` bits.
-#[inline(always)]
-fn shr_at(x: &[u64], m: &[u64], inv: bool, w: usize, q: usize, r: u32) -> u64 {
-    let n = x.len();
-    let get = |i: usize| {
-        let mm = if inv { !m[i] } else { m[i] };
-        x[i] & mm
-    };
-    let mut v = 0;
-    if w + q < n {
-        v = get(w + q) >> r;
-        if r != 0 && w + q + 1 < n {
-            v |= get(w + q + 1) << (64 - r);
-        }
+/// `out |= src >> s` over the whole word array (towards lower bit indices).
+fn or_shr(out: &mut [u64], src: &[u64], s: usize) {
+    let (q, r) = (s / 64, (s % 64) as u32);
+    let n = out.len();
+    if q >= n {
+        return;
     }
-    v
+    if r == 0 {
+        for (o, &x) in out[..n - q].iter_mut().zip(&src[q..]) {
+            *o |= x;
+        }
+        return;
+    }
+    for ((o, &lo), &hi) in out[..n - q - 1]
+        .iter_mut()
+        .zip(&src[q..n - 1])
+        .zip(&src[q + 1..])
+    {
+        *o |= (lo >> r) | (hi << (64 - r));
+    }
+    out[n - q - 1] |= src[n - 1] >> r;
 }
 
 impl FullPlanner {
@@ -155,29 +167,34 @@ impl FullPlanner {
         (self.free[i >> 6] >> (i & 63)) & 1 == 1
     }
 
-    /// One Chebyshev dilation of `src` into `dst` (all axes in turn), `tmp` is scratch.
-    fn dilate(&self, src: &[u64], dst: &mut Vec<u64>, tmp: &mut Vec<u64>) {
+    /// One Chebyshev dilation of `src` into `dst` (all axes in turn); `up`, `down` are scratch.
+    fn dilate(&self, src: &[u64], dst: &mut [u64], sc: &mut [Vec<u64>; 4]) {
+        let [up, down, last, first] = sc;
         dst.copy_from_slice(src);
         for k in 0..self.grid.dims() {
             let ax = &self.grid.axes[k];
             if ax.count < 2 {
                 continue;
             }
-            std::mem::swap(dst, tmp);
             let s = self.grid.stride(k);
-            let (q, r) = (s / 64, (s % 64) as u32);
-            let ws = (ax.count - 1) * s;
-            let (wq, wr) = (ws / 64, (ws % 64) as u32);
             let (nh, nl) = (&self.not_hi[k], &self.not_lo[k]);
-            let x = &tmp[..];
-            for (w, out) in dst.iter_mut().enumerate() {
-                let mut v = x[w] | shl_at(x, nh, false, w, q, r) | shr_at(x, nl, false, w, q, r);
-                if ax.wrap {
-                    // Last slice → first (shift down) and first → last (shift up).
-                    v |= shr_at(x, nh, true, w, wq, wr) | shl_at(x, nl, true, w, wq, wr);
-                }
-                *out = v;
+            // Cells that may step +1 (not on the last slice) and −1 (not on the first).
+            for w in 0..self.n {
+                up[w] = dst[w] & nh[w];
+                down[w] = dst[w] & nl[w];
             }
+            if ax.wrap {
+                // Last slice → first and first slice → last: shifts by (count − 1)·stride.
+                let ws = (ax.count - 1) * s;
+                for w in 0..self.n {
+                    last[w] = dst[w] & !nh[w];
+                    first[w] = dst[w] & !nl[w];
+                }
+                or_shr(dst, last, ws);
+                or_shl(dst, first, ws);
+            }
+            or_shl(dst, up, s);
+            or_shr(dst, down, s);
         }
     }
 
@@ -198,7 +215,7 @@ impl FullPlanner {
         let n = self.n;
         let mut sides = [Side::new(n, si), Side::new(n, ti)];
         let mut dil = vec![0u64; n];
-        let mut tmp = vec![0u64; n];
+        let mut scratch = [vec![0u64; n], vec![0u64; n], vec![0u64; n], vec![0u64; n]];
         loop {
             // Expand the side with the smaller frontier (see the module docs for why the first
             // meeting cell gives a shortest path whichever side grows).
@@ -207,7 +224,7 @@ impl FullPlanner {
             } else {
                 1
             };
-            self.dilate(&sides[a].frontier, &mut dil, &mut tmp);
+            self.dilate(&sides[a].frontier, &mut dil, &mut scratch);
             stats.layers += 1;
             let depth = sides[a].depth + 1;
             let (sa, sb) = {

@@ -235,13 +235,23 @@ pub fn rct_pp(
     };
     let mut options = Vec::with_capacity(order.len());
     let mut best: Option<(usize, Vec<(usize, usize)>)> = None;
+    // Once an A* run has exhausted the start's component, later options whose target lies
+    // outside it have no path either: A* is not re-run for them (same result, less time).
+    let mut exhausted = false;
+    astar.load(sec, tiles);
     for o in order {
         // Alg. 3.2 lines 3–5, Eq. 3.14: option o is the loop's (i, j), o = (i−1)·j_end + j.
         let (i, j) = ((o - 1) / tiles[1], (o - 1) % tiles[1]);
         let tt = (t.0 + s1 * i, t.1 + s2 * j);
-        let found = astar.run(sec, tiles, st, tt);
-        runs.0 += 1;
-        runs.1 += astar.expanded;
+        let found = if exhausted && !astar.in_component(tt) {
+            None
+        } else {
+            let f = astar.run(st, tt);
+            runs.0 += 1;
+            runs.1 += astar.expanded;
+            exhausted = f.is_none() && astar.exhausted;
+            f
+        };
         options.push(OptionRecord {
             option: o,
             steps: found.as_ref().map(|p| p.len() - 1),
@@ -278,8 +288,23 @@ pub fn plan(
     opts: &RctOptions,
 ) -> Result<RctResult> {
     opts.validate(grid.dims())?;
+    ASTAR.with(|a| plan_with(&mut a.borrow_mut(), grid, occ, start, target, opts))
+}
+
+thread_local! {
+    /// A* buffers reused across queries on this thread.
+    static ASTAR: std::cell::RefCell<AStar> = std::cell::RefCell::new(AStar::new());
+}
+
+fn plan_with(
+    astar: &mut AStar,
+    grid: &Grid,
+    occ: &Bitmap,
+    start: &[usize],
+    target: &[usize],
+    opts: &RctOptions,
+) -> Result<RctResult> {
     let seqs = sequences(grid.dims())?;
-    let mut astar = AStar::new();
     let mut runs = (0usize, 0usize);
     let mut tried = Vec::new();
     for &n in &opts.sequence_order {
@@ -297,7 +322,7 @@ pub fn plan(
             }
             let sec = Section::extract(grid, occ, axes, at);
             let g = rct_pp(
-                &mut astar,
+                astar,
                 &sec,
                 sec_coords(at, axes),
                 sec_coords(target, axes),
