@@ -177,3 +177,80 @@ fn full_on_thesis_shaped_grid() {
         }
     }
 }
+
+#[test]
+fn chains_of_random_pair_files() {
+    use confmap::cspace::CSpaceFile;
+    use confmap::plan::chain::{BlockMethod, Chain};
+    let mut rng = ChaCha8Rng::seed_from_u64(0xC4A1);
+    let mut checked = 0;
+    for case in 0..(cases() / 4).max(3) {
+        let turrets = 3 + case % 2;
+        let counts: Vec<(usize, usize)> = (0..turrets)
+            .map(|_| (rng.random_range(3..=9), rng.random_range(2..=4)))
+            .collect();
+        let files: Vec<(String, CSpaceFile)> = (0..turrets - 1)
+            .map(|p| {
+                let ax = |t: usize| -> [Axis; 2] {
+                    [
+                        synth::axis(&format!("t{t}"), counts[t].0, true),
+                        synth::axis(&format!("e{t}"), counts[t].1, false),
+                    ]
+                };
+                let axes: Vec<Axis> = ax(p).into_iter().chain(ax(p + 1)).collect();
+                let g = Grid::new(axes.clone());
+                let occ = synth::blobs(&g, rng.random_range(0.05..0.3), (0.1, 0.4), rng.random());
+                (
+                    format!("pair{p}"),
+                    CSpaceFile::new("s", "", 5.0, None, 100.0, axes, occ, None),
+                )
+            })
+            .collect();
+        let chain = Chain::new(files).unwrap();
+        let grid = chain.grid.clone();
+        for _ in 0..4 {
+            let pick = |rng: &mut ChaCha8Rng| -> Option<Vec<usize>> {
+                (0..200)
+                    .map(|_| grid.unindex(rng.random_range(0..grid.len())))
+                    .find(|c| chain.is_free(c))
+            };
+            let (Some(s), Some(t)) = (pick(&mut rng), pick(&mut rng)) else {
+                continue;
+            };
+            let full = chain.plan(&s, &t, &BlockMethod::Full).unwrap();
+            let mut lens = vec![];
+            for c in Converge::ALL {
+                let r = chain
+                    .plan(
+                        &s,
+                        &t,
+                        &BlockMethod::Rct {
+                            converge: c,
+                            orders: None,
+                        },
+                    )
+                    .unwrap();
+                if let Some(p) = &r.path {
+                    p.check(&grid, |c| chain.is_free(c), &s, &t)
+                        .unwrap_or_else(|e| panic!("chain rct {c:?}: {e}"));
+                    let f = full
+                        .path
+                        .as_ref()
+                        .expect("full finds what rct finds")
+                        .steps();
+                    assert!(f <= p.steps());
+                }
+                lens.push(r.path.map(|p| p.steps()));
+            }
+            if let Some(p) = &full.path {
+                p.check(&grid, |c| chain.is_free(c), &s, &t).unwrap();
+                checked += 1;
+            }
+            assert!(lens.iter().all(|l| l.is_some() == lens[0].is_some()));
+            if let [Some(f), Some(m), Some(o)] = lens[..] {
+                assert!(f >= m && m >= o, "{f} {m} {o}");
+            }
+        }
+    }
+    assert!(checked > 0);
+}

@@ -404,6 +404,73 @@ mod tests {
             ]
         );
         assert_eq!(upper_sequences(4).len(), 2);
+        assert_eq!(upper_sequences(2).len(), 1);
         assert_eq!(upper_sequences(5).len(), 18);
+    }
+
+    #[test]
+    fn superpos_live_space_is_exactly_the_chain_constraint() {
+        use crate::plan::synth;
+        let ax = |t: usize, c: usize| {
+            [
+                synth::axis(&format!("t{t}"), c, true),
+                synth::axis(&format!("e{t}"), 3, false),
+            ]
+        };
+        let counts = [5, 4, 6, 3];
+        let files: Vec<(String, CSpaceFile)> = (0..3)
+            .map(|p| {
+                let axes: Vec<Axis> = ax(p, counts[p])
+                    .into_iter()
+                    .chain(ax(p + 1, counts[p + 1]))
+                    .collect();
+                let g = Grid::new(axes.clone());
+                let occ = synth::blobs(&g, 0.3, (0.1, 0.4), p as u64 + 1);
+                (
+                    format!("p{p}"),
+                    CSpaceFile::new("s", "", 5.0, None, 100.0, axes, occ, None),
+                )
+            })
+            .collect();
+        let chain = Chain::new(files).unwrap();
+        let g = &chain.grid;
+        let mut tested = 0;
+        for (n, cur) in (0..g.len()).step_by(97).map(|i| g.unindex(i)).enumerate() {
+            for block in [
+                vec![0, 1],
+                vec![1, 2],
+                vec![2, 3],
+                vec![0],
+                vec![1],
+                vec![3],
+            ] {
+                // Pairs that do not touch the block must be free at `cur`.
+                let untouched =
+                    (0..3).filter(|&p| !block.contains(&p) && !block.contains(&(p + 1)));
+                let ok = untouched.into_iter().all(|p| {
+                    let f = &chain.files[p].1;
+                    !f.occupancy.get(f.grid().index(&Chain::pair_cell(&cur, p)))
+                });
+                if !ok {
+                    continue;
+                }
+                let (lg, lo) = chain.live(&block, &cur);
+                for i in 0..lg.len() {
+                    let sub = lg.unindex(i);
+                    let mut c = cur.clone();
+                    for (k, &t) in block.iter().enumerate() {
+                        c[2 * t] = sub[2 * k];
+                        c[2 * t + 1] = sub[2 * k + 1];
+                    }
+                    assert_eq!(
+                        lo.get(i),
+                        !chain.is_free(&c),
+                        "block {block:?} at {cur:?} cell {sub:?} (n {n})"
+                    );
+                    tested += 1;
+                }
+            }
+        }
+        assert!(tested > 1000);
     }
 }
