@@ -72,51 +72,56 @@ impl Side {
     }
 }
 
-/// `out |= src << s` over the whole word array (towards higher bit indices; bits shifted in
-/// are 0). The interior loop has no branches, so it vectorises.
-fn or_shl(out: &mut [u64], src: &[u64], s: usize) {
+/// `out |= (x ∧ m) ≪ s` (`x ∧ ¬m` when `INV`) over the whole word array, towards higher bit
+/// indices with zeros shifted in. Slices are cut to equal lengths so that the loop carries no
+/// bounds checks and vectorises.
+fn or_shl<const INV: bool>(out: &mut [u64], x: &[u64], m: &[u64], s: usize) {
+    let n = x.len();
     let (q, r) = (s / 64, (s % 64) as u32);
-    let n = out.len();
     if q >= n {
         return;
     }
-    if r == 0 {
-        for (o, &x) in out[q..].iter_mut().zip(&src[..n - q]) {
-            *o |= x;
-        }
-        return;
-    }
-    out[q] |= src[0] << r;
-    for ((o, &lo), &hi) in out[q + 1..]
-        .iter_mut()
-        .zip(&src[..n - q - 1])
-        .zip(&src[1..n - q])
-    {
-        *o |= (hi << r) | (lo >> (64 - r));
+    let mask = |a: u64, b: u64| if INV { a & !b } else { a & b };
+    out[q] |= mask(x[0], m[0]) << r;
+    let len = n - q - 1;
+    let (xa, ma) = (&x[..len], &m[..len]); // word w − q − 1
+    let (xb, mb) = (&x[1..][..len], &m[1..][..len]); // word w − q
+    let o = &mut out[q + 1..][..len];
+    for i in 0..len {
+        // `(a >> 1) >> (63 − r)` is `a >> (64 − r)` for r > 0 and 0 for r = 0.
+        o[i] |= (mask(xb[i], mb[i]) << r) | ((mask(xa[i], ma[i]) >> 1) >> (63 - r));
     }
 }
 
-/// `out |= src >> s` over the whole word array (towards lower bit indices).
-fn or_shr(out: &mut [u64], src: &[u64], s: usize) {
+/// `out |= (x ∧ m) ≫ s` (`x ∧ ¬m` when `INV`), towards lower bit indices.
+fn or_shr<const INV: bool>(out: &mut [u64], x: &[u64], m: &[u64], s: usize) {
+    let n = x.len();
     let (q, r) = (s / 64, (s % 64) as u32);
-    let n = out.len();
     if q >= n {
         return;
     }
-    if r == 0 {
-        for (o, &x) in out[..n - q].iter_mut().zip(&src[q..]) {
-            *o |= x;
-        }
-        return;
+    let mask = |a: u64, b: u64| if INV { a & !b } else { a & b };
+    out[n - q - 1] |= mask(x[n - 1], m[n - 1]) >> r;
+    let len = n - q - 1;
+    let (xa, ma) = (&x[q..][..len], &m[q..][..len]); // word w + q
+    let (xb, mb) = (&x[q + 1..][..len], &m[q + 1..][..len]); // word w + q + 1
+    let o = &mut out[..len];
+    for i in 0..len {
+        o[i] |= (mask(xa[i], ma[i]) >> r) | ((mask(xb[i], mb[i]) << 1) << (63 - r));
     }
-    for ((o, &lo), &hi) in out[..n - q - 1]
-        .iter_mut()
-        .zip(&src[q..n - 1])
-        .zip(&src[q + 1..])
-    {
-        *o |= (lo >> r) | (hi << (64 - r));
+}
+
+/// One axis of the dilation: `out = x | (x ∧ ¬last) ≪ s | (x ∧ ¬first) ≫ s`, plus on a
+/// full-turn axis `(x ∧ last) ≫ (count−1)·s | (x ∧ first) ≪ (count−1)·s` (`nh`, `nl` are the
+/// "not last slice" / "not first slice" masks).
+fn dilate_axis(x: &[u64], out: &mut [u64], nh: &[u64], nl: &[u64], s: usize, wrap: Option<usize>) {
+    out.copy_from_slice(x);
+    or_shl::<false>(out, x, nh, s);
+    or_shr::<false>(out, x, nl, s);
+    if let Some(ws) = wrap {
+        or_shr::<true>(out, x, nh, ws);
+        or_shl::<true>(out, x, nl, ws);
     }
-    out[n - q - 1] |= src[n - 1] >> r;
 }
 
 impl FullPlanner {
@@ -167,34 +172,18 @@ impl FullPlanner {
         (self.free[i >> 6] >> (i & 63)) & 1 == 1
     }
 
-    /// One Chebyshev dilation of `src` into `dst` (all axes in turn); `up`, `down` are scratch.
-    fn dilate(&self, src: &[u64], dst: &mut [u64], sc: &mut [Vec<u64>; 4]) {
-        let [up, down, last, first] = sc;
+    /// One Chebyshev dilation of `src` into `dst` (all axes in turn); `tmp` is scratch.
+    fn dilate(&self, src: &[u64], dst: &mut Vec<u64>, tmp: &mut Vec<u64>) {
         dst.copy_from_slice(src);
         for k in 0..self.grid.dims() {
             let ax = &self.grid.axes[k];
             if ax.count < 2 {
                 continue;
             }
+            std::mem::swap(dst, tmp);
             let s = self.grid.stride(k);
-            let (nh, nl) = (&self.not_hi[k], &self.not_lo[k]);
-            // Cells that may step +1 (not on the last slice) and −1 (not on the first).
-            for w in 0..self.n {
-                up[w] = dst[w] & nh[w];
-                down[w] = dst[w] & nl[w];
-            }
-            if ax.wrap {
-                // Last slice → first and first slice → last: shifts by (count − 1)·stride.
-                let ws = (ax.count - 1) * s;
-                for w in 0..self.n {
-                    last[w] = dst[w] & !nh[w];
-                    first[w] = dst[w] & !nl[w];
-                }
-                or_shr(dst, last, ws);
-                or_shl(dst, first, ws);
-            }
-            or_shl(dst, up, s);
-            or_shr(dst, down, s);
+            let wrap = ax.wrap.then(|| (ax.count - 1) * s);
+            dilate_axis(tmp, dst, &self.not_hi[k], &self.not_lo[k], s, wrap);
         }
     }
 
@@ -215,7 +204,7 @@ impl FullPlanner {
         let n = self.n;
         let mut sides = [Side::new(n, si), Side::new(n, ti)];
         let mut dil = vec![0u64; n];
-        let mut scratch = [vec![0u64; n], vec![0u64; n], vec![0u64; n], vec![0u64; n]];
+        let mut tmp = vec![0u64; n];
         loop {
             // Expand the side with the smaller frontier (see the module docs for why the first
             // meeting cell gives a shortest path whichever side grows).
@@ -224,7 +213,7 @@ impl FullPlanner {
             } else {
                 1
             };
-            self.dilate(&sides[a].frontier, &mut dil, &mut scratch);
+            self.dilate(&sides[a].frontier, &mut dil, &mut tmp);
             stats.layers += 1;
             let depth = sides[a].depth + 1;
             let (sa, sb) = {
