@@ -513,3 +513,31 @@ fn stats_json_is_seeded() {
     assert_eq!(code, 0);
     assert!(out.contains("sequence") && out.contains("optimum"));
 }
+
+/// The lead's hook for a real single file: `CONFMAP_PLAN_FILE=out/double-turret.cspace` (and
+/// optionally `CONFMAP_PLAN_START` / `_TARGET`, default the thesis case study Eq. 3.16/3.17)
+/// runs full and every rct option through [`check_plan`] and checks their ordering.
+#[test]
+fn plan_file_from_env() {
+    let Ok(file) = std::env::var("CONFMAP_PLAN_FILE") else {
+        eprintln!("CONFMAP_PLAN_FILE not set: nothing to check");
+        return;
+    };
+    let s = std::env::var("CONFMAP_PLAN_START").unwrap_or("40,-10,320,50".into());
+    let t = std::env::var("CONFMAP_PLAN_TARGET").unwrap_or("300,55,50,-5".into());
+    let full = check_plan(&file, &s, &t, &[])["grid_steps"]
+        .as_u64()
+        .unwrap();
+    let l: Vec<u64> = ["fast", "medium", "optimum"]
+        .iter()
+        .map(|c| {
+            check_plan(&file, &s, &t, &["--method", "rct", "--converge", c])["grid_steps"]
+                .as_u64()
+                .unwrap()
+        })
+        .collect();
+    assert!(
+        l[0] >= l[1] && l[1] >= l[2] && l[2] >= full,
+        "{l:?} full {full}"
+    );
+}

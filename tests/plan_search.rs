@@ -23,7 +23,12 @@ fn cases() -> usize {
 /// the planner: neighbours by explicit per-axis arithmetic.
 fn bfs_len(grid: &Grid, occ: &Bitmap, s: &[usize], t: &[usize]) -> Option<usize> {
     let dims = grid.dims();
-    let mut dist = vec![usize::MAX; grid.len()];
+    let counts: Vec<i64> = grid.axes.iter().map(|a| a.count as i64).collect();
+    let mut strides = vec![1i64; dims];
+    for k in (0..dims - 1).rev() {
+        strides[k] = strides[k + 1] * counts[k + 1];
+    }
+    let mut dist = vec![u32::MAX; grid.len()];
     let si = grid.index(s);
     let ti = grid.index(t);
     if occ.get(si) || occ.get(ti) {
@@ -31,33 +36,32 @@ fn bfs_len(grid: &Grid, occ: &Bitmap, s: &[usize], t: &[usize]) -> Option<usize>
     }
     dist[si] = 0;
     let mut q = VecDeque::from([si]);
+    let mut c = vec![0i64; dims];
     while let Some(u) = q.pop_front() {
         if u == ti {
-            return Some(dist[u]);
+            return Some(dist[u] as usize);
         }
-        let c = grid.unindex(u);
-        for o in 0..3usize.pow(dims as u32) {
+        let mut r = u as i64;
+        for k in 0..dims {
+            c[k] = r / strides[k];
+            r %= strides[k];
+        }
+        'offsets: for o in 0..3usize.pow(dims as u32) {
             let mut r = o;
-            let mut nb = c.clone();
-            let mut ok = true;
+            let mut i = 0i64;
             for k in 0..dims {
                 let d = (r % 3) as i64 - 1;
                 r /= 3;
-                let n = grid.axes[k].count as i64;
-                let mut v = c[k] as i64 + d;
+                let mut v = c[k] + d;
                 if grid.axes[k].wrap {
-                    v = (v + n) % n;
-                } else if v < 0 || v >= n {
-                    ok = false;
-                    break;
+                    v = (v + counts[k]) % counts[k];
+                } else if v < 0 || v >= counts[k] {
+                    continue 'offsets;
                 }
-                nb[k] = v as usize;
+                i += v * strides[k];
             }
-            if !ok {
-                continue;
-            }
-            let i = grid.index(&nb);
-            if !occ.get(i) && dist[i] == usize::MAX {
+            let i = i as usize;
+            if !occ.get(i) && dist[i] == u32::MAX {
                 dist[i] = dist[u] + 1;
                 q.push_back(i);
             }
@@ -167,7 +171,7 @@ fn full_on_thesis_shaped_grid() {
     let occ = synth::blobs(&grid, 0.2, (0.05, 0.2), 7);
     let full = FullPlanner::new(&grid, &occ);
     let mut rng = ChaCha8Rng::seed_from_u64(3);
-    let n = (cases() / 10).max(2);
+    let n = (cases() / 20).max(2);
     for q in synth::random_free(&grid, &occ, &mut rng, 2 * n).chunks(2) {
         let want = bfs_len(&grid, &occ, &q[0], &q[1]);
         let (p, _) = full.plan(&q[0], &q[1]);

@@ -61,15 +61,23 @@ pub fn run(a: Args) -> Result<u8> {
             "{} random free pairs (seed {}), {} connected, rct found {}",
             a.runs, a.seed, v["connected"], v["rct_found"]
         );
-        println!("sequence  first      second     success  optimal");
+        println!("sequence  first        second       success  optimal");
+        let names = |x: &serde_json::Value| {
+            x.as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(|n| n.as_str())
+                .collect::<Vec<_>>()
+                .join("-")
+        };
         for s in v["sequences"].as_array().into_iter().flatten() {
             println!(
-                "{:>8}  {:<10} {:<10} {:>7}  {:>7}",
-                s["number"],
-                s["first"].to_string(),
-                s["second"].to_string(),
-                s["success"],
-                s["optimal"]
+                "{:>8}  {:<12} {:<12} {:>7}  {:>7}",
+                s["number"].to_string(),
+                names(&s["first"]),
+                names(&s["second"]),
+                s["success"].to_string(),
+                s["optimal"].to_string()
             );
         }
         for shape in ["circular", "torus", "rectangular"] {
@@ -87,7 +95,7 @@ pub fn run(a: Args) -> Result<u8> {
             let f = |x: &serde_json::Value| x.as_f64().map_or("-".into(), |x| format!("{x:.2}"));
             println!(
                 "{m:<8} {:>6}  {:>10}  {:>9}  {:>7}",
-                c["found"],
+                c["found"].to_string(),
                 f(&c["mean_steps"]),
                 f(&c["std_steps"]),
                 c["mean_seconds"]
