@@ -109,18 +109,16 @@ impl AStar {
             b[f - f0].push(v);
         };
         push(&mut self.buckets, f0, s);
-        loop {
-            let Some(u) = (loop {
-                match self.buckets.get_mut(f - f0) {
-                    None => break None,
-                    Some(b) => match b.pop() {
-                        Some(u) => break Some(u),
-                        None => f += 1,
-                    },
+        // Pop the next node: the last pushed of the lowest non-empty `f` bucket.
+        let pop = |b: &mut Vec<Vec<u32>>, f: &mut usize| -> Option<u32> {
+            loop {
+                match b.get_mut(*f - f0)?.pop() {
+                    Some(u) => return Some(u),
+                    None => *f += 1,
                 }
-            }) else {
-                break;
-            };
+            }
+        };
+        while let Some(u) = pop(&mut self.buckets, &mut f) {
             let ui = u as usize;
             if self.closed[ui] == stamp {
                 continue;

@@ -48,13 +48,16 @@ pub enum BlockMethod {
     },
 }
 
+/// A block of turrets (0-based) and, for rct, the sequence its plan used.
+pub type Block = (Vec<usize>, Option<usize>);
+
 /// A chain plan's result.
 #[derive(Clone, Debug)]
 pub struct ChainResult {
     pub path: Option<Path>,
     pub upper_sequence: Option<usize>,
     /// Per block of the chosen uppersequence: turrets (0-based) and, for rct, the sequence.
-    pub blocks: Vec<(Vec<usize>, Option<usize>)>,
+    pub blocks: Vec<Block>,
     /// Uppersequences tried, with their total moves when they succeeded.
     pub tried: Vec<(usize, Option<usize>)>,
 }
@@ -241,7 +244,7 @@ impl Chain {
         target: &[usize],
         method: &BlockMethod,
     ) -> Result<ChainResult> {
-        let mut best: Option<(usize, Path, Vec<(Vec<usize>, Option<usize>)>)> = None;
+        let mut best: Option<(usize, Path, Vec<Block>)> = None;
         let mut tried = Vec::new();
         let stop_first = matches!(
             method,

@@ -130,7 +130,7 @@ impl FullPlanner {
         assert_eq!(grid.len(), occ.len(), "grid and bitmap sizes differ");
         let n = occ.words().len();
         let mut free: Vec<u64> = occ.words().iter().map(|w| !w).collect();
-        if occ.len() % 64 != 0 {
+        if !occ.len().is_multiple_of(64) {
             free[n - 1] &= (1u64 << (occ.len() % 64)) - 1;
         }
         let mut not_hi = Vec::with_capacity(grid.dims());
@@ -192,6 +192,7 @@ impl FullPlanner {
     ///
     /// # Returns
     /// The path (start and target included) and search statistics.
+    #[allow(clippy::needless_range_loop)] // one index over six word arrays
     pub fn plan(&self, start: &[usize], target: &[usize]) -> (Option<Path>, FullStats) {
         let mut stats = FullStats::default();
         let (si, ti) = (self.grid.index(start), self.grid.index(target));

@@ -61,15 +61,15 @@ pub fn nearest_free(grid: &Grid, occ: &Bitmap, idx: &[usize]) -> Option<Vec<usiz
     let mut cell = vec![0usize; grid.dims()];
     for (w, &word) in occ.words().iter().enumerate() {
         let mut free = !word;
-        if w == occ.words().len() - 1 && occ.len() % 64 != 0 {
+        if w == occ.words().len() - 1 && !occ.len().is_multiple_of(64) {
             free &= (1u64 << (occ.len() % 64)) - 1;
         }
         while free != 0 {
             let i = w * 64 + free.trailing_zeros() as usize;
             free &= free - 1;
             let mut r = i;
-            for k in 0..grid.dims() {
-                cell[k] = r / grid.stride(k);
+            for (k, c) in cell.iter_mut().enumerate() {
+                *c = r / grid.stride(k);
                 r %= grid.stride(k);
             }
             let d2: usize = grid
