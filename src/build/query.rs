@@ -5,7 +5,7 @@
 //! leaf loop). They implement the collision rule of thesis Eq. 2.16 exactly over the sample
 //! points: spheres only prune pairs that are provably farther than the threshold.
 
-use super::sphere_tree::{Node, SphereTree};
+use super::sphere_tree::{Node, SphereTree, LEAF_SIZE};
 use crate::math::{Iso, Vec3A};
 
 /// Half-width [mm] of the band around δ inside which backends may disagree (contract §3).
@@ -59,6 +59,44 @@ fn hint_d2(a: &SphereTree, b: &SphereTree, t: &Iso, h: &Hint) -> f32 {
     (p - Vec3A::from(b.points[h[1] as usize])).length_squared()
 }
 
+/// Smallest squared distance between the points of leaves `ia` (of A, moved by `t`) and `ib`
+/// (of B), with the offsets of that pair inside the two leaves. Loops over B's lanes are
+/// fixed-length so they vectorise; padding lanes never win.
+#[inline]
+fn leaf_pair_min(a: &SphereTree, b: &SphereTree, t: &Iso, ia: u32, ib: u32) -> (f32, u32, u32) {
+    let na = &a.nodes[ia as usize];
+    let lb = &b.lanes[b.leaf_slot[ib as usize] as usize];
+    let first = na.right_or_first as usize;
+    // Lane-wise running minimum over A's points (vectorises to packed min), then locate it.
+    let pts = &a.points[first..first + na.count as usize];
+    let mut m = [f32::INFINITY; LEAF_SIZE];
+    let mut moved = [Vec3A::ZERO; LEAF_SIZE];
+    for (jp, p) in pts.iter().enumerate() {
+        let p = t.transform_point3a(Vec3A::from(*p));
+        moved[jp] = p;
+        let (px, py, pz) = (p.x, p.y, p.z);
+        for k in 0..LEAF_SIZE {
+            let (dx, dy, dz) = (lb.x[k] - px, lb.y[k] - py, lb.z[k] - pz);
+            let d2 = dx * dx + dy * dy + dz * dz;
+            m[k] = if d2 < m[k] { d2 } else { m[k] };
+        }
+    }
+    let mut best = m[0];
+    let mut jq = 0;
+    for (k, &v) in m.iter().enumerate().skip(1) {
+        if v < best {
+            best = v;
+            jq = k;
+        }
+    }
+    let q = Vec3A::new(lb.x[jq], lb.y[jq], lb.z[jq]);
+    let jp = moved[..pts.len()]
+        .iter()
+        .position(|p| (*p - q).length_squared() == best)
+        .unwrap_or(0);
+    (best, jp as u32, jq as u32)
+}
+
 /// Threshold query: is any pair `|T·p − q| ≤ thr`? Reports pairs within the band as `Near`.
 pub fn threshold(a: &SphereTree, b: &SphereTree, t: &Iso, thr: f32, hint: &mut Hint) -> Contact {
     let hi = thr + BAND_MM;
@@ -70,7 +108,6 @@ pub fn threshold(a: &SphereTree, b: &SphereTree, t: &Iso, thr: f32, hint: &mut H
     let mut near = f32::INFINITY;
     let mut stack = [(0u32, 0u32); STACK];
     let mut sp = 1usize;
-    let mut pa = [Vec3A::ZERO; super::sphere_tree::LEAF_SIZE];
     while sp > 0 {
         sp -= 1;
         let (ia, ib) = stack[sp];
@@ -79,22 +116,13 @@ pub fn threshold(a: &SphereTree, b: &SphereTree, t: &Iso, thr: f32, hint: &mut H
             continue;
         }
         if na.is_leaf() && nb.is_leaf() {
-            let (fa, fb) = (na.right_or_first as usize, nb.right_or_first as usize);
-            for (k, p) in a.points[fa..fa + na.count as usize].iter().enumerate() {
-                pa[k] = t.transform_point3a(Vec3A::from(*p));
-            }
-            for (jq, q) in b.points[fb..fb + nb.count as usize].iter().enumerate() {
-                let q = Vec3A::from(*q);
-                for (jp, p) in pa[..na.count as usize].iter().enumerate() {
-                    let d2 = (*p - q).length_squared();
-                    if d2 <= hi2 {
-                        if d2 < lo2 {
-                            *hint = [(fa + jp) as u32, (fb + jq) as u32];
-                            return Contact::Hit;
-                        }
-                        near = near.min(d2);
-                    }
+            let (d2, jp, jq) = leaf_pair_min(a, b, t, ia, ib);
+            if d2 <= hi2 {
+                if d2 < lo2 {
+                    *hint = [na.right_or_first + jp, nb.right_or_first + jq];
+                    return Contact::Hit;
                 }
+                near = near.min(d2);
             }
             continue;
         }
@@ -120,7 +148,6 @@ pub fn min_distance(a: &SphereTree, b: &SphereTree, t: &Iso, cap: f32, hint: &mu
     let mut best = best2.sqrt();
     let mut stack = [(0u32, 0u32); STACK];
     let mut sp = 1usize;
-    let mut pa = [Vec3A::ZERO; super::sphere_tree::LEAF_SIZE];
     while sp > 0 {
         sp -= 1;
         let (ia, ib) = stack[sp];
@@ -129,21 +156,12 @@ pub fn min_distance(a: &SphereTree, b: &SphereTree, t: &Iso, cap: f32, hint: &mu
             continue;
         }
         if na.is_leaf() && nb.is_leaf() {
-            let (fa, fb) = (na.right_or_first as usize, nb.right_or_first as usize);
-            for (k, p) in a.points[fa..fa + na.count as usize].iter().enumerate() {
-                pa[k] = t.transform_point3a(Vec3A::from(*p));
+            let (d2, jp, jq) = leaf_pair_min(a, b, t, ia, ib);
+            if d2 < best2 {
+                best2 = d2;
+                *hint = [na.right_or_first + jp, nb.right_or_first + jq];
+                best = best2.sqrt();
             }
-            for (jq, q) in b.points[fb..fb + nb.count as usize].iter().enumerate() {
-                let q = Vec3A::from(*q);
-                for (jp, p) in pa[..na.count as usize].iter().enumerate() {
-                    let d2 = (*p - q).length_squared();
-                    if d2 < best2 {
-                        best2 = d2;
-                        *hint = [(fa + jp) as u32, (fb + jq) as u32];
-                    }
-                }
-            }
-            best = best2.sqrt();
             continue;
         }
         // Visit the nearer child pair first so the bound tightens early.

@@ -41,7 +41,25 @@ impl Node {
 pub struct SphereTree {
     pub nodes: Vec<Node>,
     pub points: Vec<Vec3>,
+    /// Each leaf's points again as x, y, z lanes padded to [`LEAF_SIZE`] with far-away
+    /// points, so the leaf-pair distance loop vectorises (CPU only; indexed by `leaf_slot`).
+    pub lanes: Vec<LeafLanes>,
+    /// Per node, its index in `lanes` (`u32::MAX` for internal nodes).
+    pub leaf_slot: Vec<u32>,
 }
+
+/// A leaf's points in structure-of-arrays form; padding lanes sit at [`PAD`].
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub struct LeafLanes {
+    pub x: [f32; LEAF_SIZE],
+    pub y: [f32; LEAF_SIZE],
+    pub z: [f32; LEAF_SIZE],
+}
+
+/// Coordinate of padding lanes: far enough that no distance involving it is ever a minimum,
+/// small enough that its square stays finite in f32.
+pub const PAD: f32 = 1.0e15;
 
 impl SphereTree {
     /// Build by median split on the longest box axis.
@@ -51,7 +69,31 @@ impl SphereTree {
         let mut nodes = Vec::with_capacity(2 * points.len() / LEAF_SIZE + 2);
         let n = pts.len();
         build_rec(&mut pts, 0, n, &mut nodes);
-        SphereTree { nodes, points: pts }
+        let mut lanes = Vec::new();
+        let mut leaf_slot = vec![u32::MAX; nodes.len()];
+        for (i, nd) in nodes.iter().enumerate() {
+            if nd.is_leaf() {
+                let mut l = LeafLanes {
+                    x: [PAD; LEAF_SIZE],
+                    y: [PAD; LEAF_SIZE],
+                    z: [PAD; LEAF_SIZE],
+                };
+                for (k, p) in pts[nd.right_or_first as usize..][..nd.count as usize]
+                    .iter()
+                    .enumerate()
+                {
+                    (l.x[k], l.y[k], l.z[k]) = (p.x, p.y, p.z);
+                }
+                leaf_slot[i] = lanes.len() as u32;
+                lanes.push(l);
+            }
+        }
+        SphereTree {
+            nodes,
+            points: pts,
+            lanes,
+            leaf_slot,
+        }
     }
 
     /// The root sphere.
