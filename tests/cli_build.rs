@@ -334,3 +334,34 @@ fn no_arguments_builds_the_default_scene() {
     let f = confmap::cspace::CSpaceFile::read(&d.path().join("out/double-turret.cspace")).unwrap();
     assert_eq!(f.configs(), 41_990_400);
 }
+
+#[test]
+fn grid_too_large_for_memory_exits_2() {
+    let d = tempfile::tempdir().unwrap();
+    // 3 600 000 × 600 = 2.16e9 configurations: under the loader's 2³² limit, but with clearance
+    // about 26 GiB — more than this machine (24 GiB) has.
+    scene(d.path(), |s| {
+        s.replace("step = 30.0", "step = 0.0001")
+            .replace("max = 330.0", "max = 359.9999")
+            .replace("max = 30.0", "max = 29.9")
+            .replace("step = 15.0", "step = 0.1")
+    });
+    let sc = confmap::scene::Scene::load(&d.path().join("scene.toml")).unwrap();
+    let opts = confmap::build::BuildOptions {
+        clearance: true,
+        ..Default::default()
+    };
+    let need = confmap::build::memory_needed(&sc, &opts);
+    let avail = confmap::build::memory_available().expect("/proc/meminfo");
+    assert!(
+        need > avail,
+        "this test expects less than {need} bytes of memory, found {avail}"
+    );
+    let (code, _, err) = confmap(
+        d.path(),
+        &["build", "scene.toml", "--backend", "cpu", "--clearance"],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("GiB") && err.contains("scene.toml"), "{err}");
+    assert!(!d.path().join("out").exists());
+}

@@ -84,6 +84,25 @@ pub struct BuildOutput {
     pub adapter: Option<serde_json::Value>,
 }
 
+/// Bytes a build holds at its peak: the full code table and the largest pair table (1 byte a
+/// configuration each), the packed bits, and with clearance two f32 tables and the f16 output.
+pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
+    let n: u64 = scene.axes().iter().map(|a| a.count as u64).product();
+    let per = if opts.clearance {
+        2.0 + 0.125 + 10.0
+    } else {
+        2.125
+    };
+    (n as f64 * per) as u64 + (64 << 20)
+}
+
+/// Available memory [bytes] from `/proc/meminfo`, if known.
+pub fn memory_available() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let l = s.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    Some(l.split_whitespace().nth(1)?.parse::<u64>().ok()? * 1024)
+}
+
 /// Per-pair thresholds for the scene: δ, plus the cell margins when certified.
 pub fn jobs_for(scene: &Scene, opts: &BuildOptions) -> Vec<pairs::PairJob> {
     let margins = opts.certified.then(|| certify::margins(scene));

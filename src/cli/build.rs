@@ -88,6 +88,18 @@ pub fn run(a: Args) -> Result<u8> {
             sc.axes().iter().map(|x| x.count).product::<usize>(),
             out.display()
         );
+        let need = build::memory_needed(sc, &opts);
+        if let Some(avail) = build::memory_available() {
+            if need > avail {
+                return Err(Error::input(format!(
+                    "{}: the grid of {} configurations needs {:.1} GiB for this build, {:.1} GiB are available",
+                    scene_path.display(),
+                    sc.axes().iter().map(|x| x.count).product::<usize>(),
+                    need as f64 / (1u64 << 30) as f64,
+                    avail as f64 / (1u64 << 30) as f64
+                )));
+            }
+        }
         let res = run_backend(sc, backend, &opts)?;
         let disp = build::certify::displacement_per_step(sc);
         write_file(sc, &res, &opts, &disp, out)?;
