@@ -146,15 +146,17 @@ pub fn threshold(a: &SphereTree, b: &SphereTree, t: &Iso, thr: f32, hint: &mut H
 pub fn min_distance(a: &SphereTree, b: &SphereTree, t: &Iso, cap: f32, hint: &mut Hint) -> f32 {
     let mut best2 = (cap * cap).min(hint_d2(a, b, t, hint));
     let mut best = best2.sqrt();
-    let mut stack = [(0u32, 0u32); STACK];
+    // Entries carry their bound, computed once when pushed.
+    let mut stack = [(0u32, 0u32, 0f32); STACK];
+    stack[0].2 = lower_bound(t, &a.nodes[0], &b.nodes[0]);
     let mut sp = 1usize;
     while sp > 0 {
         sp -= 1;
-        let (ia, ib) = stack[sp];
-        let (na, nb) = (&a.nodes[ia as usize], &b.nodes[ib as usize]);
-        if lower_bound(t, na, nb) >= best {
+        let (ia, ib, lb) = stack[sp];
+        if lb >= best {
             continue;
         }
+        let (na, nb) = (&a.nodes[ia as usize], &b.nodes[ib as usize]);
         if na.is_leaf() && nb.is_leaf() {
             let (d2, jp, jq) = leaf_pair_min(a, b, t, ia, ib);
             if d2 < best2 {
@@ -172,14 +174,19 @@ pub fn min_distance(a: &SphereTree, b: &SphereTree, t: &Iso, cap: f32, hint: &mu
         };
         let d0 = lower_bound(t, &a.nodes[c0.0 as usize], &b.nodes[c0.1 as usize]);
         let d1 = lower_bound(t, &a.nodes[c1.0 as usize], &b.nodes[c1.1 as usize]);
-        if d0 <= d1 {
-            stack[sp] = c1;
-            stack[sp + 1] = c0;
+        let (near, far) = if d0 <= d1 {
+            ((c0, d0), (c1, d1))
         } else {
-            stack[sp] = c0;
-            stack[sp + 1] = c1;
+            ((c1, d1), (c0, d0))
+        };
+        if far.1 < best {
+            stack[sp] = (far.0 .0, far.0 .1, far.1);
+            sp += 1;
         }
-        sp += 2;
+        if near.1 < best {
+            stack[sp] = (near.0 .0, near.0 .1, near.1);
+            sp += 1;
+        }
     }
     best
 }
