@@ -1,19 +1,174 @@
-//! `confmap export` (contract §3, §6). Owned by the export work (issue 6).
+//! `confmap export FILE --format c|npy|png|rects -o OUT` (contract §3, §6). What the user typed;
+//! the work is in [`crate::export`]. Every output is built in memory and checked before the
+//! first file is written, each file atomically (temporary file + rename).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use crate::error::{Error, Result};
+use serde_json::json;
+
+use crate::cspace::CSpaceFile;
+use crate::error::{write_atomic, Error, Result};
+use crate::export;
+
+/// Output format.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// C99 header + source: packed occupancy and `NAME_collides()` (-o DIR).
+    C,
+    /// NumPy: occupancy.npy, clearance.npy, axes.json (-o DIR).
+    Npy,
+    /// A picture of a 2-D section or a montage of a 3-D section (-o FILE.png).
+    Png,
+    /// Master–slave rectangle atlas for End Damping (-o DIR).
+    Rects,
+}
 
 /// Export a `.cspace` file.
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    /// The `.cspace` file.
     pub file: PathBuf,
-    #[arg(long)]
-    pub format: String,
+    /// What to write.
+    #[arg(long, value_enum)]
+    pub format: Format,
+    /// Output folder (c, npy, rects) or PNG file (png).
     #[arg(short = 'o', long = "output")]
     pub output: PathBuf,
+    /// c: name of the files and prefix of every C identifier [default: confmap].
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// c: occupancy word width, 32 or 64 [default: 32].
+    #[arg(long)]
+    pub word: Option<u32>,
+    /// png: the section's axes, 2 (picture) or 3 (montage of slices along the third),
+    /// comma-separated names, horizontal first; rects: the master turret's two axes.
+    #[arg(long)]
+    pub axes: Option<String>,
+    /// png: the other axes' angles, `name=deg,…`; rects: ignored (the atlas covers every pose).
+    #[arg(long, allow_hyphen_values = true)]
+    pub at: Option<String>,
+    /// png: colour by clearance (needs a clearance section) with a colour bar.
+    #[arg(long)]
+    pub clearance: bool,
+    /// png: circular display, the wrapping (horizontal) axis as angle around a ring and the
+    /// other as radius (thesis Figs. 2.17/2.18).
+    #[arg(long)]
+    pub circular: bool,
+    /// png: overlay a planned path (CSV of `plan -o`: header `t_s,<axis names>`).
+    #[arg(long)]
+    pub path: Option<PathBuf>,
+    /// png: pixels per grid cell [default: chosen for a picture about 720 pixels wide].
+    #[arg(long)]
+    pub cell: Option<u32>,
+    /// rects: n_o, the most obstacle rectangles per slave pose (thesis Alg. 4.5) [default: 6].
+    #[arg(long)]
+    pub max_obstacles: Option<usize>,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
-pub fn run(_a: Args) -> Result<u8> {
-    Err(Error::runtime("export: not built yet (issue 6)"))
+impl Args {
+    /// Refuse flags that do not belong to the chosen format, naming them.
+    fn check_flags(&self) -> Result<()> {
+        let f = self.format;
+        let mut wrong = Vec::new();
+        let mut flag = |on: bool, name: &str, ok: &[Format]| {
+            if on && !ok.contains(&f) {
+                wrong.push(name.to_string());
+            }
+        };
+        flag(
+            self.prefix.is_some(),
+            "--prefix",
+            &[Format::C, Format::Rects],
+        );
+        flag(self.word.is_some(), "--word", &[Format::C]);
+        flag(self.axes.is_some(), "--axes", &[Format::Png, Format::Rects]);
+        flag(self.at.is_some(), "--at", &[Format::Png]);
+        flag(self.clearance, "--clearance", &[Format::Png]);
+        flag(self.circular, "--circular", &[Format::Png]);
+        flag(self.path.is_some(), "--path", &[Format::Png]);
+        flag(self.cell.is_some(), "--cell", &[Format::Png]);
+        flag(
+            self.max_obstacles.is_some(),
+            "--max-obstacles",
+            &[Format::Rects],
+        );
+        if wrong.is_empty() {
+            Ok(())
+        } else {
+            Err(Error::input(format!(
+                "{} not used by --format {}",
+                wrong.join(", "),
+                format!("{f:?}").to_lowercase()
+            )))
+        }
+    }
+}
+
+pub fn run(a: Args) -> Result<u8> {
+    a.check_flags()?;
+    let file = CSpaceFile::read(&a.file)?;
+    // Everything is rendered into memory first: an error leaves nothing behind.
+    let outputs: Vec<(PathBuf, Vec<u8>)> = match a.format {
+        Format::C => {
+            let prefix = a.prefix.clone().unwrap_or_else(|| "confmap".into());
+            let word = export::c::Word::from_bits(a.word.unwrap_or(32))?;
+            let (h, c) = export::c::c_sources(&file, &prefix, word)?;
+            vec![
+                (a.output.join(format!("{prefix}.h")), h.into_bytes()),
+                (a.output.join(format!("{prefix}.c")), c.into_bytes()),
+            ]
+        }
+        Format::Npy => {
+            let (occ, clr, axes) = export::npy::npy_exports(&file);
+            let mut v = vec![(a.output.join("occupancy.npy"), occ)];
+            if let Some(c) = clr {
+                v.push((a.output.join("clearance.npy"), c));
+            }
+            let text = serde_json::to_string_pretty(&axes).expect("json") + "\n";
+            v.push((a.output.join("axes.json"), text.into_bytes()));
+            v
+        }
+        Format::Png | Format::Rects => {
+            return Err(Error::input(format!(
+                "--format {:?}: not available in this build",
+                a.format
+            )))
+        }
+    };
+    check_output_dir(&a.output, a.format)?;
+    for (p, bytes) in &outputs {
+        write_atomic(p, bytes)?;
+    }
+    let files: Vec<String> = outputs
+        .iter()
+        .map(|(p, _)| p.display().to_string())
+        .collect();
+    if a.json {
+        crate::cli::emit_json(&json!({
+            "format": format!("{:?}", a.format).to_lowercase(),
+            "input": a.file.display().to_string(),
+            "files": files,
+            "bytes": outputs.iter().map(|(_, b)| b.len()).sum::<usize>(),
+        }));
+    } else {
+        for f in &files {
+            eprintln!("wrote {f}");
+        }
+    }
+    Ok(0)
+}
+
+/// For folder outputs: `-o` must not be an existing non-folder.
+fn check_output_dir(out: &Path, f: Format) -> Result<()> {
+    if f != Format::Png && out.exists() && !out.is_dir() {
+        return Err(Error::input(format!(
+            "-o {}: exists and is not a folder (--format {} writes a folder)",
+            out.display(),
+            format!("{f:?}").to_lowercase()
+        )));
+    }
+    Ok(())
 }

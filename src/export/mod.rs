@@ -1,1 +1,7 @@
-//! Exports for controllers and people: C header, NumPy, PNG, rectangle atlas. Issue 6.
+//! Exports for controllers and people (issue 6, contract §6): a C header + source
+//! ([`c`]), NumPy arrays ([`npy`]), PNG pictures ([`png`]) and the master–slave rectangle
+//! atlas ([`rects`]). Each builds its output in memory and refuses what it cannot do with an
+//! [`crate::Error::Input`] before anything is written.
+
+pub mod c;
+pub mod npy;
