@@ -34,6 +34,8 @@ pub struct Canvas {
     width: u32,
     height: u32,
     px: Vec<u8>,
+    /// Drawing is limited to this pixel rectangle `[x0, y0, x1, y1)` (see [`Canvas::set_clip`]).
+    clip: [i32; 4],
 }
 
 impl Canvas {
@@ -43,7 +45,17 @@ impl Canvas {
         for _ in 0..width as usize * height as usize {
             px.extend_from_slice(&bg);
         }
-        Canvas { width, height, px }
+        Canvas { width, height, px, clip: [0, 0, width as i32, height as i32] }
+    }
+
+    /// Limit all drawing to the pixel rectangle `[x0, y0, x1, y1)` (intersected with the
+    /// canvas); `None` lifts the limit. Used to keep lines inside a plot frame.
+    pub fn set_clip(&mut self, r: Option<[i32; 4]>) {
+        let full = [0, 0, self.width as i32, self.height as i32];
+        self.clip = match r {
+            None => full,
+            Some([x0, y0, x1, y1]) => [x0.max(0), y0.max(0), x1.min(full[2]), y1.min(full[3])],
+        };
     }
 
     /// Width in pixels.
@@ -73,9 +85,13 @@ impl Canvas {
         }
     }
 
-    /// Set pixel (x, y); ignored outside the canvas.
+    /// Set pixel (x, y); ignored outside the canvas or the clip rectangle.
     #[inline]
     pub fn put(&mut self, x: i32, y: i32, c: Rgb) {
+        let [cx0, cy0, cx1, cy1] = self.clip;
+        if x < cx0 || y < cy0 || x >= cx1 || y >= cy1 {
+            return;
+        }
         if let Some(o) = self.offset(x, y) {
             self.px[o..o + 3].copy_from_slice(&c);
         }
@@ -83,6 +99,10 @@ impl Canvas {
 
     /// Mix `c` into pixel (x, y) with opacity `alpha` ∈ [0, 1].
     pub fn blend(&mut self, x: i32, y: i32, c: Rgb, alpha: f64) {
+        let [cx0, cy0, cx1, cy1] = self.clip;
+        if x < cx0 || y < cy0 || x >= cx1 || y >= cy1 {
+            return;
+        }
         if let Some(o) = self.offset(x, y) {
             let a = alpha.clamp(0.0, 1.0);
             for k in 0..3 {
@@ -94,13 +114,15 @@ impl Canvas {
 
     /// Fill the `w`×`h` rectangle whose top-left pixel is (x, y).
     pub fn fill_rect(&mut self, x: i32, y: i32, w: i32, h: i32, c: Rgb) {
-        let x0 = x.max(0);
-        let y0 = y.max(0);
-        let x1 = x.saturating_add(w).min(self.width as i32);
-        let y1 = y.saturating_add(h).min(self.height as i32);
+        let [cx0, cy0, cx1, cy1] = self.clip;
+        let x0 = x.max(cx0);
+        let y0 = y.max(cy0);
+        let x1 = x.saturating_add(w).min(cx1);
+        let y1 = y.saturating_add(h).min(cy1);
         for yy in y0..y1 {
             for xx in x0..x1 {
-                self.put(xx, yy, c);
+                let o = (yy as usize * self.width as usize + xx as usize) * 3;
+                self.px[o..o + 3].copy_from_slice(&c);
             }
         }
     }
@@ -279,6 +301,12 @@ mod tests {
         assert_eq!(c.get(0, 0), Some(K));
         assert_eq!(c.get(5, 5), Some(W));
         assert_eq!(c.get(15, 11), Some([0, 0, 255]));
+        c.set_clip(Some([10, 0, 20, 12]));
+        c.line(0.0, 6.5, 30.0, 6.5, 1.0, K);
+        c.set_clip(None);
+        assert_eq!(c.get(9, 6), Some(W));
+        assert_eq!(c.get(10, 6), Some(K));
+        assert_eq!(c.get(20, 6), Some(W));
         let mut bytes = Vec::new();
         c.encode_png(&mut bytes).unwrap();
         let dec = png::Decoder::new(std::io::Cursor::new(bytes));
