@@ -57,6 +57,9 @@ pub struct Args {
     /// png: overlay a planned path (CSV of `plan -o`: header `t_s,<axis names>`).
     #[arg(long)]
     pub path: Option<PathBuf>,
+    /// png montage: how many evenly spaced slices to show [default: all up to 12, else 12].
+    #[arg(long)]
+    pub slices: Option<usize>,
     /// png: pixels per grid cell [default: chosen for a picture about 720 pixels wide].
     #[arg(long)]
     pub cell: Option<u32>,
@@ -90,6 +93,7 @@ impl Args {
         flag(self.circular, "--circular", &[Format::Png]);
         flag(self.path.is_some(), "--path", &[Format::Png]);
         flag(self.cell.is_some(), "--cell", &[Format::Png]);
+        flag(self.slices.is_some(), "--slices", &[Format::Png]);
         flag(
             self.max_obstacles.is_some(),
             "--max-obstacles",
@@ -110,6 +114,7 @@ impl Args {
 pub fn run(a: Args) -> Result<u8> {
     a.check_flags()?;
     let file = CSpaceFile::read(&a.file)?;
+    let mut panels = Vec::new();
     // Everything is rendered into memory first: an error leaves nothing behind.
     let outputs: Vec<(PathBuf, Vec<u8>)> = match a.format {
         Format::C => {
@@ -131,7 +136,38 @@ pub fn run(a: Args) -> Result<u8> {
             v.push((a.output.join("axes.json"), text.into_bytes()));
             v
         }
-        Format::Png | Format::Rects => {
+        Format::Png => {
+            if a.output.is_dir() {
+                return Err(Error::input(format!(
+                    "-o {}: is a folder; --format png writes one file (e.g. -o section.png)",
+                    a.output.display()
+                )));
+            }
+            let axes = &file.header.axes;
+            let sec = export::section::Section::parse(axes, a.axes.as_deref(), a.at.as_deref())?;
+            let path = match &a.path {
+                None => None,
+                Some(p) => Some(export::path_csv::PathCsv::read(p, axes, &[])?),
+            };
+            let opt = export::png::PngOptions {
+                clearance: a.clearance,
+                circular: a.circular,
+                cell: a.cell,
+                slices: a.slices,
+                path,
+            };
+            let pic = export::png::render_section(&file, &sec, &opt)?;
+            panels = pic.panels.clone();
+            for n in &pic.notes {
+                eprintln!("note: {n}");
+            }
+            let mut bytes = Vec::new();
+            pic.canvas
+                .encode_png(&mut bytes)
+                .map_err(|e| Error::runtime(format!("PNG encoding: {e}")))?;
+            vec![(a.output.clone(), bytes)]
+        }
+        Format::Rects => {
             return Err(Error::input(format!(
                 "--format {:?}: not available in this build",
                 a.format
@@ -147,12 +183,16 @@ pub fn run(a: Args) -> Result<u8> {
         .map(|(p, _)| p.display().to_string())
         .collect();
     if a.json {
-        crate::cli::emit_json(&json!({
+        let mut v = json!({
             "format": format!("{:?}", a.format).to_lowercase(),
             "input": a.file.display().to_string(),
             "files": files,
             "bytes": outputs.iter().map(|(_, b)| b.len()).sum::<usize>(),
-        }));
+        });
+        if a.format == Format::Png {
+            v["panels"] = json!(panels);
+        }
+        crate::cli::emit_json(&v);
     } else {
         for f in &files {
             eprintln!("wrote {f}");

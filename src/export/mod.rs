@@ -5,3 +5,6 @@
 
 pub mod c;
 pub mod npy;
+pub mod path_csv;
+pub mod png;
+pub mod section;

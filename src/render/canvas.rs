@@ -45,7 +45,12 @@ impl Canvas {
         for _ in 0..width as usize * height as usize {
             px.extend_from_slice(&bg);
         }
-        Canvas { width, height, px, clip: [0, 0, width as i32, height as i32] }
+        Canvas {
+            width,
+            height,
+            px,
+            clip: [0, 0, width as i32, height as i32],
+        }
     }
 
     /// Limit all drawing to the pixel rectangle `[x0, y0, x1, y1)` (intersected with the
