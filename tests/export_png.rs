@@ -66,6 +66,7 @@ fn want(f: &CSpaceFile, idx: &[usize], clearance: bool) -> [u8; 3] {
 }
 
 /// Check every cell of every panel. `fixed` = grid indices of the held axes (others ignored).
+#[allow(clippy::too_many_arguments)]
 fn check_cells(
     img: &Img,
     v: &Value,

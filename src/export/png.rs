@@ -118,12 +118,12 @@ pub fn render_section(file: &CSpaceFile, sec: &Section, opt: &PngOptions) -> Res
     if let Some(p) = &opt.path {
         notes.extend(ctx.off_section(p));
     }
-    if sec.slice.is_some() && slices.len() < axes[sec.slice.unwrap()].count {
+    if let Some(s) = sec.slice.filter(|&s| slices.len() < axes[s].count) {
         notes.push(format!(
             "montage shows {} of the {} slices along `{}` (--slices N for more)",
             slices.len(),
-            axes[sec.slice.unwrap()].count,
-            axes[sec.slice.unwrap()].name
+            axes[s].count,
+            axes[s].name
         ));
     }
     let (canvas, panels) = ctx.draw(&slices);
@@ -552,7 +552,7 @@ impl Ctx<'_> {
             c.text_at(
                 lx as i32,
                 ly as i32,
-                &format!("{}", crate::render::fmt_tick(t, 30.0)),
+                &crate::render::fmt_tick(t, 30.0),
                 S,
                 HAlign::Center,
                 VAlign::Middle,

@@ -110,9 +110,8 @@ impl Canvas {
         }
         if let Some(o) = self.offset(x, y) {
             let a = alpha.clamp(0.0, 1.0);
-            for k in 0..3 {
-                let v = self.px[o + k] as f64 * (1.0 - a) + c[k] as f64 * a;
-                self.px[o + k] = v.round() as u8;
+            for (p, &ck) in self.px[o..o + 3].iter_mut().zip(&c) {
+                *p = (*p as f64 * (1.0 - a) + ck as f64 * a).round() as u8;
             }
         }
     }
@@ -217,6 +216,7 @@ impl Canvas {
     }
 
     /// Draw `s` anchored at (x, y) as `h`/`v` say.
+    #[allow(clippy::too_many_arguments)]
     pub fn text_at(&mut self, x: i32, y: i32, s: &str, scale: i32, h: HAlign, v: VAlign, c: Rgb) {
         let w = font::text_width(s, scale);
         let cap = 7 * scale.max(1);

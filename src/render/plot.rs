@@ -203,7 +203,7 @@ pub fn nice_ticks(lo: f64, hi: f64, max: usize) -> Vec<f64> {
     let step = [1.0, 2.0, 5.0, 10.0, 20.0]
         .iter()
         .map(|m| m * mag)
-        .find(|&st| (span / st).floor() as usize + 1 <= max)
+        .find(|&st| ((span / st).floor() as usize) < max)
         .unwrap_or(10.0 * mag);
     ticks_with_step(lo.min(hi), lo.max(hi), step)
 }
@@ -217,7 +217,7 @@ pub fn angle_ticks(lo: f64, hi: f64, max: usize) -> Vec<f64> {
     }
     let step = [1.0, 2.0, 5.0, 10.0, 15.0, 30.0, 45.0, 90.0, 180.0, 360.0]
         .into_iter()
-        .find(|&st| (span / st).floor() as usize + 1 <= max)
+        .find(|&st| ((span / st).floor() as usize) < max)
         .unwrap_or(360.0);
     ticks_with_step(lo.min(hi), lo.max(hi), step)
 }

@@ -186,12 +186,10 @@ pub fn toy_double_turret(step: f64) -> CSpaceFile {
         [e.cos() * t.cos(), e.sin(), -e.cos() * t.sin()]
     };
     let box_dist = |p: V, b: &(V, V)| -> f64 {
-        let mut s = 0.0;
-        for k in 0..3 {
-            let d = (b.0[k] - p[k]).max(0.0).max(p[k] - b.1[k]);
-            s += d * d;
-        }
-        s.sqrt()
+        (0..3)
+            .map(|k| (b.0[k] - p[k]).max(0.0).max(p[k] - b.1[k]).powi(2))
+            .sum::<f64>()
+            .sqrt()
     };
     let seg_dist = |p: V, a: V, d: V| -> f64 {
         let w = [p[0] - a[0], p[1] - a[1], p[2] - a[2]];
