@@ -1,21 +1,111 @@
-//! `confmap drive` (contract §3, §5). Owned by the End Damping work (issue 5).
+//! `confmap drive SCENARIO [-o RUN.csv] [--json]` (contract §3, §5): simulate End Damping
+//! (thesis ch. 4) on a scenario file.
 
+use std::io::Write;
 use std::path::PathBuf;
 
-use crate::error::{Error, Result};
+use serde_json::json;
+
+use crate::damp::sim::{self, Row, RunOptions, CSV_HEADER};
+use crate::damp::Scenario;
+use crate::error::{write_atomic_with, Error, Result};
 
 /// Simulate End Damping on a scenario.
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    /// Scenario TOML (contract §5).
     pub scenario: PathBuf,
+    /// Write one CSV row per control step.
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
+    /// PNG plot (not available in this build).
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// One JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Run Algorithm 4.1 exactly as the thesis writes it, without the braking guard.
+    #[arg(long)]
+    pub thesis_only: bool,
 }
 
-pub fn run(_a: Args) -> Result<u8> {
-    Err(Error::runtime("drive: not built yet (issue 5)"))
+pub fn run(a: Args) -> Result<u8> {
+    if let Some(p) = &a.plot {
+        return Err(Error::input(format!(
+            "--plot {}: plotting is not available in this build",
+            p.display()
+        )));
+    }
+    let sc = Scenario::load(&a.scenario)?;
+    let opts = RunOptions {
+        guard: !a.thesis_only,
+    };
+    let mut rows: Vec<Row> = Vec::new();
+    let keep = a.output.is_some();
+    let t0 = std::time::Instant::now();
+    let s = sim::run(&sc, opts, |r| {
+        if keep {
+            rows.push(*r)
+        }
+    })?;
+    let seconds = t0.elapsed().as_secs_f64();
+    if let Some(out) = &a.output {
+        write_atomic_with(out, |w| {
+            writeln!(w, "{CSV_HEADER}")?;
+            for r in &rows {
+                writeln!(
+                    w,
+                    "{},{},{},{},{},{},{},{},{}",
+                    r.t,
+                    r.cmd[0],
+                    r.cmd[1],
+                    r.vel[0],
+                    r.vel[1],
+                    r.acc[0],
+                    r.acc[1],
+                    r.pos[0],
+                    r.pos[1]
+                )?;
+            }
+            Ok(())
+        })?;
+    }
+    let v = json!({
+        "scenario": a.scenario.display().to_string(),
+        "collided": s.collided,
+        "first_collision_s": s.first_collision,
+        "steps": s.steps,
+        "max_abs_velocity": s.max_abs_velocity,
+        "max_abs_acceleration": s.max_abs_acceleration,
+        "max_abs_jerk": s.max_abs_jerk,
+        "n_c": s.n_c,
+        "seconds": seconds,
+        "final_position": s.final_pos,
+        "emergency_steps": s.emergency_steps,
+        "guarded_steps": s.guarded_steps,
+        "regroups": s.regroups,
+        "conv_opt_steps": s.conv_opt_steps,
+        "avoiding_steps": s.avoiding_steps,
+        "guard": opts.guard,
+        "output": a.output.as_ref().map(|p| p.display().to_string()),
+    });
+    if a.json {
+        crate::cli::emit_json(&v);
+    } else {
+        eprintln!(
+            "{}: {} steps in {:.3} s, collided = {}, n_c = {}, max |v| = [{:.3}, {:.3}] deg/s, max |a| = [{:.3}, {:.3}] deg/s², max |j| = [{:.1}, {:.1}] deg/s³",
+            a.scenario.display(),
+            s.steps,
+            seconds,
+            s.collided,
+            s.n_c,
+            s.max_abs_velocity[0],
+            s.max_abs_velocity[1],
+            s.max_abs_acceleration[0],
+            s.max_abs_acceleration[1],
+            s.max_abs_jerk[0],
+            s.max_abs_jerk[1]
+        );
+    }
+    Ok(0)
 }

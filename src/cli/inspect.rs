@@ -30,7 +30,13 @@ pub fn run(a: Args) -> Result<u8> {
         crate::cli::emit_json(&v);
     } else {
         let h = &f.header;
-        eprintln!("{}: scene `{}`, δ = {} mm, certified = {}", a.file.display(), h.scene, h.safe_distance, h.certified);
+        eprintln!(
+            "{}: scene `{}`, δ = {} mm, certified = {}",
+            a.file.display(),
+            h.scene,
+            h.safe_distance,
+            h.certified
+        );
         for ax in &h.axes {
             eprintln!(
                 "  axis {:>6}: {} … {} step {} ({} values{})",
@@ -43,7 +49,10 @@ pub fn run(a: Args) -> Result<u8> {
             );
         }
         eprintln!("  {n} configurations, {colliding} colliding, free fraction {free_fraction:.4}");
-        eprintln!("  clearance section: {}", if f.clearance.is_some() { "yes" } else { "no" });
+        eprintln!(
+            "  clearance section: {}",
+            if f.clearance.is_some() { "yes" } else { "no" }
+        );
         if let Some(d) = h.extra.get("displacement_per_step_mm") {
             eprintln!("  worst point displacement per grid step [mm]: {d}");
         }

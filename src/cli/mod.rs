@@ -56,7 +56,10 @@ pub fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    match dispatch(cli.command.unwrap_or_else(|| Command::Build(build::Args::default()))) {
+    match dispatch(
+        cli.command
+            .unwrap_or_else(|| Command::Build(build::Args::default())),
+    ) {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {e}");
@@ -101,9 +104,11 @@ pub fn parse_angles(flag: &str, s: &str) -> Result<Vec<f64>> {
 pub fn progress(len: u64, msg: &str) -> indicatif::ProgressBar {
     let pb = indicatif::ProgressBar::new(len);
     pb.set_style(
-        indicatif::ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}")
-            .unwrap()
-            .progress_chars("=> "),
+        indicatif::ProgressStyle::with_template(
+            "{msg:>12} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}",
+        )
+        .unwrap()
+        .progress_chars("=> "),
     );
     pb.set_message(msg.to_string());
     pb

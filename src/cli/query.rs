@@ -30,7 +30,11 @@ pub fn run(a: Args) -> Result<u8> {
             angles.len(),
             a.file.display(),
             grid.dims(),
-            grid.axes.iter().map(|x| x.name.as_str()).collect::<Vec<_>>().join(",")
+            grid.axes
+                .iter()
+                .map(|x| x.name.as_str())
+                .collect::<Vec<_>>()
+                .join(",")
         )));
     }
     let idx = grid.snap(&angles).map_err(|k| {

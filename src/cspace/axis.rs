@@ -98,7 +98,13 @@ impl Axis {
 mod tests {
     use super::*;
     fn wrap() -> Axis {
-        Axis { name: "t".into(), min: 0.0, step: 2.0, count: 180, wrap: true }
+        Axis {
+            name: "t".into(),
+            min: 0.0,
+            step: 2.0,
+            count: 180,
+            wrap: true,
+        }
     }
     #[test]
     fn snap_wraps() {
@@ -112,7 +118,13 @@ mod tests {
     }
     #[test]
     fn snap_bounded() {
-        let e = Axis { name: "e".into(), min: -10.0, step: 2.0, count: 36, wrap: false };
+        let e = Axis {
+            name: "e".into(),
+            min: -10.0,
+            step: 2.0,
+            count: 36,
+            wrap: false,
+        };
         assert_eq!(e.snap(-10.0), Some(0));
         assert_eq!(e.snap(60.0), Some(35));
         assert_eq!(e.snap(60.5), None);

@@ -10,7 +10,10 @@ pub struct Bitmap {
 impl Bitmap {
     /// All-free bitmap of `len` bits.
     pub fn new(len: usize) -> Self {
-        Bitmap { words: vec![0; len.div_ceil(64)], len }
+        Bitmap {
+            words: vec![0; len.div_ceil(64)],
+            len,
+        }
     }
 
     /// From packed words; fails if the length does not match or trailing bits are set.

@@ -139,7 +139,10 @@ impl CSpaceFile {
         self.header.sections = sections;
         let json = serde_json::to_vec(&self.header).expect("header serializes");
         let data_start = align64(16 + json.len() as u64) as usize;
-        let total = data_start + clr.as_ref().map_or(occ.len(), |c| clr_off as usize + c.len());
+        let total = data_start
+            + clr
+                .as_ref()
+                .map_or(occ.len(), |c| clr_off as usize + c.len());
         let mut out = Vec::with_capacity(total);
         out.extend_from_slice(MAGIC);
         out.extend_from_slice(&(json.len() as u64).to_le_bytes());
@@ -172,28 +175,45 @@ impl CSpaceFile {
     pub fn parse(bytes: &[u8]) -> Result<Self> {
         let bad = |m: String| Error::input(m);
         if bytes.len() < 16 {
-            return Err(bad(format!("truncated: {} bytes, a .cspace file has at least 16", bytes.len())));
+            return Err(bad(format!(
+                "truncated: {} bytes, a .cspace file has at least 16",
+                bytes.len()
+            )));
         }
         if &bytes[0..8] != MAGIC {
-            return Err(bad("bad magic: not a .cspace file (expected CSPACE01)".into()));
+            return Err(bad(
+                "bad magic: not a .cspace file (expected CSPACE01)".into()
+            ));
         }
         let n = u64::from_le_bytes(bytes[8..16].try_into().unwrap());
         let json_end = 16u64
             .checked_add(n)
             .filter(|&e| e <= bytes.len() as u64)
-            .ok_or_else(|| bad(format!("truncated: header of {n} bytes does not fit in {} bytes", bytes.len())))?;
+            .ok_or_else(|| {
+                bad(format!(
+                    "truncated: header of {n} bytes does not fit in {} bytes",
+                    bytes.len()
+                ))
+            })?;
         let json = &bytes[16..json_end as usize];
-        let raw: Value = serde_json::from_slice(json).map_err(|e| bad(format!("header is not valid JSON: {e}")))?;
+        let raw: Value = serde_json::from_slice(json)
+            .map_err(|e| bad(format!("header is not valid JSON: {e}")))?;
         let major = raw
             .get("version")
             .and_then(|v| v.as_f64())
             .ok_or_else(|| bad("header: missing numeric `version`".into()))?;
         if major.floor() as i64 != VERSION as i64 {
-            return Err(bad(format!("unknown version {major}: this reader understands version {VERSION}")));
+            return Err(bad(format!(
+                "unknown version {major}: this reader understands version {VERSION}"
+            )));
         }
-        let header: Header = serde_json::from_value(raw).map_err(|e| bad(format!("header: {e}")))?;
+        let header: Header =
+            serde_json::from_value(raw).map_err(|e| bad(format!("header: {e}")))?;
         if header.format != "cspace" {
-            return Err(bad(format!("header: format is `{}`, expected `cspace`", header.format)));
+            return Err(bad(format!(
+                "header: format is `{}`, expected `cspace`",
+                header.format
+            )));
         }
         if header.axes.is_empty() {
             return Err(bad("header: no axes".into()));
@@ -208,14 +228,22 @@ impl CSpaceFile {
         }
         let data_start = align64(json_end);
         let section = |name: &str, dtype: &str, want: u64| -> Result<Option<&[u8]>> {
-            let Some(v) = header.sections.get(name) else { return Ok(None) };
+            let Some(v) = header.sections.get(name) else {
+                return Ok(None);
+            };
             let s: SectionInfo = serde_json::from_value(v.clone())
                 .map_err(|e| bad(format!("header: section `{name}`: {e}")))?;
             if s.dtype != dtype {
-                return Err(bad(format!("section `{name}`: dtype `{}`, expected `{dtype}`", s.dtype)));
+                return Err(bad(format!(
+                    "section `{name}`: dtype `{}`, expected `{dtype}`",
+                    s.dtype
+                )));
             }
             if s.bytes != want {
-                return Err(bad(format!("section `{name}`: {} bytes, the axes need {want}", s.bytes)));
+                return Err(bad(format!(
+                    "section `{name}`: {} bytes, the axes need {want}",
+                    s.bytes
+                )));
             }
             let start = data_start.checked_add(s.offset);
             let end = start.and_then(|a| a.checked_add(s.bytes));
@@ -240,12 +268,22 @@ impl CSpaceFile {
         };
         let occ = section("occupancy", "bits-u64le", 8 * count.div_ceil(64))?
             .ok_or_else(|| bad("header: no `occupancy` section".into()))?;
-        let words: Vec<u64> = occ.chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap())).collect();
-        let occupancy = Bitmap::from_words(words, count as usize).map_err(|e| bad(format!("section `occupancy`: {e}")))?;
+        let words: Vec<u64> = occ
+            .chunks_exact(8)
+            .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        let occupancy = Bitmap::from_words(words, count as usize)
+            .map_err(|e| bad(format!("section `occupancy`: {e}")))?;
         let clearance = section("clearance", "f16le", 2 * count)?.map(|c| {
-            c.chunks_exact(2).map(|b| f16::from_le_bytes([b[0], b[1]])).collect::<Vec<_>>()
+            c.chunks_exact(2)
+                .map(|b| f16::from_le_bytes([b[0], b[1]]))
+                .collect::<Vec<_>>()
         });
-        Ok(CSpaceFile { header, occupancy, clearance })
+        Ok(CSpaceFile {
+            header,
+            occupancy,
+            clearance,
+        })
     }
 }
 

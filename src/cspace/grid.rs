@@ -51,7 +51,10 @@ impl Grid {
     }
     /// Grid angles of grid indices [deg].
     pub fn angles(&self, idx: &[usize]) -> Vec<f64> {
-        idx.iter().zip(&self.axes).map(|(&i, a)| a.value(i)).collect()
+        idx.iter()
+            .zip(&self.axes)
+            .map(|(&i, a)| a.value(i))
+            .collect()
     }
     /// Snap angles to grid indices; `Err(k)` names the first axis whose angle is out of range.
     pub fn snap(&self, angles: &[f64]) -> Result<Vec<usize>, usize> {

@@ -1,0 +1,1 @@
+//! Benchmarks for `confmap bench` (wired by the lead).
