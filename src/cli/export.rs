@@ -168,10 +168,24 @@ pub fn run(a: Args) -> Result<u8> {
             vec![(a.output.clone(), bytes)]
         }
         Format::Rects => {
-            return Err(Error::input(format!(
-                "--format {:?}: not available in this build",
-                a.format
-            )))
+            let prefix = a.prefix.clone().unwrap_or_else(|| "confmap_rects".into());
+            export::c::check_prefix(&prefix)?;
+            let roles = export::rects::Roles::parse(&file.header.axes, a.axes.as_deref())?;
+            let poses =
+                file.header.axes[roles.slave[0]].count * file.header.axes[roles.slave[1]].count;
+            let pb = crate::cli::progress(poses as u64, "grouping");
+            let atlas =
+                export::rects::build_atlas(&file, &roles, a.max_obstacles.unwrap_or(6), &|| {
+                    pb.inc(1)
+                })?;
+            pb.finish_and_clear();
+            let crc = crc32fast::hash(&file.occupancy.to_le_bytes());
+            let (h, c) = atlas.c_sources(&file, &prefix, crc)?;
+            vec![
+                (a.output.join(format!("{prefix}.bin")), atlas.to_bytes(crc)),
+                (a.output.join(format!("{prefix}.h")), h.into_bytes()),
+                (a.output.join(format!("{prefix}.c")), c.into_bytes()),
+            ]
         }
     };
     check_output_dir(&a.output, a.format)?;

@@ -293,7 +293,7 @@ pub fn c_sources(file: &CSpaceFile, prefix: &str, word: Word) -> Result<(String,
 }
 
 /// A double literal that C parses back to exactly `v` (Rust's shortest round-trip form).
-fn c_double(v: f64) -> String {
+pub(crate) fn c_double(v: f64) -> String {
     let s = format!("{v:?}");
     if s.contains(['.', 'e', 'E']) {
         s

@@ -7,4 +7,5 @@ pub mod c;
 pub mod npy;
 pub mod path_csv;
 pub mod png;
+pub mod rects;
 pub mod section;
