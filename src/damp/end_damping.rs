@@ -8,7 +8,7 @@
 //! docs/damping.md).
 
 use super::collision_det::collision_det;
-use super::conv_axis::conv_axis;
+use super::conv_axis::{conv_axis, CONV_ELEVATION};
 use super::guard::braking_safe;
 use super::lookahead::{equivalent_count, lookahead_distance, LookAhead};
 use super::obstacle::{Hang, Obstacle};
@@ -30,6 +30,10 @@ pub struct Config {
     pub guard: bool,
 }
 
+/// Clearance [deg] the braking guard keeps from every obstacle and limit: covers the slow
+/// creep of Algorithm 4.4's limit cycle at rest (docs/damping.md).
+pub const GUARD_MARGIN: f64 = 0.02;
+
 /// What Algorithm 4.1 decided in one step (for tests and traces).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct StepInfo {
@@ -42,7 +46,8 @@ pub struct StepInfo {
     /// `max(ElvChk) == 1`.
     pub elv_chk: bool,
     /// Guard: 0 the algorithm's output passed (or guard off), 1 traverse kept and elevation
-    /// braked, 2 traverse braked, 3 both braked, 4 nothing passed (algorithm's output used).
+    /// braked, 2 traverse braked, 3 both braked, 4 passed only without the margin, 5 nothing
+    /// passed (both braked).
     pub guard: u8,
 }
 
@@ -52,6 +57,8 @@ pub struct EndDamping {
     cfg: Config,
     /// User obstacles followed by the two elevation-limit obstacles.
     obstacles: Vec<Obstacle>,
+    /// The same, grown by [`GUARD_MARGIN`] on every side, for the guard.
+    inflated: Vec<Obstacle>,
     n_c: usize,
     /// ω_a of Eq. 4.6 for the elevation axis.
     w_a: f64,
@@ -65,6 +72,7 @@ impl EndDamping {
         let mut ed = EndDamping {
             cfg,
             obstacles: Vec::new(),
+            inflated: Vec::new(),
             n_c: 1,
             w_a: avoiding_speed(cfg.barrier[1], &cfg.limits[1]),
             state: [AxisState::default(); 2],
@@ -87,7 +95,19 @@ impl EndDamping {
         self.n_c = equivalent_count(max_lookahead(&self.cfg.limits[0]), min_w);
         self.obstacles
             .extend(Obstacle::limits(self.cfg.elevation_range));
-        self.la.equiv.reserve(self.n_c);
+        let m = GUARD_MARGIN;
+        self.inflated = self
+            .obstacles
+            .iter()
+            .map(|o| {
+                let mut g = *o;
+                if o.rect.t[1] - o.rect.t[0] < 360.0 - 2.0 * m {
+                    g.rect.t = [o.rect.t[0] - m, o.rect.t[1] + m];
+                }
+                g.rect.e = [o.rect.e[0] - m, o.rect.e[1] + m];
+                g
+            })
+            .collect();
     }
 
     /// n_c of Eq. 4.7 for the current obstacles.
@@ -144,11 +164,10 @@ impl EndDamping {
             }
             // lines 10–11, 17–20: equivalent positions inside O(i), their converging axis
             let mut ax = 0u8;
-            for &p in &self.la.equiv {
-                if collision_det(p, &o.rect) {
-                    ax = ax.max(conv_axis(p, &o.rect, delta_e));
-                }
-            }
+            self.la.equiv_in(&o.rect, |p| {
+                ax = ax.max(conv_axis(p, &o.rect, delta_e));
+                ax < CONV_ELEVATION // 2 is the max: stop early
+            });
             if ax > 0 {
                 n_hit += 1; // line 13
                 if conv_first == 0 {
@@ -199,10 +218,11 @@ impl EndDamping {
         ];
 
         let chosen = if cfg.guard && emrg.is_none() {
-            let obstacles = &self.obstacles;
-            let safe =
-                |s: [AxisState; 2]| braking_safe(&cfg.plant, plant, s, &cfg.limits, obstacles, t);
-            if safe(cand) {
+            let (grown, real) = (&self.inflated, &self.obstacles);
+            let safe = |s: [AxisState; 2], obs: &[Obstacle]| {
+                braking_safe(&cfg.plant, plant, s, &cfg.limits, obs, t)
+            };
+            if safe(cand, grown) {
                 cand
             } else {
                 let brake = [
@@ -214,16 +234,20 @@ impl EndDamping {
                     (2, [brake[0], cand[1]]),
                     (3, brake),
                 ];
-                match options.iter().find(|(_, s)| safe(*s)) {
-                    Some(&(k, s)) => {
-                        info.guard = k;
-                        s
-                    }
-                    None => {
-                        info.guard = 4;
-                        cand
-                    }
-                }
+                // with the margin; then (the margin eaten by the shaper's creep at rest) without
+                // it; then brake anyway: braking continues the trajectory checked last step
+                let pick = options
+                    .iter()
+                    .find(|(_, s)| safe(*s, grown))
+                    .copied()
+                    .or_else(|| {
+                        [(4u8, cand), (4, options[0].1), (4, options[1].1)]
+                            .into_iter()
+                            .find(|(_, s)| safe(*s, real))
+                    });
+                let (k, s) = pick.unwrap_or((5, brake));
+                info.guard = k;
+                s
             }
         } else {
             cand

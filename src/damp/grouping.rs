@@ -256,7 +256,7 @@ mod tests {
         let (t, e) = axes();
         // five separate blobs near the bottom
         let cells: Vec<(usize, usize)> = (0..5)
-            .flat_map(|b| (0..3).map(move |k| (10 + 20 * b + k, 0)))
+            .flat_map(|b| (0..3).map(move |k| (10 + 15 * b + k, 0)))
             .collect();
         let m = map(&cells);
         assert_eq!(
@@ -282,7 +282,7 @@ mod tests {
     fn wrap_group_splits_at_180_and_links_to_limit() {
         let (t, e) = axes();
         // columns 89, 90, 91 → 178°, 180°, 182° (= −178°), elevation 50..56 → upper-hang
-        let m = map(&[(89, 30), (90, 31), (91, 33)]);
+        let m = map(&[(89, 30), (90, 31), (91, 32)]);
         let g = obstacle_grouping(&m, [&t, &e], &GroupingParams::new(6)).unwrap();
         assert_eq!(g.len(), 2, "{g:?}");
         assert_eq!(g[0].rect.t, [177.0, 180.0]);

@@ -9,10 +9,14 @@
 //! StopDis tolerance of `p + StopDis`), then, only if the box touches an obstacle, an exact
 //! step-by-step simulation with the same shaper and plant.
 
-use super::collision_det::collision_det;
+use super::obstacle::Rect;
 use super::obstacle::{wrap180, Obstacle};
 use super::plant::{Plant, PlantState};
 use super::{sgn, speed_shaper, stop_dis, AxisLimits, AxisState};
+
+/// Bound [deg] assumed for the creep of Algorithm 4.4's limit cycle at rest (|ω'| ≲ j·t_s²,
+/// |a'| ≤ j·t_s, never settling exactly): measured below 2·10⁻³ deg (docs/damping.md).
+pub const REST_CREEP: f64 = 0.01;
 
 /// Most steps the exact check simulates before giving up (counts as unsafe).
 pub const MAX_SIM_STEPS: usize = 20_000;
@@ -37,7 +41,7 @@ pub fn braking_safe(
         p = plant_model.step(p, cmd);
         if obstacles
             .iter()
-            .any(|o| o.active(t) && collision_det(p.pos, &o.rect))
+            .any(|o| o.active(t) && inside(p.pos, &o.rect))
         {
             return false;
         }
@@ -64,8 +68,7 @@ fn braking_interval(
     let band = lim.jerk * dt * dt;
     let sw = sgn(s.w);
     if s.w.abs() <= band && s.a.abs() <= 2.0 * lim.jerk * dt && v.abs() <= band {
-        let m = 2.0 * band * dt + 1e-9;
-        return Some([pos - m, pos + m]);
+        return Some([pos - REST_CREEP, pos + REST_CREEP]);
     }
     if sw == 0.0 || (sgn(v) != 0.0 && sgn(v) != sw) {
         return None;
@@ -81,6 +84,17 @@ fn braking_interval(
         + 2.0 * band * dt
         + 1e-9;
     Some([pos.min(pos + d) - m, pos.max(pos + d) + m])
+}
+
+/// Inside a rectangle that may reach past ±180° (the grown obstacles): Algorithm 4.2 one turn
+/// down, as is and one turn up.
+#[inline]
+fn inside(p: [f64; 2], o: &Rect) -> bool {
+    p[1] <= o.e[1]
+        && p[1] >= o.e[0]
+        && [p[0] - 360.0, p[0], p[0] + 360.0]
+            .iter()
+            .any(|&x| x <= o.t[1] && x >= o.t[0])
 }
 
 /// The box test.

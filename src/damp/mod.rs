@@ -24,6 +24,7 @@ pub mod noise;
 pub mod obstacle;
 pub mod plant;
 pub mod position_loop;
+pub mod random;
 pub mod scenario;
 pub mod shaper;
 pub mod sim;
