@@ -217,7 +217,7 @@ impl Ctx<'_> {
                 .opt
                 .cell
                 .map_or((ring_px / v.count as i32).max(2), |c| c as i32);
-            let (w, hh) = ring_panel_size(v.count as i32 * cell, montage);
+            let (w, hh) = ring_panel_size(v.count as i32 * cell, montage, &ring_caption(h, v));
             (w, hh, cell)
         } else {
             let target = if montage {
@@ -247,7 +247,7 @@ impl Ctx<'_> {
         let mut c = Canvas::new(width as u32, height as u32, BACKGROUND);
 
         // Title: what is shown, and where the other axes are held.
-        let mut what = format!("{}: {} x {}", self.file.header.scene, h.name, v.name);
+        let mut what = format!("{}: {} × {}", self.file.header.scene, h.name, v.name);
         if let Some(s) = self.sec.slice {
             what += &format!(" slices along {}", self.axes[s].name);
         }
@@ -262,7 +262,7 @@ impl Ctx<'_> {
                 .iter()
                 .map(|a| a.count.to_string())
                 .collect::<Vec<_>>()
-                .join("x"),
+                .join("×"),
             if self.opt.clearance {
                 "clearance"
             } else {
@@ -468,7 +468,7 @@ impl Ctx<'_> {
     ) -> serde_json::Value {
         let (h, v) = (&self.axes[self.sec.h], &self.axes[self.sec.v]);
         let ring = v.count as i32 * cell;
-        let (pw, _) = ring_panel_size(ring, subtitle.is_some());
+        let (pw, _) = ring_panel_size(ring, subtitle.is_some(), &ring_caption(h, v));
         let r0 = ring_inner(ring) as f64;
         let r1 = r0 + ring as f64;
         let top = oy
@@ -559,10 +559,7 @@ impl Ctx<'_> {
                 INK,
             );
         }
-        let lab = format!(
-            "angle: {} [deg], 0 up, counter-clockwise; radius: {} [deg]",
-            h.name, v.name
-        );
+        let lab = ring_caption(h, v);
         c.text_at(
             cx as i32,
             (cy + r1 + 28.0) as i32,
@@ -665,19 +662,19 @@ fn ring_inner(ring: i32) -> i32 {
     (ring * 2 / 5).max(24)
 }
 
-fn ring_panel_size(ring: i32, subtitle: bool) -> (i32, i32) {
+/// The axis caption under a ring.
+fn ring_caption(h: &Axis, v: &Axis) -> String {
+    format!(
+        "angle: {} [deg], 0 up, counter-clockwise; radius: {} [deg]",
+        h.name, v.name
+    )
+}
+
+fn ring_panel_size(ring: i32, subtitle: bool, caption: &str) -> (i32, i32) {
     let r1 = ring_inner(ring) + ring;
     let w = 2 * r1 + 2 * 36;
     let h = if subtitle { font::LINE_H * S + 6 } else { 4 } + 2 * r1 + 56 + font::LINE_H * S + 10;
-    (
-        w.max(
-            font::text_width(
-                "angle: t1 [deg], 0 up, counter-clockwise; radius: e1 [deg]",
-                S,
-            ) + 16,
-        ),
-        h,
-    )
+    (w.max(font::text_width(caption, S) + 16), h)
 }
 
 /// Columns for `n` panels of aspect `a` (w/h), aiming at a 4:3 montage.
