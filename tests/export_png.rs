@@ -167,6 +167,21 @@ fn png_every_cell_has_the_right_colour() {
             check_cells(&img, &v, &f, 2, 1, None, &[3, 0, 0, 2], true),
             64
         );
+        let (img, v) = export_png(
+            d,
+            &[
+                "--axes",
+                "e1,t2",
+                "--at",
+                "t1=95,e2=31",
+                "--font-scale",
+                "3",
+            ],
+        );
+        assert_eq!(
+            check_cells(&img, &v, &f, 1, 2, None, &[3, 0, 0, 2], false),
+            64
+        );
         // Montage along e2 (all 5 slices) and along t1 (4 of 12 slices, evenly spaced).
         let (img, v) = export_png(d, &["--axes", "t1,e1,e2", "--at", "t2=-180"]);
         assert_eq!(v["panels"].as_array().unwrap().len(), 5);
@@ -504,6 +519,8 @@ fn sample_pictures() {
             "in.cspace",
             "--format",
             "png",
+            "--font-scale",
+            "2",
             "-o",
             out.to_str().unwrap(),
         ];

@@ -63,6 +63,9 @@ pub struct Args {
     /// png: pixels per grid cell [default: chosen for a picture about 720 pixels wide].
     #[arg(long)]
     pub cell: Option<u32>,
+    /// png: text size, 1 to 4 [default: 1] (2 for pictures shown scaled down, e.g. in a README).
+    #[arg(long)]
+    pub font_scale: Option<u32>,
     /// rects: n_o, the most obstacle rectangles per slave pose (thesis Alg. 4.5) [default: 6].
     #[arg(long)]
     pub max_obstacles: Option<usize>,
@@ -94,6 +97,7 @@ impl Args {
         flag(self.path.is_some(), "--path", &[Format::Png]);
         flag(self.cell.is_some(), "--cell", &[Format::Png]);
         flag(self.slices.is_some(), "--slices", &[Format::Png]);
+        flag(self.font_scale.is_some(), "--font-scale", &[Format::Png]);
         flag(
             self.max_obstacles.is_some(),
             "--max-obstacles",
@@ -155,6 +159,7 @@ pub fn run(a: Args) -> Result<u8> {
                 cell: a.cell,
                 slices: a.slices,
                 path,
+                font_scale: a.font_scale,
             };
             let pic = export::png::render_section(&file, &sec, &opt)?;
             panels = pic.panels.clone();

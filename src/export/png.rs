@@ -34,6 +34,8 @@ pub struct PngOptions {
     pub slices: Option<usize>,
     /// A planned path to overlay.
     pub path: Option<PathCsv>,
+    /// Text size, 1 (5×7-pixel capitals) to 4 [default: 1].
+    pub font_scale: Option<u32>,
 }
 
 /// A rendered picture, remarks for the user (stderr), and where each panel's cells lie
@@ -50,10 +52,11 @@ pub struct Picture {
 
 /// Most slices a montage shows by default.
 pub const DEFAULT_SLICES: usize = 12;
-const S: i32 = 1; // font scale of ticks and labels
 const PATH_FAINT: Rgb = [150, 180, 240];
 
 struct Ctx<'a> {
+    /// Font scale of all text.
+    s: i32,
     file: &'a CSpaceFile,
     grid: Grid,
     sec: &'a Section,
@@ -74,6 +77,11 @@ pub fn render_section(file: &CSpaceFile, sec: &Section, opt: &PngOptions) -> Res
             "--circular: the first --axes axis `{}` does not wrap; the ring's angle must be a full-turn axis",
             axes[sec.h].name
         )));
+    }
+    if let Some(f) = opt.font_scale {
+        if !(1..=4).contains(&f) {
+            return Err(Error::input(format!("--font-scale: {f}, expected 1 to 4")));
+        }
     }
     if let Some(c) = opt.cell {
         if !(1..=64).contains(&c) {
@@ -108,6 +116,7 @@ pub fn render_section(file: &CSpaceFile, sec: &Section, opt: &PngOptions) -> Res
         }
     };
     let ctx = Ctx {
+        s: opt.font_scale.unwrap_or(1) as i32,
         file,
         grid: file.grid(),
         sec,
@@ -217,7 +226,8 @@ impl Ctx<'_> {
                 .opt
                 .cell
                 .map_or((ring_px / v.count as i32).max(2), |c| c as i32);
-            let (w, hh) = ring_panel_size(v.count as i32 * cell, montage, &ring_caption(h, v));
+            let (w, hh) =
+                ring_panel_size(v.count as i32 * cell, montage, &ring_caption(h, v), self.s);
             (w, hh, cell)
         } else {
             let target = if montage {
@@ -240,12 +250,8 @@ impl Ctx<'_> {
             1
         };
         let rows = n.div_ceil(cols);
-        let title_h = 2 * font::LINE_H * S + 14;
+        let title_h = 2 * font::LINE_H * self.s + 14;
         let legend_w = self.legend_width();
-        let width = 12 + cols as i32 * pw + legend_w + 12;
-        let height = (title_h + rows as i32 * ph + 10).max(title_h + self.legend_height() + 20);
-        let mut c = Canvas::new(width as u32, height as u32, BACKGROUND);
-
         // Title: what is shown, and where the other axes are held.
         let mut what = format!("{}: {} × {}", self.file.header.scene, h.name, v.name);
         if let Some(s) = self.sec.slice {
@@ -255,7 +261,6 @@ impl Ctx<'_> {
         if !fixed.is_empty() {
             what += &format!(" at {fixed}");
         }
-        c.text(12, 8, &what, S, INK);
         let mut sub = format!(
             "{} grid, {}; safe distance {} mm{}",
             self.axes
@@ -281,7 +286,18 @@ impl Ctx<'_> {
                 100.0 * self.hit_fraction(0)
             );
         }
-        c.text(12, 8 + font::LINE_H * S + 2, &sub, S, [90, 90, 90]);
+        let width = (12 + cols as i32 * pw + legend_w + 12)
+            .max(24 + font::text_width(&what, self.s).max(font::text_width(&sub, self.s)));
+        let height = (title_h + rows as i32 * ph + 10).max(title_h + self.legend_height() + 20);
+        let mut c = Canvas::new(width as u32, height as u32, BACKGROUND);
+        c.text(12, 8, &what, self.s, INK);
+        c.text(
+            12,
+            8 + font::LINE_H * self.s + 2,
+            &sub,
+            self.s,
+            [90, 90, 90],
+        );
 
         let mut panels = Vec::new();
         for (j, &is) in slices.iter().enumerate() {
@@ -315,11 +331,13 @@ impl Ctx<'_> {
 
     fn rect_style(&self) -> AxesStyle {
         let (h, v) = (&self.axes[self.sec.h], &self.axes[self.sec.v]);
-        AxesStyle::new(
+        let mut st = AxesStyle::new(
             &format!("{} [deg]", h.name),
             &format!("{} [deg]", v.name),
             "",
-        )
+        );
+        st.scale = self.s;
+        st
     }
 
     fn rect_panel_size(&self, cell: i32, montage: bool) -> (i32, i32) {
@@ -327,8 +345,11 @@ impl Ctx<'_> {
         let st = self.rect_style();
         let left = st.left_margin(&longest_tick(v));
         let w = left + h.count as i32 * cell + 24;
-        let hh = if montage { font::LINE_H * S + 6 } else { 4 }
-            + v.count as i32 * cell
+        let hh = if montage {
+            font::LINE_H * self.s + 6
+        } else {
+            4
+        } + v.count as i32 * cell
             + st.bottom_margin()
             + 8;
         (w, hh)
@@ -348,7 +369,7 @@ impl Ctx<'_> {
         let left = ox + st.left_margin(&longest_tick(v));
         let top = oy
             + if subtitle.is_some() {
-                font::LINE_H * S + 6
+                font::LINE_H * self.s + 6
             } else {
                 4
             };
@@ -359,7 +380,7 @@ impl Ctx<'_> {
                 left + fw / 2,
                 oy + 2,
                 s,
-                S,
+                self.s,
                 HAlign::Center,
                 VAlign::Top,
                 INK,
@@ -372,8 +393,8 @@ impl Ctx<'_> {
                 c.fill_rect(x0, y0, cell, cell, col);
             }
         }
-        let xt = angle_ticks(h.min, h.max(), (fw / 48).max(2) as usize);
-        let yt = angle_ticks(v.min, v.max(), (fh / 22).max(2) as usize);
+        let xt = angle_ticks(h.min, h.max(), (fw / (48 * self.s)).max(2) as usize);
+        let yt = angle_ticks(v.min, v.max(), (fh / (22 * self.s)).max(2) as usize);
         f.draw_axes(c, &st, &xt, &yt);
         if let Some(p) = &self.opt.path {
             c.set_clip(Some([f.left, f.top, f.right(), f.bottom()]));
@@ -468,19 +489,27 @@ impl Ctx<'_> {
     ) -> serde_json::Value {
         let (h, v) = (&self.axes[self.sec.h], &self.axes[self.sec.v]);
         let ring = v.count as i32 * cell;
-        let (pw, _) = ring_panel_size(ring, subtitle.is_some(), &ring_caption(h, v));
+        let (pw, _) = ring_panel_size(ring, subtitle.is_some(), &ring_caption(h, v), self.s);
         let r0 = ring_inner(ring) as f64;
         let r1 = r0 + ring as f64;
         let top = oy
             + if subtitle.is_some() {
-                font::LINE_H * S + 6
+                font::LINE_H * self.s + 6
             } else {
                 4
             };
         let cx = (ox + pw / 2) as f64;
-        let cy = top as f64 + r1 + 28.0;
+        let cy = top as f64 + r1 + 28.0 * self.s as f64;
         if let Some(s) = subtitle {
-            c.text_at(cx as i32, oy + 2, s, S, HAlign::Center, VAlign::Top, INK);
+            c.text_at(
+                cx as i32,
+                oy + 2,
+                s,
+                self.s,
+                HAlign::Center,
+                VAlign::Top,
+                INK,
+            );
         }
         // Per pixel: radius → vertical-axis cell, angle → snapped wrap-axis cell.
         let ext = r1.ceil() as i32 + 1;
@@ -504,7 +533,7 @@ impl Ctx<'_> {
             (cx - r * a.sin(), cy - r * a.cos())
         };
         // Elevation rings at the ticks, labelled along the 0° ray.
-        let et = angle_ticks(v.min, v.max(), (ring / 18).max(2) as usize);
+        let et = angle_ticks(v.min, v.max(), (ring / (18 * self.s)).max(2) as usize);
         for &e in &et {
             let r = r0 + (e - (v.min - v.step / 2.0)) / v.step * cell as f64;
             let n = (r * 0.8).max(60.0) as usize;
@@ -516,13 +545,19 @@ impl Ctx<'_> {
                 }
             }
             let lab = crate::render::fmt_tick(e, v.step);
-            let w = font::text_width(&lab, S);
-            c.fill_rect(cx as i32 + 3, (cy - r) as i32 - 4, w + 2, 9, BACKGROUND);
+            let w = font::text_width(&lab, self.s);
+            c.fill_rect(
+                cx as i32 + 3,
+                (cy - r) as i32 - 4 * self.s,
+                w + 2,
+                9 * self.s,
+                BACKGROUND,
+            );
             c.text_at(
                 cx as i32 + 4,
                 (cy - r) as i32,
                 &lab,
-                S,
+                self.s,
                 HAlign::Left,
                 VAlign::Middle,
                 INK,
@@ -544,16 +579,20 @@ impl Ctx<'_> {
             let (x0, y0) = to_px(t, v.max() + v.step / 2.0);
             let (x1, y1) = {
                 let a = t.to_radians();
-                (cx - (r1 + 5.0) * a.sin(), cy - (r1 + 5.0) * a.cos())
+                (
+                    cx - (r1 + 5.0 * self.s as f64) * a.sin(),
+                    cy - (r1 + 5.0 * self.s as f64) * a.cos(),
+                )
             };
             c.line(x0, y0, x1, y1, 1.0, INK);
             let a = t.to_radians();
-            let (lx, ly) = (cx - (r1 + 15.0) * a.sin(), cy - (r1 + 15.0) * a.cos());
+            let lr = r1 + 15.0 * self.s as f64;
+            let (lx, ly) = (cx - lr * a.sin(), cy - lr * a.cos());
             c.text_at(
                 lx as i32,
                 ly as i32,
                 &crate::render::fmt_tick(t, 30.0),
-                S,
+                self.s,
                 HAlign::Center,
                 VAlign::Middle,
                 INK,
@@ -562,9 +601,9 @@ impl Ctx<'_> {
         let lab = ring_caption(h, v);
         c.text_at(
             cx as i32,
-            (cy + r1 + 28.0) as i32,
+            (cy + r1 + 28.0 * self.s as f64) as i32,
             &lab,
-            S,
+            self.s,
             HAlign::Center,
             VAlign::Top,
             INK,
@@ -628,11 +667,11 @@ impl Ctx<'_> {
         let e = self.legend_entries();
         let w = e
             .iter()
-            .map(|(_, l)| 9 * S + 4 * S + font::text_width(l, S))
+            .map(|(_, l)| 9 * self.s + 4 * self.s + font::text_width(l, self.s))
             .max()
             .unwrap_or(0);
         let bar = if self.opt.clearance {
-            18 + 6 + font::text_width("100", S) + 20
+            18 + 24 * self.s + font::text_width("100", self.s) + 10
         } else {
             0
         };
@@ -641,7 +680,7 @@ impl Ctx<'_> {
 
     fn legend_height(&self) -> i32 {
         let e = self.legend_entries().len() as i32;
-        e * (font::LINE_H * S + 4 * S) + if self.opt.clearance { 140 } else { 0 }
+        e * (font::LINE_H * self.s + 4 * self.s) + if self.opt.clearance { 140 } else { 0 }
     }
 
     fn draw_legend(&self, c: &mut Canvas, x: i32, y: i32, bar_h: i32) {
@@ -649,12 +688,12 @@ impl Ctx<'_> {
         if self.opt.clearance {
             let cap = self.file.header.clearance_cap;
             let h = bar_h.min(200);
-            colorbar(c, x, y, 18, h, &viridis, 0.0, cap, "clearance [mm]", S);
+            colorbar(c, x, y, 18, h, &viridis, 0.0, cap, "clearance [mm]", self.s);
             y += h + 14;
         }
         let e = self.legend_entries();
         let refs: Vec<(Rgb, &str)> = e.iter().map(|(c, s)| (*c, s.as_str())).collect();
-        legend(c, x, y, &refs, S);
+        legend(c, x, y, &refs, self.s);
     }
 }
 
@@ -670,11 +709,12 @@ fn ring_caption(h: &Axis, v: &Axis) -> String {
     )
 }
 
-fn ring_panel_size(ring: i32, subtitle: bool, caption: &str) -> (i32, i32) {
+fn ring_panel_size(ring: i32, subtitle: bool, caption: &str, s: i32) -> (i32, i32) {
     let r1 = ring_inner(ring) + ring;
-    let w = 2 * r1 + 2 * 36;
-    let h = if subtitle { font::LINE_H * S + 6 } else { 4 } + 2 * r1 + 56 + font::LINE_H * S + 10;
-    (w.max(font::text_width(caption, S) + 16), h)
+    let w = 2 * r1 + 2 * 36 * s;
+    let h =
+        if subtitle { font::LINE_H * s + 6 } else { 4 } + 2 * r1 + 56 * s + font::LINE_H * s + 10;
+    (w.max(font::text_width(caption, s) + 16), h)
 }
 
 /// Columns for `n` panels of aspect `a` (w/h), aiming at a 4:3 montage.
