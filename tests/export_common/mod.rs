@@ -10,12 +10,14 @@ use half::f16;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// Randomized test count: `CONFMAP_TEST_COUNT` or `default`.
+/// Randomized test count: `default` × `CONFMAP_EXPORT_SCALE` (an integer, default 1; CI may
+/// raise it, a soak run raises it a lot).
 pub fn count(default: usize) -> usize {
-    std::env::var("CONFMAP_TEST_COUNT")
+    let scale = std::env::var("CONFMAP_EXPORT_SCALE")
         .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(default)
+        .and_then(|s| s.parse::<usize>().ok())
+        .unwrap_or(1);
+    default * scale
 }
 
 pub fn axis(name: &str, min: f64, step: f64, count: usize, wrap: bool) -> Axis {
