@@ -18,7 +18,8 @@ pub struct Section {
 }
 
 impl Section {
-    /// Parse `--axes` (2 or 3 distinct axis names) and `--at` (`name=deg` for every other axis).
+    /// Parse `--axes` (2 or 3 distinct axis names; optional for a 2-D file) and `--at`
+    /// (`name=deg` for every other axis).
     pub fn parse(axes: &[Axis], axes_arg: Option<&str>, at_arg: Option<&str>) -> Result<Self> {
         let names = || {
             axes.iter()
@@ -34,7 +35,9 @@ impl Section {
                 ))
             })
         };
-        let axes_arg = axes_arg.ok_or_else(|| {
+        // A 2-D file needs no --axes: its two axes, in file order.
+        let both = (axes.len() == 2).then(|| format!("{},{}", axes[0].name, axes[1].name));
+        let axes_arg = axes_arg.or(both.as_deref()).ok_or_else(|| {
             Error::input(format!(
                 "--axes: required for --format png (2 or 3 of {})",
                 names()
@@ -180,6 +183,8 @@ mod tests {
         assert_eq!((s.h, s.v, s.slice), (0, 1, None));
         assert_eq!(s.fixed, vec![(2, 81), (3, 13)]);
         let m = Section::parse(&axes(), Some("t1,e1,t2"), Some("e2=-10")).unwrap();
+        let two = &axes()[..2];
+        assert_eq!(Section::parse(two, None, None).unwrap().fixed, vec![]);
         assert_eq!(m.slice, Some(2));
         for (ax, at, needle) in [
             (None, None, "required"),
