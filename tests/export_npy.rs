@@ -99,7 +99,13 @@ fn numpy_check(out: &std::path::Path, f: &CSpaceFile) {
         .output()
         .is_ok_and(|o| o.status.success());
     if !has_numpy {
-        eprintln!("!!! export_npy: python3 with numpy not available: SKIPPING the numpy cross-check (Rust header parse still ran) !!!");
+        // Straight to stderr, not through the test harness' capture, so it shows on success.
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
+            "!!! export_npy: python3 with numpy not available: SKIPPING the numpy cross-check \
+             (the Rust .npy parse still ran); `pip install numpy` enables it !!!"
+        );
         return;
     }
     let script = r#"
