@@ -84,3 +84,46 @@ pub fn line_chart(
     }
     f
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn curves_land_on_their_data_and_the_legend_shows() {
+        let mut c = Canvas::new(400, 220, BACKGROUND);
+        let red = [200, 0, 0];
+        let pts: Vec<(f64, f64)> = (0..=10).map(|k| (k as f64, 2.0)).collect();
+        let low = [(0.0, 0.0), (10.0, 0.0)];
+        let st = AxesStyle::new("t [s]", "x", "");
+        let s = [
+            Series {
+                label: "flat",
+                color: red,
+                points: &pts,
+            },
+            Series {
+                label: "",
+                color: [0, 0, 200],
+                points: &low,
+            },
+        ];
+        let f = line_chart(
+            &mut c,
+            60,
+            10,
+            320,
+            160,
+            &s,
+            &st,
+            Some((0.0, 10.0)),
+            Some((-1.0, 3.0)),
+        );
+        let (x, y) = f.map(3.3, 2.0);
+        assert_eq!(c.get(x as i32, y as i32), Some(red));
+        let (x, y) = f.map(6.1, 0.0);
+        assert_eq!(c.get(x as i32, y as i32), Some([0, 0, 200]));
+        // The legend swatch (top right of the frame) is red: only the labelled series is listed.
+        let swatch = (f.right() - 80..f.right()).any(|x| c.get(x, 16) == Some(red));
+        assert!(swatch);
+    }
+}
