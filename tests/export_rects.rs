@@ -40,29 +40,32 @@ int main(void) {
 }
 "#;
 
-fn check(f: &mut CSpaceFile, master: [&str; 2], n_o: usize, seed: u64) {
+fn check(f: &mut CSpaceFile, master: [&str; 2], n_o: usize, limits: Option<[f64; 2]>, seed: u64) {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     let p = write(d, "in.cspace", f);
     let f = CSpaceFile::read(&p).unwrap();
     let m = format!("{},{}", master[0], master[1]);
-    let o = confmap(
-        d,
-        &[
-            "export",
-            "in.cspace",
-            "--format",
-            "rects",
-            "--axes",
-            &m,
-            "--max-obstacles",
-            &n_o.to_string(),
-            "-o",
-            "out",
-            "--prefix",
-            "atlas",
-        ],
-    );
+    let n_o_s = n_o.to_string();
+    let mut args = vec![
+        "export",
+        "in.cspace",
+        "--format",
+        "rects",
+        "--axes",
+        &m,
+        "--max-obstacles",
+        &n_o_s,
+        "-o",
+        "out",
+        "--prefix",
+        "atlas",
+    ];
+    let lim_s = limits.map(|[a, b]| format!("{a},{b}"));
+    if let Some(l) = &lim_s {
+        args.extend(["--limits", l.as_str()]);
+    }
+    let o = confmap(d, &args);
     expect_code(&o, 0);
     let bin = std::fs::read(d.join("out/atlas.bin")).unwrap();
     let (offsets, rects, n_o_file, crc) = Atlas::parse_bytes(&bin).unwrap();
@@ -91,13 +94,9 @@ fn check(f: &mut CSpaceFile, master: [&str; 2], n_o: usize, seed: u64) {
         max_obstacles: n_o,
         slave_steps: vec![],
     };
-    // The atlas groups within the elevation axis' range widened by half a step.
-    let mut ms = MasterSlave::new(
-        f.clone(),
-        &spec,
-        [ea.min - ea.step / 2.0, ea.max() + ea.step / 2.0],
-    )
-    .unwrap();
+    // Without --limits the atlas groups within the elevation axis' range widened by half a step.
+    let lim = limits.unwrap_or([ea.min - ea.step / 2.0, ea.max() + ea.step / 2.0]);
+    let mut ms = MasterSlave::new(f.clone(), &spec, lim).unwrap();
 
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let n = count(60);
@@ -202,15 +201,23 @@ fn check(f: &mut CSpaceFile, master: [&str; 2], n_o: usize, seed: u64) {
 
 #[test]
 fn rects_atlas_matches_online_grouping() {
-    check(&mut toy_double_turret(10.0), ["t2", "e2"], 6, 1);
-    check(&mut toy_double_turret(10.0), ["t1", "e1"], 4, 2);
+    check(&mut toy_double_turret(10.0), ["t2", "e2"], 6, None, 1);
+    check(&mut toy_double_turret(10.0), ["t1", "e1"], 4, None, 2);
+    // A scenario's narrower elevation range (thesis §4.1: cells beyond it belong to the limits).
+    check(
+        &mut toy_double_turret(10.0),
+        ["t2", "e2"],
+        5,
+        Some([-5.0, 45.0]),
+        4,
+    );
     let axes = vec![
         axis("e1", -10.0, 10.0, 8, false),
         axis("t1", 0.0, 20.0, 18, true),
         axis("t2", 0.0, 30.0, 12, true),
         axis("e2", 0.0, 15.0, 5, false),
     ];
-    check(&mut random_bits(axes, 3, false), ["t2", "e2"], 6, 3);
+    check(&mut random_bits(axes, 3, false), ["t2", "e2"], 6, None, 3);
 }
 
 #[test]
@@ -252,6 +259,16 @@ fn rects_refuses_what_it_cannot_do() {
             "in.cspace",
             vec!["--axes", "t2,e2", "--prefix", "1x"],
             "--prefix",
+        ),
+        (
+            "in.cspace",
+            vec!["--axes", "t2,e2", "--limits", "10"],
+            "--limits",
+        ),
+        (
+            "in.cspace",
+            vec!["--axes", "t2,e2", "--limits", "40,10"],
+            "--limits",
         ),
     ];
     for (file, args, needle) in cases {

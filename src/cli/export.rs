@@ -66,6 +66,10 @@ pub struct Args {
     /// png: text size, 1 to 4 [default: 1] (2 for pictures shown scaled down, e.g. in a README).
     #[arg(long)]
     pub font_scale: Option<u32>,
+    /// rects: the master's elevation limits `lower,upper` [deg], as a scenario's
+    /// `elevation_range` [default: the elevation axis' range widened by half a step].
+    #[arg(long, allow_hyphen_values = true)]
+    pub limits: Option<String>,
     /// rects: n_o, the most obstacle rectangles per slave pose (thesis Alg. 4.5) [default: 6].
     #[arg(long)]
     pub max_obstacles: Option<usize>,
@@ -179,10 +183,19 @@ pub fn run(a: Args) -> Result<u8> {
             let poses =
                 file.header.axes[roles.slave[0]].count * file.header.axes[roles.slave[1]].count;
             let pb = crate::cli::progress(poses as u64, "grouping");
-            let atlas =
-                export::rects::build_atlas(&file, &roles, a.max_obstacles.unwrap_or(6), &|| {
-                    pb.inc(1)
-                })?;
+            let limits = match &a.limits {
+                None => None,
+                Some(l) => match crate::cli::parse_angles("--limits", l)?[..] {
+                    [lo, hi] => Some([lo, hi]),
+                    _ => {
+                        return Err(Error::input(format!(
+                            "--limits: `{l}`: give lower,upper [deg]"
+                        )))
+                    }
+                },
+            };
+            let n_o = a.max_obstacles.unwrap_or(6);
+            let atlas = export::rects::build_atlas(&file, &roles, n_o, limits, &|| pb.inc(1))?;
             pb.finish_and_clear();
             let crc = crc32fast::hash(&file.occupancy.to_le_bytes());
             let (h, c) = atlas.c_sources(&file, &prefix, crc)?;

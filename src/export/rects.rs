@@ -133,10 +133,13 @@ pub fn master_section(file: &CSpaceFile, roles: &Roles, it: usize, ie: usize) ->
 }
 
 /// Group every slave pose's section (in parallel; `tick` is called once per pose).
+/// `limits`: the master's elevation limits `[LL, UL]` [deg] (a scenario's `elevation_range`);
+/// `None`: the elevation axis' range widened by half a step.
 pub fn build_atlas(
     file: &CSpaceFile,
     roles: &Roles,
     n_o: usize,
+    limits: Option<[f64; 2]>,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Atlas> {
     if n_o < 3 {
@@ -144,9 +147,17 @@ pub fn build_atlas(
             "--max-obstacles: {n_o}; n_o counts the two elevation limits, so ≥ 3"
         )));
     }
+    if let Some([lo, hi]) = limits {
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(Error::input(format!(
+                "--limits: [{lo}, {hi}] is not an interval (lower,upper)"
+            )));
+        }
+    }
     let axes = &file.header.axes;
     let (st, se) = (&axes[roles.slave[0]], &axes[roles.slave[1]]);
-    let params = GroupingParams::new(n_o);
+    let mut params = GroupingParams::new(n_o);
+    params.limits = limits;
     let master = [&axes[roles.master[0]], &axes[roles.master[1]]];
     let per_pose: Vec<Vec<Grouped>> = (0..st.count * se.count)
         .into_par_iter()
