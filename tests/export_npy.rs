@@ -99,6 +99,11 @@ fn numpy_check(out: &std::path::Path, f: &CSpaceFile) {
         .output()
         .is_ok_and(|o| o.status.success());
     if !has_numpy {
+        // CI sets CONFMAP_REQUIRE_NUMPY=1 (and installs numpy): the skip is impossible there.
+        assert!(
+            std::env::var_os("CONFMAP_REQUIRE_NUMPY").is_none_or(|v| v == "0"),
+            "CONFMAP_REQUIRE_NUMPY is set but python3 cannot import numpy"
+        );
         // Straight to stderr, not through the test harness' capture, so it shows on success.
         use std::io::Write as _;
         let _ = writeln!(
