@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use serde_json::{json, Value};
+use serde_json::Value;
 
 use crate::error::{Error, Result};
 
@@ -24,6 +24,13 @@ pub struct Args {
     /// Random configurations timed on the reference backend.
     #[arg(long, default_value_t = 200)]
     pub reference_samples: usize,
+    /// `.cspace` file for the planner suite (default: out/double-turret-5deg.cspace, built
+    /// from the bundled 5° scene when missing).
+    #[arg(long)]
+    pub cspace: Option<PathBuf>,
+    /// Random start/target pairs for the planner suite.
+    #[arg(long, default_value_t = 1000)]
+    pub queries: usize,
     /// One JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -42,9 +49,10 @@ pub fn run(a: Args) -> Result<u8> {
     }
     let mut out = serde_json::Map::new();
     let want = |s: &str| suite == s || suite == "all";
-    if !["build", "all"].contains(&suite) {
+    if !SUITES.contains(&suite) {
         return Err(Error::input(format!(
-            "--suite: unknown suite `{suite}` (build, all)"
+            "--suite: unknown suite `{suite}` ({})",
+            SUITES.join(", ")
         )));
     }
     if want("build") {
@@ -62,11 +70,51 @@ pub fn run(a: Args) -> Result<u8> {
         print_w1(&w1);
         out.insert("w1".into(), w1);
     }
+    if want("planner") {
+        let file = match &a.cspace {
+            Some(f) => f.clone(),
+            None => planner_file()?,
+        };
+        eprintln!(
+            "bench: planner on {} with {} random free pairs",
+            file.display(),
+            a.queries
+        );
+        let v = crate::plan::bench::run(&file, a.queries, 1)?;
+        eprintln!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+        out.insert("planner".into(), v);
+    }
     if a.json {
         crate::cli::emit_json(&Value::Object(out));
     }
-    let _ = json!(null);
     Ok(0)
+}
+
+/// The suites `--suite` accepts.
+pub const SUITES: &[&str] = &["build", "planner", "all"];
+
+/// The 5° double-turret file, built when missing.
+fn planner_file() -> Result<PathBuf> {
+    let out = PathBuf::from("out/double-turret-5deg.cspace");
+    if !out.exists() {
+        let scene = crate::scene::Scene::load(std::path::Path::new(
+            "meshes/double_turret/scene_5deg.toml",
+        ))?;
+        let opts = crate::build::BuildOptions {
+            clearance: true,
+            ..Default::default()
+        };
+        let res = crate::build::build_cpu(&scene, &opts);
+        crate::cli::build::write_file(
+            &scene,
+            &res,
+            &opts,
+            &crate::build::certify::displacement_per_step(&scene),
+            &out,
+        )?;
+        eprintln!("bench: built {}", out.display());
+    }
+    Ok(out)
 }
 
 fn print_w1(v: &Value) {
