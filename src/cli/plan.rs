@@ -322,7 +322,10 @@ pub fn run(a: Args) -> Result<u8> {
             .extra
             .iter()
             .filter(|(_, v)| !v.is_null())
-            .map(|(k, v)| format!("{k} {v}"))
+            .map(|(k, v)| match v.as_str() {
+                Some(s) => format!("{k} {s}"),
+                None => format!("{k} {v}"),
+            })
             .collect();
         eprintln!(
             "path found: {} grid steps, {:.3} ms, method {method}{}{}",
