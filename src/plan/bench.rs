@@ -10,7 +10,7 @@ use super::stats::random_runs;
 use crate::cspace::CSpaceFile;
 use crate::error::Result;
 
-/// Thesis Table 3.3: average CPU time per converging option [s].
+/// Thesis Table 3.3: average CPU time per converging option (s).
 pub const THESIS_TABLE_3_3: [(&str, f64); 3] =
     [("fast", 0.0517), ("medium", 0.4567), ("optimum", 23.5874)];
 

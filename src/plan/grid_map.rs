@@ -34,7 +34,7 @@ pub fn to_grid(grid: &Grid, angles: &[f64], what: &str) -> Result<Vec<usize>> {
     })
 }
 
-/// Eq. 3.12: grid indices → grid angles [deg]; full-turn axes lie in `[min, min + 360)`.
+/// Eq. 3.12: grid indices → grid angles (deg); full-turn axes lie in `[min, min + 360)`.
 pub fn to_angles(grid: &Grid, idx: &[usize]) -> Vec<f64> {
     grid.angles(idx)
 }

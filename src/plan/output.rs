@@ -1,6 +1,6 @@
 //! Path outputs (contract §3): the CSV of `plan -o` and the grid-angle vectors of `--json`.
 //!
-//! Time follows §3.2.2: at `speed` [deg/s] one grid step of `step` degrees takes `step/speed`
+//! Time follows §3.2.2: at `speed` (deg/s) one grid step of `step` degrees takes `step/speed`
 //! seconds (5°/s on the 5° grid: 1 s per move); a move that changes axes of different steps
 //! takes as long as its largest change.
 
@@ -14,12 +14,12 @@ pub fn check_speed(speed: f64) -> Result<()> {
         Ok(())
     } else {
         Err(Error::input(format!(
-            "--speed: {speed} must be a finite speed > 0 [deg/s]"
+            "--speed: {speed} must be a finite speed > 0 (deg/s)"
         )))
     }
 }
 
-/// Seconds of each path point from the start at `speed` [deg/s].
+/// Seconds of each path point from the start at `speed` (deg/s).
 pub fn times(grid: &Grid, path: &Path, speed: f64) -> Vec<f64> {
     let mut t = 0.0;
     let mut out = Vec::with_capacity(path.cells.len());
@@ -39,7 +39,7 @@ pub fn times(grid: &Grid, path: &Path, speed: f64) -> Vec<f64> {
     out
 }
 
-/// Angles per path point [deg]: absolute grid values (full-turn axes in `[min, min+360)`,
+/// Angles per path point (deg): absolute grid values (full-turn axes in `[min, min+360)`,
 /// Eq. 3.12 mod 360), or with `incremental` the change from the start, unwrapped (as the
 /// thesis drives the turrets, §3.2.2: "resetting starting positions as zero").
 pub fn positions(grid: &Grid, path: &Path, incremental: bool) -> Vec<Vec<f64>> {
