@@ -258,3 +258,45 @@ fn chains_of_random_pair_files() {
     }
     assert!(checked > 0);
 }
+
+#[test]
+fn full_on_multi_block_grids() {
+    // Grids of tens of thousands of cells: many activity blocks of the bit-parallel search,
+    // with wrap and non-wrap axes at every position, against the independent BFS.
+    let mut rng = ChaCha8Rng::seed_from_u64(0xB10C);
+    for case in 0..(cases() / 4).max(4) {
+        let dims = 2 + case % 3;
+        let (lo, hi) = match dims {
+            2 => (60, 220),
+            3 => (12, 40),
+            _ => (6, 16),
+        };
+        let axes: Vec<Axis> = (0..dims)
+            .map(|k| {
+                synth::axis(
+                    &format!("a{k}"),
+                    rng.random_range(lo..=hi),
+                    rng.random_bool(0.5),
+                )
+            })
+            .collect();
+        let grid = Grid::new(axes);
+        let occ = synth::blobs(&grid, rng.random_range(0.1..0.4), (0.05, 0.3), rng.random());
+        let full = FullPlanner::new(&grid, &occ);
+        for q in synth::random_free(&grid, &occ, &mut rng, 8).chunks(2) {
+            let want = bfs_len(&grid, &occ, &q[0], &q[1]);
+            let (p, _) = full.plan(&q[0], &q[1]);
+            let counts: Vec<usize> = grid.axes.iter().map(|a| a.count).collect();
+            assert_eq!(
+                p.as_ref().map(|p| p.steps()),
+                want,
+                "case {case} {counts:?} {:?}→{:?}",
+                q[0],
+                q[1]
+            );
+            if let Some(p) = p {
+                p.assert_valid(&grid, &occ, &q[0], &q[1]);
+            }
+        }
+    }
+}

@@ -13,8 +13,10 @@
 //! is exactly one layer closer.
 //!
 //! # Performance
-//! One layer costs `dims` passes over the words (memory speed); a 72×15×72×15 grid is 18 225
-//! words (146 KiB), so a layer takes tens of microseconds. Memory is 8 + 4·dims bit planes.
+//! One layer costs `dims` passes over the words the wavefront can reach: every buffer keeps
+//! the blocks of `BLOCK` (16) words that may hold set bits, and a pass touches only the blocks
+//! its shifts can reach from them. A 72×15×72×15 grid is 18 225 words (146 KiB). Memory is
+//! about 11 + 2·dims bit planes.
 
 use crate::cspace::{Bitmap, Grid};
 
@@ -38,11 +40,58 @@ pub struct FullStats {
     pub layers: usize,
 }
 
+/// Words per activity block: a buffer's words outside its active blocks are all zero, so the
+/// passes of a layer only touch the blocks the wavefront can reach.
+const BLOCK: usize = 16;
+
+/// A word array with the blocks that may hold set bits (all others are zero).
+struct Buf {
+    w: Vec<u64>,
+    act: Vec<bool>,
+}
+
+impl Buf {
+    fn new(n: usize) -> Buf {
+        Buf {
+            w: vec![0; n],
+            act: vec![false; n.div_ceil(BLOCK)],
+        }
+    }
+    /// Make `act` the active set: zero the blocks that leave it.
+    fn retire(&mut self, act: &[bool]) {
+        let n = self.w.len();
+        for (b, (old, &new)) in self.act.iter_mut().zip(act).enumerate() {
+            if *old && !new {
+                self.w[b * BLOCK..((b + 1) * BLOCK).min(n)].fill(0);
+            }
+            *old = new;
+        }
+    }
+}
+
+/// Maximal runs `[w0, w1)` of words of active blocks.
+fn runs(act: &[bool], n: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
+    let mut b = 0;
+    std::iter::from_fn(move || {
+        while b < act.len() && !act[b] {
+            b += 1;
+        }
+        if b == act.len() {
+            return None;
+        }
+        let b0 = b;
+        while b < act.len() && act[b] {
+            b += 1;
+        }
+        Some((b0 * BLOCK, (b * BLOCK).min(n)))
+    })
+}
+
 struct Side {
     visited: Vec<u64>,
     c0: Vec<u64>,
     c1: Vec<u64>,
-    frontier: Vec<u64>,
+    frontier: Buf,
     frontier_count: usize,
     depth: usize,
     origin: usize,
@@ -54,13 +103,14 @@ impl Side {
             visited: vec![0; n],
             c0: vec![0; n],
             c1: vec![0; n],
-            frontier: vec![0; n],
+            frontier: Buf::new(n),
             frontier_count: 1,
             depth: 0,
             origin: cell,
         };
         s.visited[cell >> 6] |= 1 << (cell & 63);
-        s.frontier[cell >> 6] |= 1 << (cell & 63);
+        s.frontier.w[cell >> 6] |= 1 << (cell & 63);
+        s.frontier.act[(cell >> 6) / BLOCK] = true;
         s
     }
     fn code(&self, i: usize) -> usize {
@@ -72,55 +122,109 @@ impl Side {
     }
 }
 
-/// `out |= (x ∧ m) ≪ s` (`x ∧ ¬m` when `INV`) over the whole word array, towards higher bit
-/// indices with zeros shifted in. Slices are cut to equal lengths so that the loop carries no
+/// `out[w] |= ((x ∧ m) ≪ s)[w]` for `w` in `w0..w1` (`x ∧ ¬m` when `INV`): towards higher
+/// bit indices, zeros shifted in. Slices are cut to equal lengths so that the loop carries no
 /// bounds checks and vectorises.
-fn or_shl<const INV: bool>(out: &mut [u64], x: &[u64], m: &[u64], s: usize) {
+fn or_shl<const INV: bool>(out: &mut [u64], x: &[u64], m: &[u64], s: usize, w0: usize, w1: usize) {
     let n = x.len();
     let (q, r) = (s / 64, (s % 64) as u32);
     if q >= n {
         return;
     }
     let mask = |a: u64, b: u64| if INV { a & !b } else { a & b };
-    out[q] |= mask(x[0], m[0]) << r;
-    let len = n - q - 1;
-    let (xa, ma) = (&x[..len], &m[..len]); // word w − q − 1
-    let (xb, mb) = (&x[1..][..len], &m[1..][..len]); // word w − q
-    let o = &mut out[q + 1..][..len];
+    if (w0..w1).contains(&q) {
+        out[q] |= mask(x[0], m[0]) << r;
+    }
+    let start = w0.max(q + 1);
+    if start >= w1 {
+        return;
+    }
+    let len = w1 - start;
+    let (xa, ma) = (&x[start - q - 1..][..len], &m[start - q - 1..][..len]); // word w − q − 1
+    let (xb, mb) = (&x[start - q..][..len], &m[start - q..][..len]); // word w − q
+    let o = &mut out[start..w1];
     for i in 0..len {
         // `(a >> 1) >> (63 − r)` is `a >> (64 − r)` for r > 0 and 0 for r = 0.
         o[i] |= (mask(xb[i], mb[i]) << r) | ((mask(xa[i], ma[i]) >> 1) >> (63 - r));
     }
 }
 
-/// `out |= (x ∧ m) ≫ s` (`x ∧ ¬m` when `INV`), towards lower bit indices.
-fn or_shr<const INV: bool>(out: &mut [u64], x: &[u64], m: &[u64], s: usize) {
+/// `out[w] |= ((x ∧ m) ≫ s)[w]` for `w` in `w0..w1` (`x ∧ ¬m` when `INV`): towards lower bit
+/// indices.
+fn or_shr<const INV: bool>(out: &mut [u64], x: &[u64], m: &[u64], s: usize, w0: usize, w1: usize) {
     let n = x.len();
     let (q, r) = (s / 64, (s % 64) as u32);
     if q >= n {
         return;
     }
     let mask = |a: u64, b: u64| if INV { a & !b } else { a & b };
-    out[n - q - 1] |= mask(x[n - 1], m[n - 1]) >> r;
-    let len = n - q - 1;
-    let (xa, ma) = (&x[q..][..len], &m[q..][..len]); // word w + q
-    let (xb, mb) = (&x[q + 1..][..len], &m[q + 1..][..len]); // word w + q + 1
-    let o = &mut out[..len];
+    let last = n - q - 1;
+    if (w0..w1).contains(&last) {
+        out[last] |= mask(x[n - 1], m[n - 1]) >> r;
+    }
+    let end = w1.min(last);
+    if w0 >= end {
+        return;
+    }
+    let len = end - w0;
+    let (xa, ma) = (&x[w0 + q..][..len], &m[w0 + q..][..len]); // word w + q
+    let (xb, mb) = (&x[w0 + q + 1..][..len], &m[w0 + q + 1..][..len]); // word w + q + 1
+    let o = &mut out[w0..end];
     for i in 0..len {
         o[i] |= (mask(xa[i], ma[i]) >> r) | ((mask(xb[i], mb[i]) << 1) << (63 - r));
     }
 }
 
-/// One axis of the dilation: `out = x | (x ∧ ¬last) ≪ s | (x ∧ ¬first) ≫ s`, plus on a
-/// full-turn axis `(x ∧ last) ≫ (count−1)·s | (x ∧ first) ≪ (count−1)·s` (`nh`, `nl` are the
-/// "not last slice" / "not first slice" masks).
-fn dilate_axis(x: &[u64], out: &mut [u64], nh: &[u64], nl: &[u64], s: usize, wrap: Option<usize>) {
-    out.copy_from_slice(x);
-    or_shl::<false>(out, x, nh, s);
-    or_shr::<false>(out, x, nl, s);
-    if let Some(ws) = wrap {
-        or_shr::<true>(out, x, nh, ws);
-        or_shl::<true>(out, x, nl, ws);
+/// Mark the blocks holding words `lo..=hi` (clamped to the array) in `act`.
+fn mark(act: &mut [bool], n: usize, lo: isize, hi: isize) {
+    let (lo, hi) = (lo.max(0), hi.min(n as isize - 1));
+    if lo > hi {
+        return;
+    }
+    act[lo as usize / BLOCK..=hi as usize / BLOCK].fill(true);
+}
+
+/// The blocks that a shift by `s` bits up and down (and by `ws` for a wrap axis) can reach from
+/// the active blocks `from`.
+fn reach(from: &[bool], to: &mut [bool], n: usize, s: usize, wrap: Option<usize>) {
+    to.fill(false);
+    for (b, _) in from.iter().enumerate().filter(|(_, &a)| a) {
+        let (a, e) = (
+            (b * BLOCK) as isize,
+            (((b + 1) * BLOCK).min(n) - 1) as isize,
+        );
+        mark(to, n, a, e);
+        for sh in std::iter::once(s).chain(wrap) {
+            let q = (sh / 64) as isize;
+            mark(to, n, a + q, e + q + 1); // up: words move up q, bits carry one further
+            mark(to, n, a - q - 1, e - q); // down
+        }
+    }
+}
+
+/// One axis of the dilation over the active blocks: `out = x | (x ∧ ¬last) ≪ s |
+/// (x ∧ ¬first) ≫ s`, plus on a full-turn axis `(x ∧ last) ≫ (count−1)·s |
+/// (x ∧ first) ≪ (count−1)·s` (`nh`, `nl` are the "not last slice" / "not first slice" masks).
+fn dilate_axis(
+    x: &Buf,
+    out: &mut Buf,
+    act: &mut [bool],
+    nh: &[u64],
+    nl: &[u64],
+    s: usize,
+    wrap: Option<usize>,
+) {
+    let n = x.w.len();
+    reach(&x.act, act, n, s, wrap);
+    out.retire(act);
+    for (w0, w1) in runs(act, n) {
+        out.w[w0..w1].copy_from_slice(&x.w[w0..w1]);
+        or_shl::<false>(&mut out.w, &x.w, nh, s, w0, w1);
+        or_shr::<false>(&mut out.w, &x.w, nl, s, w0, w1);
+        if let Some(ws) = wrap {
+            or_shr::<true>(&mut out.w, &x.w, nh, ws, w0, w1);
+            or_shl::<true>(&mut out.w, &x.w, nl, ws, w0, w1);
+        }
     }
 }
 
@@ -172,9 +276,12 @@ impl FullPlanner {
         (self.free[i >> 6] >> (i & 63)) & 1 == 1
     }
 
-    /// One Chebyshev dilation of `src` into `dst` (all axes in turn); `tmp` is scratch.
-    fn dilate(&self, src: &[u64], dst: &mut Vec<u64>, tmp: &mut Vec<u64>) {
-        dst.copy_from_slice(src);
+    /// One Chebyshev dilation of `src` into `dst` (all axes in turn); `tmp`, `act` are scratch.
+    fn dilate(&self, src: &Buf, dst: &mut Buf, tmp: &mut Buf, act: &mut Vec<bool>) {
+        dst.retire(&src.act);
+        for (w0, w1) in runs(&src.act, self.n) {
+            dst.w[w0..w1].copy_from_slice(&src.w[w0..w1]);
+        }
         for k in 0..self.grid.dims() {
             let ax = &self.grid.axes[k];
             if ax.count < 2 {
@@ -183,7 +290,7 @@ impl FullPlanner {
             std::mem::swap(dst, tmp);
             let s = self.grid.stride(k);
             let wrap = ax.wrap.then(|| (ax.count - 1) * s);
-            dilate_axis(tmp, dst, &self.not_hi[k], &self.not_lo[k], s, wrap);
+            dilate_axis(tmp, dst, act, &self.not_hi[k], &self.not_lo[k], s, wrap);
         }
     }
 
@@ -204,8 +311,8 @@ impl FullPlanner {
         }
         let n = self.n;
         let mut sides = [Side::new(n, si), Side::new(n, ti)];
-        let mut dil = vec![0u64; n];
-        let mut tmp = vec![0u64; n];
+        let (mut dil, mut tmp) = (Buf::new(n), Buf::new(n));
+        let mut act = vec![false; n.div_ceil(BLOCK)];
         loop {
             // Expand the side with the smaller frontier (see the module docs for why the first
             // meeting cell gives a shortest path whichever side grows).
@@ -214,7 +321,7 @@ impl FullPlanner {
             } else {
                 1
             };
-            self.dilate(&sides[a].frontier, &mut dil, &mut tmp);
+            self.dilate(&sides[a].frontier, &mut dil, &mut tmp, &mut act);
             stats.layers += 1;
             let depth = sides[a].depth + 1;
             let (sa, sb) = {
@@ -227,22 +334,25 @@ impl FullPlanner {
             };
             let mut count = 0usize;
             let mut meet = None;
-            for w in 0..n {
-                let new = dil[w] & self.free[w] & !sa.visited[w];
-                sa.frontier[w] = new;
-                if new == 0 {
-                    continue;
-                }
-                count += new.count_ones() as usize;
-                sa.visited[w] |= new;
-                match depth % 3 {
-                    1 => sa.c0[w] |= new,
-                    2 => sa.c1[w] |= new,
-                    _ => {}
-                }
-                let m = new & sb.visited[w];
-                if meet.is_none() && m != 0 {
-                    meet = Some(w * 64 + m.trailing_zeros() as usize);
+            sa.frontier.retire(&dil.act);
+            for (w0, w1) in runs(&dil.act, n) {
+                for w in w0..w1 {
+                    let new = dil.w[w] & self.free[w] & !sa.visited[w];
+                    sa.frontier.w[w] = new;
+                    if new == 0 {
+                        continue;
+                    }
+                    count += new.count_ones() as usize;
+                    sa.visited[w] |= new;
+                    match depth % 3 {
+                        1 => sa.c0[w] |= new,
+                        2 => sa.c1[w] |= new,
+                        _ => {}
+                    }
+                    let m = new & sb.visited[w];
+                    if meet.is_none() && m != 0 {
+                        meet = Some(w * 64 + m.trailing_zeros() as usize);
+                    }
                 }
             }
             sa.depth = depth;
@@ -269,6 +379,10 @@ impl FullPlanner {
         let mut nb = vec![0usize; dims];
         let mut at = m;
         while at != side.origin {
+            assert!(
+                out.len() <= side.depth + 1,
+                "BFS backtrack overran its depth (bug)"
+            );
             let want = (code + 2) % 3;
             let mut next = None;
             // Offsets in {−1, 0, +1}ⁿ, enumerated as base-3 digits.
