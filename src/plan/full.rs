@@ -277,7 +277,7 @@ impl FullPlanner {
     }
 
     /// One Chebyshev dilation of `src` into `dst` (all axes in turn); `tmp`, `act` are scratch.
-    fn dilate(&self, src: &Buf, dst: &mut Buf, tmp: &mut Buf, act: &mut Vec<bool>) {
+    fn dilate(&self, src: &Buf, dst: &mut Buf, tmp: &mut Buf, act: &mut [bool]) {
         dst.retire(&src.act);
         for (w0, w1) in runs(&src.act, self.n) {
             dst.w[w0..w1].copy_from_slice(&src.w[w0..w1]);
