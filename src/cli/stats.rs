@@ -89,16 +89,19 @@ pub fn run(a: Args) -> Result<u8> {
                 .collect();
             println!("{shape} options (success/tried): {}", o.join(" "));
         }
-        println!("option    found  mean_steps  std_steps  mean_ms");
+        println!("option    found  mean_steps  std_steps  mean_ms  cpu_ms");
         for m in ["fast", "medium", "optimum", "full"] {
             let c = &v["converge"][m];
             let f = |x: &serde_json::Value| x.as_f64().map_or("-".into(), |x| format!("{x:.2}"));
             println!(
-                "{m:<8} {:>6}  {:>10}  {:>9}  {:>7}",
+                "{m:<8} {:>6}  {:>10}  {:>9}  {:>7}  {:>6}",
                 c["found"].to_string(),
                 f(&c["mean_steps"]),
                 f(&c["std_steps"]),
                 c["mean_seconds"]
+                    .as_f64()
+                    .map_or("-".into(), |x| format!("{:.3}", x * 1e3)),
+                c["mean_cpu_seconds"]
                     .as_f64()
                     .map_or("-".into(), |x| format!("{:.3}", x * 1e3))
             );

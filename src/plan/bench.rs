@@ -39,6 +39,7 @@ pub fn run_on(
         rows.push(json!({
             "method": format!("rct {name}"),
             "mean_seconds": ours, "max_seconds": conv[name]["max_seconds"],
+            "mean_cpu_seconds": conv[name]["mean_cpu_seconds"],
             "mean_steps": conv[name]["mean_steps"], "std_steps": conv[name]["std_steps"],
             "thesis_mean_seconds": thesis,
             "speedup_vs_thesis": ours.map(|o| thesis / o),
@@ -49,6 +50,7 @@ pub fn run_on(
     rows.push(json!({
         "method": "full",
         "mean_seconds": full, "max_seconds": conv["full"]["max_seconds"],
+        "mean_cpu_seconds": conv["full"]["mean_cpu_seconds"],
         "mean_steps": conv["full"]["mean_steps"], "std_steps": conv["full"]["std_steps"],
         "thesis_mean_seconds": null,
         "ratio_vs_rct_optimum": full.zip(opt).map(|(f, o)| f / o),
@@ -59,6 +61,7 @@ pub fn run_on(
         "axes": r.json["axes"], "counts": grid.axes.iter().map(|a| a.count).collect::<Vec<_>>(),
         "connected": r.json["connected"], "rct_found": r.json["rct_found"],
         "results": rows,
+        "timing": "mean_seconds: wall clock per query; mean_cpu_seconds: thread CPU time per query (Linux), unaffected by other load",
         "thesis": "Table 3.3: Intel Core i7 2.00 GHz, Windows 10, 5° double-turret C-space, 1000 random runs",
     }))
 }

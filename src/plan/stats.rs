@@ -31,8 +31,18 @@ fn mean_std(v: &[f64]) -> (Option<f64>, Option<f64>) {
 pub struct MethodRuns {
     /// Moves per query (None = no path).
     pub steps: Vec<Option<usize>>,
-    /// Seconds per query.
+    /// Wall-clock seconds per query.
     pub seconds: Vec<f64>,
+    /// Thread CPU seconds of the whole batch (Linux), immune to waiting for a busy CPU.
+    pub cpu_seconds: Option<f64>,
+}
+
+/// CPU time of the calling thread (s) from `/proc/thread-self/schedstat` (Linux; `None`
+/// elsewhere). Wall clocks on a loaded machine count the time spent waiting for a core.
+pub fn thread_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    (ns > 0.0).then_some(ns * 1e-9)
 }
 
 impl MethodRuns {
@@ -45,8 +55,10 @@ impl MethodRuns {
             .collect();
         let (m, s) = mean_std(&lens);
         let (tm, ts) = mean_std(&self.seconds);
+        let n = self.seconds.len();
         json!({
             "found": self.steps.iter().filter(|s| s.is_some()).count(),
+            "mean_cpu_seconds": self.cpu_seconds.filter(|_| n > 0).map(|c| c / n as f64),
             "mean_steps": m, "std_steps": s,
             "mean_seconds": tm, "std_seconds": ts,
             "max_seconds": self.seconds.iter().cloned().fold(None, |a: Option<f64>, x| Some(a.map_or(x, |a| a.max(x)))),
@@ -119,48 +131,61 @@ pub fn random_runs(
     let mut circ = opt_counts(Shape::Circular);
     let mut torus = opt_counts(Shape::Torus);
     let mut rect = opt_counts(Shape::Rectangular);
-    let pb = crate::cli::progress(runs as u64, "random runs");
-    for q in cells.chunks(2) {
-        let (s, t) = (&q[0], &q[1]);
-        for (k, c) in Converge::ALL.into_iter().enumerate() {
+    let pb = crate::cli::progress(4 * runs as u64, "random runs");
+    // One method at a time over all queries, so that each batch's thread CPU time can be read.
+    for (k, c) in Converge::ALL
+        .into_iter()
+        .map(Some)
+        .chain([None])
+        .enumerate()
+    {
+        let cpu0 = thread_cpu_seconds();
+        for q in cells.chunks(2) {
+            let (s, t) = (&q[0], &q[1]);
+            let Some(c) = c else {
+                let t0 = Instant::now();
+                let (p, _) = full.plan(s, t);
+                m[3].seconds.push(t0.elapsed().as_secs_f64());
+                m[3].steps.push(p.map(|p| p.steps()));
+                pb.inc(1);
+                continue;
+            };
             let t0 = Instant::now();
             let r = rct::plan(grid, occ, s, t, &with(c))?;
             m[k].seconds.push(t0.elapsed().as_secs_f64());
             m[k].steps.push(r.path.as_ref().map(|p| p.steps()));
-            if c == Converge::Optimum {
-                // Optimum scans every sequence and option: the per-sequence/option tallies.
-                let best = r.tried.iter().filter_map(|x| x.steps).min();
-                let mut at_best = 0;
-                for rec in &r.tried {
-                    if rec.steps.is_some() {
-                        seq_success[rec.number - 1] += 1;
-                    }
-                    if rec.steps.is_some() && rec.steps == best {
-                        seq_optimal[rec.number - 1] += 1;
-                        at_best += 1;
-                    }
-                    for g in &rec.groups {
-                        let tab = match g.shape {
-                            Shape::Rectangular => &mut rect,
-                            Shape::Circular => &mut circ,
-                            Shape::Torus => &mut torus,
-                        };
-                        for o in &g.options {
-                            tab[o.option - 1][1] += 1;
-                            tab[o.option - 1][0] += o.steps.is_some() as usize;
-                        }
-                    }
+            pb.inc(1);
+            if c != Converge::Optimum {
+                continue;
+            }
+            // Optimum scans every sequence and option: the per-sequence/option tallies.
+            let best = r.tried.iter().filter_map(|x| x.steps).min();
+            let mut at_best = 0;
+            for rec in &r.tried {
+                if rec.steps.is_some() {
+                    seq_success[rec.number - 1] += 1;
                 }
-                if best.is_some() {
-                    multiplicity[at_best] += 1;
+                if rec.steps.is_some() && rec.steps == best {
+                    seq_optimal[rec.number - 1] += 1;
+                    at_best += 1;
+                }
+                for g in &rec.groups {
+                    let tab = match g.shape {
+                        Shape::Rectangular => &mut rect,
+                        Shape::Circular => &mut circ,
+                        Shape::Torus => &mut torus,
+                    };
+                    for o in &g.options {
+                        tab[o.option - 1][1] += 1;
+                        tab[o.option - 1][0] += o.steps.is_some() as usize;
+                    }
                 }
             }
+            if best.is_some() {
+                multiplicity[at_best] += 1;
+            }
         }
-        let t0 = Instant::now();
-        let (p, _) = full.plan(s, t);
-        m[3].seconds.push(t0.elapsed().as_secs_f64());
-        m[3].steps.push(p.map(|p| p.steps()));
-        pb.inc(1);
+        m[k].cpu_seconds = cpu0.zip(thread_cpu_seconds()).map(|(a, b)| b - a);
     }
     pb.finish_and_clear();
     let names = |axes: &[usize]| -> Vec<String> {
