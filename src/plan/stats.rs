@@ -40,9 +40,12 @@ pub struct MethodRuns {
 /// CPU time of the calling thread (s) from `/proc/thread-self/schedstat` (Linux; `None`
 /// elsewhere). Wall clocks on a loaded machine count the time spent waiting for a core.
 pub fn thread_cpu_seconds() -> Option<f64> {
+    // The kernel brings a running thread's total up to date when it schedules; yielding first
+    // makes the figure exact instead of tick-granular.
+    std::thread::yield_now();
     let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
     let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
-    (ns > 0.0).then_some(ns * 1e-9)
+    Some(ns * 1e-9)
 }
 
 impl MethodRuns {
