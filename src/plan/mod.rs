@@ -13,6 +13,30 @@
 //! Moves (contract, thesis-map "A* connectivity"): one move changes every axis by −1, 0 or +1
 //! grid step at once (Chebyshev neighbourhood: 8 neighbours in 2-D, 80 in 4-D), wrap-aware on
 //! full-turn axes; a path's cost is its number of moves.
+//!
+//! # Example
+//! ```
+//! use confmap::cspace::{Bitmap, Grid};
+//! use confmap::plan::rct::{self, Converge, RctOptions};
+//! use confmap::plan::{synth, FullPlanner};
+//!
+//! // t (full turn, 12 × 30°) × e (bounded, −10° to 5°): a wall at t = 90° except at e = 5°.
+//! let grid = Grid::new(vec![synth::axis("t", 12, true), synth::axis("e", 4, false)]);
+//! let mut occ = Bitmap::new(grid.len());
+//! for e in 0..3 {
+//!     occ.set(grid.index(&[3, e]), true);
+//! }
+//! let (start, target) = ([1, 0], [5, 0]);
+//! let (exact, _) = FullPlanner::new(&grid, &occ).plan(&start, &target);
+//! let exact = exact.unwrap();
+//! exact.assert_valid(&grid, &occ, &start, &target);
+//! let r = rct::plan(&grid, &occ, &start, &target, &RctOptions::thesis(2, Converge::Optimum)).unwrap();
+//! let thesis = r.path.unwrap();
+//! thesis.assert_valid(&grid, &occ, &start, &target);
+//! assert!(exact.steps() <= thesis.steps());
+//! // Over the wall's top: (1,0) (2,1) (2,2) (3,3) (4,2) (5,1) (5,0); round the other way is 8.
+//! assert_eq!(exact.steps(), 6);
+//! ```
 
 pub mod astar;
 pub mod bench;
