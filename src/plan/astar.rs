@@ -52,9 +52,8 @@ impl AStar {
         for i in 0..self.rows {
             let src = &sec.blocked[(i % s1) * s2..(i % s1 + 1) * s2];
             let row = &mut self.map[(i + 1) * w + 1..(i + 1) * w + 1 + self.cols];
-            for (t, chunk) in row.chunks_mut(s2).enumerate() {
-                let _ = t;
-                chunk.copy_from_slice(src);
+            for tile in row.chunks_mut(s2) {
+                tile.copy_from_slice(src);
             }
         }
         if self.g.len() < len {

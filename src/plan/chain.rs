@@ -179,7 +179,7 @@ impl Chain {
     /// neighbouring turrets' current positions.
     pub fn live(&self, block: &[usize], current: &[usize]) -> (Grid, Bitmap) {
         let first = block[0];
-        let last = *block.last().unwrap();
+        let last = block[block.len() - 1];
         let axes: Vec<Axis> = block
             .iter()
             .flat_map(|&t| self.grid.axes[2 * t..2 * t + 2].to_vec())
