@@ -514,30 +514,45 @@ fn stats_json_is_seeded() {
     assert!(out.contains("sequence") && out.contains("optimum"));
 }
 
-/// The lead's hook for a real single file: `CONFMAP_PLAN_FILE=out/double-turret.cspace` (and
-/// optionally `CONFMAP_PLAN_START` / `_TARGET`, default the thesis case study Eq. 3.16/3.17)
-/// runs full and every rct option through [`check_plan`] and checks their ordering.
+/// The lead's hook for real files: `CONFMAP_PLAN_CASES="FILES|START|TARGET;…"` (FILES one
+/// file or a comma-separated chain) runs full and every rct option of each case through
+/// [`check_plan`] and checks `fast ≥ medium ≥ optimum ≥ full`. `CONFMAP_PLAN_FILE` alone
+/// runs the thesis case study Eq. 3.16/3.17 on that file. Unset: nothing to check.
 #[test]
-fn plan_file_from_env() {
-    let Ok(file) = std::env::var("CONFMAP_PLAN_FILE") else {
-        eprintln!("CONFMAP_PLAN_FILE not set: nothing to check");
-        return;
-    };
-    let s = std::env::var("CONFMAP_PLAN_START").unwrap_or("40,-10,320,50".into());
-    let t = std::env::var("CONFMAP_PLAN_TARGET").unwrap_or("300,55,50,-5".into());
-    let full = check_plan(&file, &s, &t, &[])["grid_steps"]
-        .as_u64()
-        .unwrap();
-    let l: Vec<u64> = ["fast", "medium", "optimum"]
-        .iter()
-        .map(|c| {
-            check_plan(&file, &s, &t, &["--method", "rct", "--converge", c])["grid_steps"]
-                .as_u64()
-                .unwrap()
-        })
-        .collect();
-    assert!(
-        l[0] >= l[1] && l[1] >= l[2] && l[2] >= full,
-        "{l:?} full {full}"
-    );
+fn plan_cases_from_env() {
+    let mut cases: Vec<(String, String, String)> = Vec::new();
+    if let Ok(f) = std::env::var("CONFMAP_PLAN_FILE") {
+        cases.push((f, "40,-10,320,50".into(), "300,55,50,-5".into()));
+    }
+    if let Ok(list) = std::env::var("CONFMAP_PLAN_CASES") {
+        for c in list.split(';').filter(|c| !c.trim().is_empty()) {
+            let f: Vec<&str> = c.split('|').map(str::trim).collect();
+            assert_eq!(
+                f.len(),
+                3,
+                "CONFMAP_PLAN_CASES entry `{c}`: want FILES|START|TARGET"
+            );
+            cases.push((f[0].into(), f[1].into(), f[2].into()));
+        }
+    }
+    if cases.is_empty() {
+        eprintln!("CONFMAP_PLAN_FILE / CONFMAP_PLAN_CASES not set: nothing to check");
+    }
+    for (file, s, t) in cases {
+        let full = check_plan(&file, &s, &t, &[])["grid_steps"]
+            .as_u64()
+            .unwrap();
+        let l: Vec<u64> = ["fast", "medium", "optimum"]
+            .iter()
+            .map(|c| {
+                check_plan(&file, &s, &t, &["--method", "rct", "--converge", c])["grid_steps"]
+                    .as_u64()
+                    .unwrap()
+            })
+            .collect();
+        assert!(
+            l[0] >= l[1] && l[1] >= l[2] && l[2] >= full,
+            "{file}: {l:?} full {full}"
+        );
+    }
 }
