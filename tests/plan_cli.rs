@@ -467,20 +467,6 @@ fn plan_chain_of_pair_files() {
 /// `CONFMAP_CHAIN_START` / `_TARGET`, default thesis Eq. 3.25/3.26) runs every method through
 /// [`check_plan`]. Without the variable the test has nothing to check and says so.
 #[test]
-fn plan_chain_files_from_env() {
-    let Ok(files) = std::env::var("CONFMAP_CHAIN_FILES") else {
-        eprintln!("CONFMAP_CHAIN_FILES not set: nothing to check");
-        return;
-    };
-    let s = std::env::var("CONFMAP_CHAIN_START").unwrap_or("0,0,0,0,0,0".into());
-    let t = std::env::var("CONFMAP_CHAIN_TARGET").unwrap_or("60,40,240,10,240,0".into());
-    check_plan(&files, &s, &t, &[]);
-    for c in ["fast", "medium", "optimum"] {
-        check_plan(&files, &s, &t, &["--method", "rct", "--converge", c]);
-    }
-}
-
-#[test]
 fn stats_json_is_seeded() {
     let dir = tempfile::tempdir().unwrap();
     let f = pair_file(dir.path(), "a.cspace", ["t1", "e1", "t2", "e2"], 5, false);
@@ -518,38 +504,58 @@ fn stats_json_is_seeded() {
 /// file or a comma-separated chain) runs full and every rct option of each case through
 /// [`check_plan`] and checks `fast ≥ medium ≥ optimum ≥ full`. `CONFMAP_PLAN_FILE` alone
 /// runs the thesis case study Eq. 3.16/3.17 on that file. Unset: nothing to check.
+/// The thesis's case-study queries on the bundled scenes, built here by the real binary:
+/// Eq. 2.18/2.19 (2° double turret), 3.16/3.17 (5°), 3.20/3.21 (dual-arm SCARA) and the aligned
+/// triple-turret chain of Eq. 3.25/3.26. Every method returns a valid path, and
+/// fast ≥ medium ≥ optimum ≥ full.
 #[test]
-fn plan_cases_from_env() {
-    let mut cases: Vec<(String, String, String)> = Vec::new();
-    if let Ok(f) = std::env::var("CONFMAP_PLAN_FILE") {
-        cases.push((f, "40,-10,320,50".into(), "300,55,50,-5".into()));
+fn thesis_case_studies_on_bundled_scenes() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    for (scene, o) in [
+        ("meshes/double_turret/scene.toml", out("dt2.cspace")),
+        ("meshes/double_turret/scene_5deg.toml", out("dt5.cspace")),
+        ("meshes/dual_arm_scara/scene.toml", out("scara.cspace")),
+        ("meshes/triple_turret/scene.toml", out("triple.cspace")),
+    ] {
+        let scene = root.join(scene);
+        let (code, _, err) = run(&[
+            "build",
+            scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--clearance",
+            "-o",
+            &o,
+        ]);
+        assert_eq!(code, 0, "build {scene:?}: {err}");
     }
-    if let Ok(list) = std::env::var("CONFMAP_PLAN_CASES") {
-        for c in list.split(';').filter(|c| !c.trim().is_empty()) {
-            let f: Vec<&str> = c.split('|').map(str::trim).collect();
-            assert_eq!(
-                f.len(),
-                3,
-                "CONFMAP_PLAN_CASES entry `{c}`: want FILES|START|TARGET"
-            );
-            cases.push((f[0].into(), f[1].into(), f[2].into()));
-        }
-    }
-    if cases.is_empty() {
-        eprintln!("CONFMAP_PLAN_FILE / CONFMAP_PLAN_CASES not set: nothing to check");
-    }
+    let chain = format!(
+        "{},{}",
+        out("triple-pair12.cspace"),
+        out("triple-pair23.cspace")
+    );
+    let cases = [
+        (out("dt2.cspace"), "40,-10,160,16", "264,0,10,-10"),
+        (out("dt5.cspace"), "40,-10,320,50", "300,55,50,-5"),
+        (out("scara.cspace"), "95,-70,70,120", "110,-120,85,80"),
+        (chain, "0,0,0,0,0,0", "60,40,240,10,240,0"),
+    ];
     for (file, s, t) in cases {
-        let full = check_plan(&file, &s, &t, &[])["grid_steps"]
-            .as_u64()
-            .unwrap();
+        let full = check_plan(&file, s, t, &[])["grid_steps"].as_u64().unwrap();
         let l: Vec<u64> = ["fast", "medium", "optimum"]
             .iter()
             .map(|c| {
-                check_plan(&file, &s, &t, &["--method", "rct", "--converge", c])["grid_steps"]
+                check_plan(&file, s, t, &["--method", "rct", "--converge", c])["grid_steps"]
                     .as_u64()
                     .unwrap()
             })
             .collect();
+        eprintln!(
+            "{file}: {s} → {t}: fast {} medium {} optimum {} full {full} moves",
+            l[0], l[1], l[2]
+        );
         assert!(
             l[0] >= l[1] && l[1] >= l[2] && l[2] >= full,
             "{file}: {l:?} full {full}"
