@@ -1,7 +1,11 @@
-//! Seeded randomized End Damping scenarios (count: `CONFMAP_DAMP_CASES`, default 10 000; the
-//! soak run is `CONFMAP_DAMP_CASES=1000000 cargo test --release --test damp_random`): random
-//! rectangles of any width hanging from the elevation limits, random and noisy commands,
-//! random starts outside obstacles → never inside an obstacle or beyond a limit, limits held.
+//! Seeded randomized End Damping scenarios: random rectangles of any width (0.1° to 125°)
+//! hanging from the elevation limits, random limits, barriers and control periods, random and
+//! noisy step commands or position targets, hatches opening around the standing turret, random
+//! starts outside the obstacles → never inside an obstacle or beyond a limit; speed,
+//! acceleration and jerk limits held.
+//!
+//! Count: `CONFMAP_DAMP_CASES` (default 1 000, a few seconds; CI runs 10 000). The soak is the
+//! ignored test `soak_one_million`: `cargo test --release --test damp_random -- --ignored`.
 
 use confmap::damp::random;
 use confmap::damp::sim::{run, RunOptions};
@@ -10,12 +14,22 @@ fn cases() -> u64 {
     std::env::var("CONFMAP_DAMP_CASES")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(10_000)
+        .unwrap_or(1_000)
 }
 
 #[test]
 fn random_scenarios_never_collide_and_hold_limits() {
-    let n = cases();
+    check(cases());
+}
+
+/// ≥ 10⁶ scenarios (hours on one core).
+#[test]
+#[ignore]
+fn soak_one_million() {
+    check(cases().max(1_000_000));
+}
+
+fn check(n: u64) {
     let mut guarded = 0usize;
     for case in 0..n {
         let sc = random::scenario(0xDA3F, case);
@@ -45,5 +59,23 @@ fn random_scenarios_never_collide_and_hold_limits() {
         }
         guarded += s.guarded_steps;
     }
-    eprintln!("{n} random scenarios, guard replaced {guarded} steps");
+    eprintln!("{n} random scenarios collision-free, guard replaced {guarded} steps");
+}
+
+/// Algorithm 4.1 as written (no guard) does collide on this stream: the fix is needed.
+#[test]
+fn thesis_as_written_collides_somewhere_on_the_stream() {
+    let hits = (0..300u64)
+        .filter(|&c| {
+            run(
+                &random::scenario(0xDA3F, c),
+                RunOptions { guard: false },
+                |_| {},
+            )
+            .unwrap()
+            .collided
+        })
+        .count();
+    assert!(hits > 0);
+    eprintln!("as written: {hits}/300 random scenarios collide");
 }

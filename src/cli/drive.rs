@@ -84,6 +84,7 @@ pub fn run(a: Args) -> Result<u8> {
         "emergency_steps": s.emergency_steps,
         "guarded_steps": s.guarded_steps,
         "regroups": s.regroups,
+        "obstacles": s.obstacles,
         "conv_opt_steps": s.conv_opt_steps,
         "avoiding_steps": s.avoiding_steps,
         "guard": opts.guard,

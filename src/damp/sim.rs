@@ -51,8 +51,10 @@ pub struct Summary {
     pub guarded_steps: usize,
     /// Position at the end.
     pub final_pos: [f64; 2],
-    /// Regroupings of the master's obstacles (master–slave, §4.4.2).
+    /// Groupings of the master's obstacles, the first included (master–slave, §4.4).
     pub regroups: usize,
+    /// Obstacles at the start (without the elevation limits).
+    pub obstacles: usize,
     /// Steps per ConvOpt value 0–3 (Alg. 4.1 lines 12–22).
     pub conv_opt_steps: [usize; 4],
     /// Steps with `max(TraChk) == 1` (the avoiding phase, lines 33–36).
@@ -100,6 +102,8 @@ pub fn run(sc: &Scenario, opts: RunOptions, mut on_row: impl FnMut(&Row)) -> Res
     let mut ed = EndDamping::new(cfg, &initial);
     let mut summary = Summary {
         n_c: ed.n_c(),
+        regroups: master.is_some() as usize,
+        obstacles: initial.len(),
         ..Summary::default()
     };
     let mut noise = match &sc.command {
