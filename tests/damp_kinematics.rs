@@ -1,7 +1,9 @@
 //! Kinematic core (thesis Alg. 4.4, Eq. 4.6, Eq. 4.10–4.20) against the discrete shaper, over
 //! seeded random states and limits. Count: `CONFMAP_DAMP_CASES` (default 10 000).
 
-use confmap::damp::{avoiding_speed, speed_shaper, stop_dis, AxisLimits, AxisState};
+use confmap::damp::{
+    avoiding_speed, speed_shaper, speed_shaper_settled, stop_dis, AxisLimits, AxisState,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -131,4 +133,80 @@ fn shaper_holds_limits() {
         }
     }
     eprintln!("worst speed overshoot / (j·ts²) = {worst_w:.3}");
+}
+
+/// Algorithm 4.4 as written ends in a limit cycle at rest and creeps; with the terminal settle
+/// (`speed_shaper_settled`, used by End Damping) the axis comes exactly to rest and stays.
+#[test]
+fn rest_creep_as_written_and_settled() {
+    let mut rng = ChaCha8Rng::seed_from_u64(0xC4EE);
+    let (mut worst_written, mut worst_settled): (f64, f64) = (0.0, 0.0);
+    for case in 0..(cases() / 20).max(50) {
+        let l = random_limits(&mut rng);
+        let ts = [1e-3, 2e-3][case % 2];
+        let (w0, a0) = random_state(&mut rng, &l);
+        for settle in [false, true] {
+            let step = |s| {
+                if settle {
+                    speed_shaper_settled(0.0, s, &l, ts)
+                } else {
+                    speed_shaper(0.0, s, &l, ts)
+                }
+            };
+            let (_, n) = discrete_stop(w0, a0, &l, ts);
+            let mut s = AxisState { w: w0, a: a0 };
+            for _ in 0..n {
+                s = step(s);
+            }
+            let (mut p, mut lo, mut hi) = (0.0f64, 0.0f64, 0.0f64);
+            for _ in 0..(10.0 / ts) as usize {
+                let n = step(s);
+                assert!(
+                    ((n.a - s.a) / ts).abs() <= l.jerk * (1.0 + 1e-9)
+                        && n.a.abs() <= l.acceleration
+                );
+                s = n;
+                p += s.w * ts;
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+            if settle {
+                worst_settled = worst_settled.max(hi - lo);
+                assert!(
+                    hi - lo <= 2.0 * l.jerk * ts * ts * ts + 1e-12,
+                    "case {case}: settled creep {}",
+                    hi - lo
+                );
+                assert_eq!(s, AxisState { w: 0.0, a: 0.0 }, "case {case}");
+            } else {
+                worst_written = worst_written.max(hi - lo);
+            }
+        }
+    }
+    eprintln!("creep at rest over 10 s: as written {worst_written:.2e} deg, settled {worst_settled:.2e} deg");
+}
+
+/// The settled shaper stops within the same StopDis tolerance.
+#[test]
+fn stopdis_equals_settled_discrete_stop() {
+    let mut rng = ChaCha8Rng::seed_from_u64(0x5710);
+    for case in 0..cases() {
+        let l = random_limits(&mut rng);
+        let ts = [1e-3, 5e-4, 2e-3][case % 3];
+        let (w0, a0) = random_state(&mut rng, &l);
+        let mut s = AxisState { w: w0, a: a0 };
+        let mut p = 0.0;
+        let mut n = 0;
+        while s != (AxisState { w: 0.0, a: 0.0 }) {
+            s = speed_shaper_settled(0.0, s, &l, ts);
+            p += s.w * ts;
+            n += 1;
+            assert!(n < 10_000_000, "case {case} never settles");
+        }
+        let closed = stop_dis(w0, a0, &l);
+        assert!(
+            (closed - p).abs() <= stop_tol(w0, &l, ts),
+            "case {case}: {closed} vs {p}"
+        );
+    }
 }

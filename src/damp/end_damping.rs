@@ -13,7 +13,7 @@ use super::guard::braking_safe;
 use super::lookahead::{equivalent_count, lookahead_distance, LookAhead};
 use super::obstacle::{Hang, Obstacle};
 use super::plant::{Plant, PlantState};
-use super::{avoiding_speed, max_lookahead, speed_shaper, AxisLimits, AxisState};
+use super::{avoiding_speed, max_lookahead, shape, AxisLimits, AxisState};
 
 /// Fixed parameters of one End Damping instance.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -26,7 +26,8 @@ pub struct Config {
     pub elevation_range: [f64; 2],
     /// The closed speed loop the guard predicts (and `drive` simulates).
     pub plant: Plant,
-    /// Vet every output with the braking guard (default in `drive`); off = thesis as written.
+    /// Our fixes (default in `drive`): vet every output with the braking guard and shape with
+    /// the terminal settle ([`super::shaper::speed_shaper_settled`]); off = thesis as written.
     pub guard: bool,
 }
 
@@ -213,8 +214,8 @@ impl EndDamping {
             (c_t, c_e)
         };
         let cand = [
-            speed_shaper(c_t, self.state[0], lim_t, ts),
-            speed_shaper(c_e, self.state[1], lim_e, ts),
+            shape(cfg.guard, c_t, self.state[0], lim_t, ts),
+            shape(cfg.guard, c_e, self.state[1], lim_e, ts),
         ];
 
         let chosen = if cfg.guard && emrg.is_none() {
@@ -226,8 +227,8 @@ impl EndDamping {
                 cand
             } else {
                 let brake = [
-                    speed_shaper(0.0, self.state[0], lim_t, ts),
-                    speed_shaper(0.0, self.state[1], lim_e, ts),
+                    shape(true, 0.0, self.state[0], lim_t, ts),
+                    shape(true, 0.0, self.state[1], lim_e, ts),
                 ];
                 let options = [
                     (1u8, [cand[0], brake[1]]),

@@ -12,11 +12,7 @@
 use super::obstacle::Rect;
 use super::obstacle::{wrap180, Obstacle};
 use super::plant::{Plant, PlantState};
-use super::{sgn, speed_shaper, stop_dis, AxisLimits, AxisState};
-
-/// Bound [deg] assumed for the creep of Algorithm 4.4's limit cycle at rest (|ω'| ≲ j·t_s²,
-/// |a'| ≤ j·t_s, never settling exactly): measured below 2·10⁻³ deg (docs/damping.md).
-pub const REST_CREEP: f64 = 0.01;
+use super::{sgn, speed_shaper_settled, stop_dis, AxisLimits, AxisState};
 
 /// Most steps the exact check simulates before giving up (counts as unsafe).
 pub const MAX_SIM_STEPS: usize = 20_000;
@@ -46,8 +42,8 @@ pub fn braking_safe(
             return false;
         }
         s = [
-            speed_shaper(0.0, s[0], &lim[0], plant_model.dt),
-            speed_shaper(0.0, s[1], &lim[1], plant_model.dt),
+            speed_shaper_settled(0.0, s[0], &lim[0], plant_model.dt),
+            speed_shaper_settled(0.0, s[1], &lim[1], plant_model.dt),
         ];
         cmd = [s[0].w, s[1].w];
     }
@@ -68,7 +64,9 @@ fn braking_interval(
     let band = lim.jerk * dt * dt;
     let sw = sgn(s.w);
     if s.w.abs() <= band && s.a.abs() <= 2.0 * lim.jerk * dt && v.abs() <= band {
-        return Some([pos - REST_CREEP, pos + REST_CREEP]);
+        // the settle brings it exactly to rest within two steps (the lag adds at most τ·|v|)
+        let m = 2.0 * band * dt + pm.lag * v.abs() + 1e-9;
+        return Some([pos - m, pos + m]);
     }
     if sw == 0.0 || (sgn(v) != 0.0 && sgn(v) != sw) {
         return None;

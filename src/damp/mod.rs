@@ -34,7 +34,7 @@ pub use end_damping::{Config, EndDamping, StepInfo};
 pub use obstacle::{Hang, Obstacle, Rect};
 pub use plant::{Plant, PlantState};
 pub use scenario::Scenario;
-pub use shaper::{speed_shaper, AxisLimits, AxisState};
+pub use shaper::{shape, speed_shaper, speed_shaper_settled, AxisLimits, AxisState};
 pub use stopdis::{avoiding_speed, max_lookahead, stop_dis};
 
 /// MATLAB's `sign`: −1, 0 or +1 (`sgn(0) = 0`), as the thesis' algorithms use it.

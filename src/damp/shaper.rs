@@ -60,6 +60,37 @@ pub fn speed_shaper(w_c: f64, pre: AxisState, lim: &AxisLimits, ts: f64) -> Axis
     }
 }
 
+/// Algorithm 4.4 with a terminal settle (our fix, docs/damping.md): as written, the filter
+/// never comes to rest; it ends in a limit cycle (|a'| ≤ j·t_s) whose mean speed is not exactly
+/// the command, so a turret "at rest" creeps (measured up to 0.03° in 10 s at coarse steps).
+/// When the command can be met exactly in this step within the jerk and acceleration limits
+/// (`|ω_c − ω'_pre| ≤ j·t_s²` and `|(ω_c − ω'_pre)/t_s − a'_pre| ≤ j·t_s`), this does so; the next
+/// step then zeroes the acceleration (`|a'| ≤ j·t_s`) and the state stays exactly on the command.
+/// Otherwise it is Algorithm 4.4 as written.
+#[inline]
+pub fn speed_shaper_settled(w_c: f64, pre: AxisState, lim: &AxisLimits, ts: f64) -> AxisState {
+    let w_c = w_c.clamp(-lim.velocity, lim.velocity);
+    let d = lim.jerk * ts * ts;
+    let dw = w_c - pre.w;
+    if dw.abs() <= d {
+        let a = dw / ts;
+        if (a - pre.a).abs() <= lim.jerk * ts && a.abs() <= lim.acceleration {
+            return AxisState { w: w_c, a };
+        }
+    }
+    speed_shaper(w_c, pre, lim, ts)
+}
+
+/// The shaper End Damping uses: as written, or with the terminal settle.
+#[inline]
+pub fn shape(settle: bool, w_c: f64, pre: AxisState, lim: &AxisLimits, ts: f64) -> AxisState {
+    if settle {
+        speed_shaper_settled(w_c, pre, lim, ts)
+    } else {
+        speed_shaper(w_c, pre, lim, ts)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -84,5 +115,23 @@ mod tests {
         // at rest on the command, within the limit cycle of the algorithm as written
         assert!((s.w - 57.3).abs() <= lim.jerk * ts * ts, "{s:?}");
         assert!(s.a.abs() <= lim.jerk * ts, "{s:?}");
+    }
+
+    #[test]
+    fn settled_comes_exactly_to_rest_within_limits() {
+        let lim = AxisLimits {
+            velocity: 57.3,
+            acceleration: 114.6,
+            jerk: 2000.0,
+        };
+        let ts = 2e-3;
+        let mut s = AxisState { w: 40.0, a: -100.0 };
+        for _ in 0..2000 {
+            let n = speed_shaper_settled(0.0, s, &lim, ts);
+            assert!(((n.a - s.a) / ts).abs() <= lim.jerk * (1.0 + 1e-9));
+            assert!(n.a.abs() <= lim.acceleration);
+            s = n;
+        }
+        assert_eq!(s, AxisState { w: 0.0, a: 0.0 });
     }
 }
