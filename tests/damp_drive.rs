@@ -397,3 +397,47 @@ fn regression_avoiding_rise_through_the_upper_limit() {
     assert_eq!(fixed["collided"], false, "{fixed}");
     assert!(fixed["guarded_steps"].as_u64().unwrap() > 0);
 }
+
+/// `--plot` writes a PNG of the run: the C-space panel shows the obstacle colour at an
+/// obstacle's centre and the trajectory colour along the path.
+#[test]
+fn plot_draws_obstacles_and_trajectory() {
+    let tmp = tempfile::tempdir().unwrap();
+    let png_path = tmp.path().join("run.png");
+    let out = bin()
+        .arg("drive")
+        .arg(scenarios_dir().join("narrow_left.toml"))
+        .arg("--plot")
+        .arg(&png_path)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["plot"], png_path.display().to_string());
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(&png_path).unwrap(),
+    ));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    let count = |c: [u8; 3]| {
+        buf[..info.buffer_size()]
+            .chunks(3)
+            .filter(|p| *p == c)
+            .count()
+    };
+    assert!(
+        count(confmap::render::colormap::OCCUPIED) > 100,
+        "no obstacle drawn"
+    );
+    assert!(
+        count(confmap::render::colormap::PATH) > 100,
+        "no trajectory drawn"
+    );
+}

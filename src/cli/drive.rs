@@ -8,7 +8,7 @@ use serde_json::json;
 
 use crate::damp::sim::{self, Row, RunOptions, CSV_HEADER};
 use crate::damp::Scenario;
-use crate::error::{write_atomic_with, Error, Result};
+use crate::error::{write_atomic_with, Result};
 
 /// Simulate End Damping on a scenario.
 #[derive(clap::Args, Debug)]
@@ -18,7 +18,7 @@ pub struct Args {
     /// Write one CSV row per control step.
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
-    /// PNG plot (not available in this build).
+    /// PNG: the C-space trajectory over the obstacles and speed/acceleration/jerk per axis.
     #[arg(long)]
     pub plot: Option<PathBuf>,
     /// One JSON object on stdout.
@@ -30,18 +30,12 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<u8> {
-    if let Some(p) = &a.plot {
-        return Err(Error::input(format!(
-            "--plot {}: plotting is not available in this build",
-            p.display()
-        )));
-    }
     let sc = Scenario::load(&a.scenario)?;
     let opts = RunOptions {
         guard: !a.thesis_only,
     };
     let mut rows: Vec<Row> = Vec::new();
-    let keep = a.output.is_some();
+    let keep = a.output.is_some() || a.plot.is_some();
     let t0 = std::time::Instant::now();
     let s = sim::run(&sc, opts, |r| {
         if keep {
@@ -70,6 +64,9 @@ pub fn run(a: Args) -> Result<u8> {
             Ok(())
         })?;
     }
+    if let Some(png) = &a.plot {
+        crate::damp::plot::plot(&sc, &s.rects, &rows, png)?;
+    }
     let v = json!({
         "scenario": a.scenario.display().to_string(),
         "collided": s.collided,
@@ -89,6 +86,7 @@ pub fn run(a: Args) -> Result<u8> {
         "avoiding_steps": s.avoiding_steps,
         "guard": opts.guard,
         "output": a.output.as_ref().map(|p| p.display().to_string()),
+        "plot": a.plot.as_ref().map(|p| p.display().to_string()),
     });
     if a.json {
         crate::cli::emit_json(&v);

@@ -23,6 +23,7 @@ pub mod master_slave;
 pub mod noise;
 pub mod obstacle;
 pub mod plant;
+pub mod plot;
 pub mod position_loop;
 pub mod random;
 pub mod scenario;

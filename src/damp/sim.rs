@@ -55,6 +55,8 @@ pub struct Summary {
     pub regroups: usize,
     /// Obstacles at the start (without the elevation limits).
     pub obstacles: usize,
+    /// The obstacles at the start (for plots): the scenario's, or the master's grouped ones.
+    pub rects: Vec<Obstacle>,
     /// Steps per ConvOpt value 0–3 (Alg. 4.1 lines 12–22).
     pub conv_opt_steps: [usize; 4],
     /// Steps with `max(TraChk) == 1` (the avoiding phase, lines 33–36).
@@ -104,6 +106,7 @@ pub fn run(sc: &Scenario, opts: RunOptions, mut on_row: impl FnMut(&Row)) -> Res
         n_c: ed.n_c(),
         regroups: master.is_some() as usize,
         obstacles: initial.len(),
+        rects: initial.clone(),
         ..Summary::default()
     };
     let mut noise = match &sc.command {
