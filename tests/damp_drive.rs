@@ -352,12 +352,7 @@ fn master_slave_on_synthetic_4d_cspace() {
     let four = tmp.path().join("four.cspace");
     synthetic_4d(&four);
     let text = std::fs::read_to_string(scenarios_dir().join("master_slave.toml")).unwrap();
-    let text = text
-        .replace("../out/double-turret.cspace", "four.cspace")
-        .replace(
-            "elevation_range = [-10.0, 60.0]",
-            "elevation_range = [-10.0, 60.0]",
-        );
+    let text = text.replace("../out/double-turret.cspace", "four.cspace");
     assert!(text.contains("cspace = \"four.cspace\""));
     let p = tmp.path().join("master_slave.toml");
     std::fs::write(&p, &text).unwrap();

@@ -20,7 +20,7 @@ pub fn lookahead_distance(s: AxisState, lim: &AxisLimits, barrier: f64) -> f64 {
 /// Eq. 4.7: `n_c = ⌈max(Δ_t^la) / w_t^o⌉`, with `max(Δ_t^la)` from
 /// [`super::max_lookahead`] and `w_t^o` the narrowest obstacle's traverse width. At least 1.
 pub fn equivalent_count(max_lookahead: f64, min_width: f64) -> usize {
-    if !(min_width > 0.0) || !min_width.is_finite() {
+    if min_width.is_nan() || min_width <= 0.0 || min_width.is_infinite() {
         return 1;
     }
     ((max_lookahead / min_width).ceil() as usize).max(1)

@@ -41,8 +41,8 @@ impl MasterSlave {
             )));
         }
         let mut master = [0usize; 2];
-        for k in 0..2 {
-            master[k] = names
+        for (k, m) in master.iter_mut().enumerate() {
+            *m = names
                 .iter()
                 .position(|n| *n == spec.axes[k])
                 .ok_or_else(|| {

@@ -16,6 +16,9 @@ use crate::render::{
 /// spikes stay visible.
 const MAX_POINTS: usize = 1500;
 
+/// One quantity of the run per axis index.
+type PerAxis<'a> = Box<dyn Fn(usize) -> Vec<f64> + 'a>;
+
 /// Draw the run into `path` (PNG, written atomically).
 pub fn plot(sc: &Scenario, obstacles: &[Obstacle], rows: &[Row], path: &Path) -> Result<()> {
     let (w, h) = (1200, 1260);
@@ -89,7 +92,7 @@ pub fn plot(sc: &Scenario, obstacles: &[Obstacle], rows: &[Row], path: &Path) ->
             })
             .collect()
     };
-    let quantities: [(&str, &str, Box<dyn Fn(usize) -> Vec<f64>>); 3] = [
+    let quantities: [(&str, &str, PerAxis); 3] = [
         (
             "speed",
             "[deg/s]",
@@ -105,10 +108,10 @@ pub fn plot(sc: &Scenario, obstacles: &[Obstacle], rows: &[Row], path: &Path) ->
     let names = ["traverse", "elevation"];
     let (pw, ph) = (w as i32 / 2, 220);
     for (qi, (q, unit, get)) in quantities.iter().enumerate() {
-        for a in 0..2 {
+        for (a, name) in names.iter().enumerate() {
             let v = get(a);
             let pts = envelope(&t, &v);
-            let st = AxesStyle::new("time [s]", &format!("{} {q} {unit}", names[a]), "");
+            let st = AxesStyle::new("time [s]", &format!("{name} {q} {unit}"), "");
             let lm = st.left_margin("-2000.0");
             let top = 560 + qi as i32 * (ph + 10);
             line_chart(

@@ -207,12 +207,12 @@ impl Scenario {
             ));
         }
         let mut barrier = [0.0; 2];
-        for k in 0..2 {
-            barrier[k] = finite(&format!("barrier[{k}]"), raw.barrier[k])?;
-            if barrier[k] < 0.0 {
+        for (k, b) in barrier.iter_mut().enumerate() {
+            *b = finite(&format!("barrier[{k}]"), raw.barrier[k])?;
+            if *b < 0.0 {
                 return Err(bad(
                     &format!("barrier[{k}]"),
-                    format!("must be ≥ 0, got {}", barrier[k]),
+                    format!("must be ≥ 0, got {b}"),
                 ));
             }
         }
