@@ -359,6 +359,7 @@ fn master_slave_on_synthetic_4d_cspace() {
     let v = drive_json(&p, &[]);
     assert_eq!(v["collided"], false, "{v}");
     assert!(v["regroups"].as_u64().unwrap() >= 1);
+    assert!(v["obstacles"].as_u64().unwrap() >= 2, "{v}");
     limits_held(&v, 57.3, 114.6, 2000.0, 0.001, "master_slave");
     // instant multi-driving (§4.4.2): the slave moves; the master's obstacles are regrouped
     let moving = text.replace(

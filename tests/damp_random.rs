@@ -4,8 +4,9 @@
 //! starts outside the obstacles → never inside an obstacle or beyond a limit; speed,
 //! acceleration and jerk limits held.
 //!
-//! Count: `CONFMAP_DAMP_CASES` (default 1 000, a few seconds; CI runs 10 000). The soak is the
-//! ignored test `soak_one_million`: `cargo test --release --test damp_random -- --ignored`.
+//! Count: `CONFMAP_DAMP_CASES` (default 10 000, about 10 s in the test profile). The soak is the
+//! ignored test `soak_one_million` (≥ 10⁶ cases, about 15 min on one core):
+//! `cargo test --release --no-default-features --test damp_random -- --ignored`.
 
 use confmap::damp::random;
 use confmap::damp::sim::{run, RunOptions};
@@ -14,7 +15,7 @@ fn cases() -> u64 {
     std::env::var("CONFMAP_DAMP_CASES")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(1_000)
+        .unwrap_or(10_000)
 }
 
 #[test]
@@ -22,7 +23,7 @@ fn random_scenarios_never_collide_and_hold_limits() {
     check(cases());
 }
 
-/// ≥ 10⁶ scenarios (hours on one core).
+/// ≥ 10⁶ scenarios.
 #[test]
 #[ignore]
 fn soak_one_million() {

@@ -63,6 +63,12 @@ fn braking_interval(
     let dt = pm.dt;
     let band = lim.jerk * dt * dt;
     let sw = sgn(s.w);
+    if s.w == 0.0 && s.a == 0.0 {
+        // commanded rest (the settle holds it exactly): only the lag's coasting is left,
+        // Σ_k (1 − α)^k·v·dt = v·dt·(1/α − 1), monotone
+        let tail = v * (1.0 / pm.alpha() - 1.0) * dt;
+        return Some([pos.min(pos + tail) - 1e-9, pos.max(pos + tail) + 1e-9]);
+    }
     if s.w.abs() <= band && s.a.abs() <= 2.0 * lim.jerk * dt && v.abs() <= band {
         // the settle brings it exactly to rest within two steps (the lag adds at most τ·|v|)
         let m = 2.0 * band * dt + pm.lag * v.abs() + 1e-9;

@@ -136,7 +136,11 @@ pub fn scenario(seed: u64, case: u64) -> Scenario {
         start,
         elevation_range: er,
         barrier,
-        plant_lag: 0.0,
+        plant_lag: if rng.random_bool(0.2) {
+            rng.random_range(0.001..0.05)
+        } else {
+            0.0
+        },
         limits,
         obstacles,
         command,
