@@ -48,3 +48,37 @@ fn law(e: f64, lim: &AxisLimits) -> f64 {
     let m = e.abs();
     e.signum() * lim.velocity.min(KP * m).min((lim.acceleration * m).sqrt())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lim() -> [AxisLimits; 2] {
+        [AxisLimits {
+            velocity: 57.3,
+            acceleration: 114.6,
+            jerk: 2000.0,
+        }; 2]
+    }
+
+    #[test]
+    fn chooses_the_shorter_way_and_keeps_it() {
+        let mut pl = PositionLoop::default();
+        // 0° → 170°: CCW (positive), 0° → −170°: CW
+        assert!(pl.command([170.0, 0.0], [0.0, 0.0], &lim())[0] > 0.0);
+        assert_eq!(pl.direction(), 1.0);
+        assert!(pl.command([-170.0, 0.0], [0.0, 0.0], &lim())[0] < 0.0);
+        assert_eq!(pl.direction(), -1.0);
+        // target at 179° from −10°: CCW would be 189°, so CW; halfway round, past the
+        // antipode (error now reads +), it keeps going CW
+        let mut pl = PositionLoop::default();
+        assert!(pl.command([179.0, 0.0], [-10.0, 0.0], &lim())[0] < 0.0);
+        assert!(pl.command([179.0, 0.0], [-100.0, 0.0], &lim())[0] < 0.0);
+        // near the target it converges from either side
+        assert!(pl.command([179.0, 0.0], [-178.0, 0.0], &lim())[0] < 0.0);
+        assert!(pl.command([179.0, 0.0], [178.0, 0.0], &lim())[0] > 0.0);
+        // elevation toward the target, speed-limited
+        let c = pl.command([179.0, 50.0], [179.0, 0.0], &lim());
+        assert!(c[1] > 0.0 && c[1] <= 57.3);
+    }
+}
