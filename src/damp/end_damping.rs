@@ -10,7 +10,9 @@
 use super::collision_det::collision_det;
 use super::conv_axis::{conv_axis, CONV_ELEVATION};
 use super::guard::braking_safe;
-use super::lookahead::{equivalent_count, lookahead_distance, LookAhead};
+use super::lookahead::{
+    equivalent_count, lookahead_distance, lookahead_distance_at_rest, LookAhead,
+};
 use super::obstacle::{Hang, Obstacle};
 use super::plant::{Plant, PlantState};
 use super::{avoiding_speed, max_lookahead, shape, AxisLimits, AxisState};
@@ -139,8 +141,17 @@ impl EndDamping {
         let ts = cfg.plant.dt;
         let delta_e = cfg.barrier[1];
         // line 1: look-ahead positions (Eq. 4.2–4.5, 4.8) from the shaped state
-        let d_t = lookahead_distance(self.state[0], lim_t, cfg.barrier[0]);
-        let d_e = lookahead_distance(self.state[1], lim_e, delta_e);
+        let (d_t, d_e) = if cfg.guard {
+            (
+                lookahead_distance_at_rest(self.state[0], cmd[0], lim_t, cfg.barrier[0]),
+                lookahead_distance_at_rest(self.state[1], cmd[1], lim_e, delta_e),
+            )
+        } else {
+            (
+                lookahead_distance(self.state[0], lim_t, cfg.barrier[0]),
+                lookahead_distance(self.state[1], lim_e, delta_e),
+            )
+        };
         self.la.update(plant.pos, d_t, d_e, self.n_c);
 
         // lines 2–11: control points; lines 12–22: converging axis

@@ -17,6 +17,19 @@ pub fn lookahead_distance(s: AxisState, lim: &AxisLimits, barrier: f64) -> f64 {
     stop_dis(s.w, s.a, lim) + sgn(s.w) * barrier
 }
 
+/// Eq. 4.2/4.3 with fix 3 (docs/damping.md): at zero speed the barrier points the way the
+/// command `cmd` asks to go instead of vanishing (`sgn(0) = 0`), so a turret standing at a
+/// barrier with the command toward the obstacle stays at rest instead of stepping out and back
+/// every control period.
+#[inline]
+pub fn lookahead_distance_at_rest(s: AxisState, cmd: f64, lim: &AxisLimits, barrier: f64) -> f64 {
+    if s.w == 0.0 {
+        stop_dis(0.0, s.a, lim) + sgn(cmd) * barrier
+    } else {
+        lookahead_distance(s, lim, barrier)
+    }
+}
+
 /// Eq. 4.7: `n_c = ⌈max(Δ_t^la) / w_t^o⌉`, with `max(Δ_t^la)` from
 /// [`super::max_lookahead`] and `w_t^o` the narrowest obstacle's traverse width. At least 1.
 pub fn equivalent_count(max_lookahead: f64, min_width: f64) -> usize {
