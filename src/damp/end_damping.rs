@@ -10,10 +10,12 @@
 use super::collision_det::collision_det;
 use super::conv_axis::{conv_axis, CONV_ELEVATION};
 use super::guard::braking_safe;
-use super::lookahead::{equivalent_count, lookahead_distance, LookAhead};
+use super::lookahead::{
+    equivalent_count, lookahead_distance, lookahead_distance_at_rest, LookAhead,
+};
 use super::obstacle::{Hang, Obstacle};
 use super::plant::{Plant, PlantState};
-use super::{avoiding_speed, max_lookahead, speed_shaper, AxisLimits, AxisState};
+use super::{avoiding_speed, max_lookahead, shape, AxisLimits, AxisState};
 
 /// Fixed parameters of one End Damping instance.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -26,7 +28,8 @@ pub struct Config {
     pub elevation_range: [f64; 2],
     /// The closed speed loop the guard predicts (and `drive` simulates).
     pub plant: Plant,
-    /// Vet every output with the braking guard (default in `drive`); off = thesis as written.
+    /// Our fixes (default in `drive`): vet every output with the braking guard and shape with
+    /// the terminal settle ([`super::shaper::speed_shaper_settled`]); off = thesis as written.
     pub guard: bool,
 }
 
@@ -138,8 +141,17 @@ impl EndDamping {
         let ts = cfg.plant.dt;
         let delta_e = cfg.barrier[1];
         // line 1: look-ahead positions (Eq. 4.2–4.5, 4.8) from the shaped state
-        let d_t = lookahead_distance(self.state[0], lim_t, cfg.barrier[0]);
-        let d_e = lookahead_distance(self.state[1], lim_e, delta_e);
+        let (d_t, d_e) = if cfg.guard {
+            (
+                lookahead_distance_at_rest(self.state[0], cmd[0], lim_t, cfg.barrier[0]),
+                lookahead_distance_at_rest(self.state[1], cmd[1], lim_e, delta_e),
+            )
+        } else {
+            (
+                lookahead_distance(self.state[0], lim_t, cfg.barrier[0]),
+                lookahead_distance(self.state[1], lim_e, delta_e),
+            )
+        };
         self.la.update(plant.pos, d_t, d_e, self.n_c);
 
         // lines 2–11: control points; lines 12–22: converging axis
@@ -213,8 +225,8 @@ impl EndDamping {
             (c_t, c_e)
         };
         let cand = [
-            speed_shaper(c_t, self.state[0], lim_t, ts),
-            speed_shaper(c_e, self.state[1], lim_e, ts),
+            shape(cfg.guard, c_t, self.state[0], lim_t, ts),
+            shape(cfg.guard, c_e, self.state[1], lim_e, ts),
         ];
 
         let chosen = if cfg.guard && emrg.is_none() {
@@ -226,8 +238,8 @@ impl EndDamping {
                 cand
             } else {
                 let brake = [
-                    speed_shaper(0.0, self.state[0], lim_t, ts),
-                    speed_shaper(0.0, self.state[1], lim_e, ts),
+                    shape(true, 0.0, self.state[0], lim_t, ts),
+                    shape(true, 0.0, self.state[1], lim_e, ts),
                 ];
                 let options = [
                     (1u8, [cand[0], brake[1]]),

@@ -23,6 +23,7 @@ pub mod master_slave;
 pub mod noise;
 pub mod obstacle;
 pub mod plant;
+pub mod plot;
 pub mod position_loop;
 pub mod random;
 pub mod scenario;
@@ -34,7 +35,7 @@ pub use end_damping::{Config, EndDamping, StepInfo};
 pub use obstacle::{Hang, Obstacle, Rect};
 pub use plant::{Plant, PlantState};
 pub use scenario::Scenario;
-pub use shaper::{speed_shaper, AxisLimits, AxisState};
+pub use shaper::{shape, speed_shaper, speed_shaper_settled, AxisLimits, AxisState};
 pub use stopdis::{avoiding_speed, max_lookahead, stop_dis};
 
 /// MATLAB's `sign`: −1, 0 or +1 (`sgn(0) = 0`), as the thesis' algorithms use it.
