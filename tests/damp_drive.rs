@@ -437,3 +437,48 @@ fn plot_draws_obstacles_and_trajectory() {
         "no trajectory drawn"
     );
 }
+
+/// The bundled master–slave scenario on the real double-turret C-space (thesis §4.4.1, slave
+/// at 120°/16°, master from 200°/21°), built here by the real binary; then with the slave
+/// moving (§4.4.2).
+#[test]
+fn master_slave_on_the_bundled_double_turret() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let file = tmp.path().join("double-turret.cspace");
+    let out = bin()
+        .args([
+            "build",
+            root.join("meshes/double_turret/scene.toml")
+                .to_str()
+                .unwrap(),
+            "--backend",
+            "cpu",
+            "-o",
+        ])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(scenarios_dir().join("master_slave.toml")).unwrap();
+    let text = text.replace("../out/double-turret.cspace", file.to_str().unwrap());
+    let p = tmp.path().join("master_slave.toml");
+    std::fs::write(&p, &text).unwrap();
+    let v = drive_json(&p, &[]);
+    assert_eq!(v["collided"], false, "{v}");
+    assert!(v["obstacles"].as_u64().unwrap() >= 1, "{v}");
+    limits_held(&v, 57.3, 114.6, 2000.0, 0.001, "master_slave (bundled)");
+    let moving = text.replace(
+        "max_obstacles = 6",
+        "max_obstacles = 6\nslave_steps = [[0.0, 20.0, 1.0], [9.0, -20.0, -1.0]]",
+    );
+    let p = tmp.path().join("multi.toml");
+    std::fs::write(&p, moving).unwrap();
+    let v = drive_json(&p, &[]);
+    assert_eq!(v["collided"], false, "{v}");
+    assert!(v["regroups"].as_u64().unwrap() > 10, "{v}");
+}

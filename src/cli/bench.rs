@@ -9,7 +9,9 @@ use crate::error::{Error, Result};
 /// Run the benchmarks.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Which suite: `build` (W1 on the cpu backend against the reference), or `all`.
+    /// Which suite: `build` (W1 on the cpu backend against the reference), `planner` (rct and
+    /// full on random pairs of the 5° file, beside thesis Table 3.3), `damp` (End Damping), or
+    /// `all`.
     #[arg(long, default_value = "build")]
     pub suite: String,
     /// Shortcut for `--suite planner`.
@@ -84,6 +86,12 @@ pub fn run(a: Args) -> Result<u8> {
         eprintln!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
         out.insert("planner".into(), v);
     }
+    if want("damp") {
+        eprintln!("bench: End Damping step and the 1000 s noisy scenario at 1 kHz");
+        let v = crate::damp::bench::run();
+        eprintln!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+        out.insert("damp".into(), v);
+    }
     if a.json {
         crate::cli::emit_json(&Value::Object(out));
     }
@@ -91,7 +99,7 @@ pub fn run(a: Args) -> Result<u8> {
 }
 
 /// The suites `--suite` accepts.
-pub const SUITES: &[&str] = &["build", "planner", "all"];
+pub const SUITES: &[&str] = &["build", "planner", "damp", "all"];
 
 /// The 5° double-turret file, built when missing.
 fn planner_file() -> Result<PathBuf> {
