@@ -167,7 +167,8 @@ fn build_inspect_query_happy_path() {
 
 #[test]
 fn bad_scenes_exit_2_and_write_nothing() {
-    let cases: Vec<(&str, Box<dyn Fn(String) -> String>, &str)> = vec![
+    type Patch = Box<dyn Fn(String) -> String>;
+    let cases: Vec<(&str, Patch, &str)> = vec![
         (
             "unknown field",
             Box::new(|s| s.replace("translate = [5.0", "colour = 1\ntranslate = [5.0")),

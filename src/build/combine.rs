@@ -57,6 +57,7 @@ pub fn broadcast_into(scene: &Scene, src: &PairTable, dst: &mut PairTable) {
         }
         let mut rem = r;
         let mut o = 0;
+        #[allow(clippy::needless_range_loop)]
         for k in 0..prefix.len() {
             let s = pg.stride(k);
             o += (rem / s) * src_strides[k];

@@ -51,7 +51,7 @@ impl Prepared {
                 let idx = g.unindex(i);
                 let mut t = DIso::IDENTITY;
                 for (k, &j) in chain.iter().enumerate() {
-                    t = t * self.tables[j][idx[k]];
+                    t *= self.tables[j][idx[k]];
                 }
                 to_f32(&t)
             })
@@ -201,7 +201,7 @@ pub fn eval_pair_progress(
             let mut t = DIso::IDENTITY;
             for &j in chain {
                 let k = job.joints.iter().position(|x| *x == j).unwrap();
-                t = t * prep.tables[j][idx[k]];
+                t *= prep.tables[j][idx[k]];
             }
             t
         };

@@ -75,6 +75,7 @@ fn leaf_pair_min(a: &SphereTree, b: &SphereTree, t: &Iso, ia: u32, ib: u32) -> (
         let p = t.transform_point3a(Vec3A::from(*p));
         moved[jp] = p;
         let (px, py, pz) = (p.x, p.y, p.z);
+        #[allow(clippy::needless_range_loop)] // fixed trip count: vectorises
         for k in 0..LEAF_SIZE {
             let (dx, dy, dz) = (lb.x[k] - px, lb.y[k] - py, lb.z[k] - pz);
             let d2 = dx * dx + dy * dy + dz * dz;

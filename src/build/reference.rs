@@ -120,7 +120,7 @@ fn eval_with(
         if world[b].is_none() {
             let mut t = DIso::IDENTITY;
             for j in scene.chain(b) {
-                t = t * rot(j);
+                t *= rot(j);
             }
             world[b] = Some(
                 scene.bodies[b]

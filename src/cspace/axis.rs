@@ -81,7 +81,7 @@ impl Axis {
         if self.count == 0 {
             return Err(format!("axis `{}`: count is 0", self.name));
         }
-        if !(self.step.is_finite() && self.step > 0.0) || !self.min.is_finite() {
+        if !(self.step.is_finite() && self.step > 0.0 && self.min.is_finite()) {
             return Err(format!("axis `{}`: step must be finite and > 0", self.name));
         }
         if self.wrap && (self.count as f64 * self.step - 360.0).abs() > 1e-6 {

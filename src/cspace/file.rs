@@ -61,6 +61,7 @@ pub struct CSpaceFile {
 
 impl CSpaceFile {
     /// A new file for `axes`; sections are filled in by [`CSpaceFile::to_bytes`].
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         scene: &str,
         scene_sha256: &str,

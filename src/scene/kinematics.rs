@@ -93,7 +93,7 @@ pub fn chain_pose_f64(
 ) -> DIso {
     let mut t = DIso::IDENTITY;
     for &j in chain {
-        t = t * tables[j][idx_of(j)];
+        t *= tables[j][idx_of(j)];
     }
     t
 }
