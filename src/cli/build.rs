@@ -185,15 +185,41 @@ fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool) -> Result<BuildOu
 
 #[cfg(feature = "gpu")]
 fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool) -> Result<BuildOutput> {
+    use crate::gpu::{GpuContext, Require};
+    use std::sync::{Mutex, OnceLock};
+    // Built once per process: groups of a multi-turret scene reuse the device and pipelines.
+    static CTX: OnceLock<Mutex<Option<std::result::Result<GpuContext, String>>>> = OnceLock::new();
+    let slot = CTX.get_or_init(|| Mutex::new(None));
+    let mut guard = slot.lock().unwrap_or_else(|p| p.into_inner());
+    if guard.is_none() {
+        let req = if auto {
+            Require::Hardware
+        } else {
+            Require::Any
+        };
+        *guard = Some(GpuContext::new(req).map_err(|e| e.to_string()));
+    }
+    let ctx = match guard.as_ref().expect("set above") {
+        Ok(c) => c,
+        Err(msg) if auto => {
+            eprintln!("build: backend auto → cpu ({msg})");
+            return Ok(build::build_cpu(scene, opts));
+        }
+        Err(msg) => return Err(Error::runtime(format!("--backend gpu: {msg}"))),
+    };
     if auto {
-        eprintln!("build: backend auto → cpu (the GPU backend is not available yet)");
-        Ok(build::build_cpu(scene, opts))
+        eprintln!("build: backend auto → gpu on {}", ctx.describe());
     } else {
-        let _ = scene;
-        let _ = opts;
-        Err(Error::runtime(
-            "--backend gpu: the GPU backend is not built yet; use --backend cpu",
-        ))
+        eprintln!("build: backend gpu on {}", ctx.describe());
+    }
+    match crate::gpu::build_gpu(scene, opts, ctx) {
+        Ok(r) => Ok(r),
+        // Nothing is written before the build returns, so auto may still fall back.
+        Err(e) if auto => {
+            eprintln!("build: GPU failed ({e}); backend auto falls back to cpu");
+            Ok(build::build_cpu(scene, opts))
+        }
+        Err(e) => Err(e),
     }
 }
 

@@ -1,1 +1,18 @@
-//! GPU backend: WGSL compute kernels through wgpu (issue 3).
+//! GPU backend (issue 3): WGSL compute kernels through wgpu, bit-compatible with the `cpu`
+//! backend outside the ±`BAND_MM` band around δ.
+//!
+//! Pipeline: `context` (device setup, built once) → `pack` (trees, pair decomposition and
+//! chain poses, shared with the CPU) → `pair_query` (the kernel `shaders/pair_query.wgsl`,
+//! tiled; CPU twin `twin_pair_query`) → `build` (pair tables, folded on the CPU by
+//! `build::finish`). `bench` times it against the `cpu` backend.
+
+pub mod bench;
+pub mod build;
+pub mod context;
+pub mod pack;
+pub mod pair_query;
+pub mod structs;
+pub mod twin_pair_query;
+
+pub use build::build_gpu;
+pub use context::{GpuContext, Require};

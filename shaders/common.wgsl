@@ -1,0 +1,132 @@
+// Shared structs and helpers of the confmap compute kernels. Prepended to every stage by the
+// host (`src/gpu/context.rs`, `shader_source`); validated on its own and with each stage by
+// `tests/gpu_shaders.rs`.
+
+// Keep in sync with `Node` in src/build/sphere_tree.rs (32 bytes).
+// Internal node: count == 0, left child = index + 1, right child = right_or_first.
+// Leaf: points right_or_first .. right_or_first + count of its body.
+struct Node {
+    center: vec3<f32>,
+    radius: f32,
+    right_or_first: u32,
+    count: u32,
+    pad0: u32,
+    pad1: u32,
+}
+
+// Keep in sync with `Capsule` in src/build/capsule.rs (32 bytes).
+struct Capsule {
+    p0: vec3<f32>,
+    radius: f32,
+    p1: vec3<f32>,
+    pad: f32,
+}
+
+// Keep in sync with `GpuPose` in src/gpu/structs.rs (64 bytes): the columns of an affine
+// map (glam `Affine3A`: x, y, z axes and translation; w components unused).
+struct Pose {
+    x: vec4<f32>,
+    y: vec4<f32>,
+    z: vec4<f32>,
+    t: vec4<f32>,
+}
+
+// Keep in sync with `PairParams` in src/gpu/structs.rs (128 bytes).
+struct PairParams {
+    na: u32,            // configurations of chain A (rows)
+    nb: u32,            // configurations of chain B (columns)
+    start: u32,         // first pair-table configuration (ia * nb + ib) of this tile
+    len: u32,           // configurations in this tile
+    node_a: u32,        // body A's first node in `nodes`
+    point_a: u32,       // body A's first point in `points`
+    node_b: u32,
+    point_b: u32,
+    pose_a: u32,        // first pose of chain A in `poses`
+    pose_b: u32,        // first pose of chain B
+    pose_b_inv: u32,    // first inverse pose of chain B
+    row_pitch: u32,     // invocations per dispatch row (2-D dispatch): groups_x * 64
+    thr: f32,           // collision threshold [mm]
+    cap: f32,           // stored clearance saturates here [mm]
+    reach: f32,         // cull radius: beyond it the pair is free (and saturated)
+    query_cap: f32,     // min-distance search bound: max(cap, thr + 2 * BAND_MM)
+    cap_a: Capsule,
+    cap_b: Capsule,
+}
+
+// Keep in sync with src/build/mod.rs (CODE_*) and src/build/query.rs (BAND_MM, STACK).
+const CODE_COLLIDE: u32 = 1u;
+const CODE_BAND: u32 = 2u;
+const CODE_DEEP: u32 = 4u;
+const BAND_MM: f32 = 1e-3;
+const STACK: u32 = 96u;
+const LEAF_SIZE: u32 = 8u;
+// Codes are packed 4 bits per configuration, 8 configurations per u32 word.
+const CODES_PER_WORD: u32 = 8u;
+
+fn pose_point(t: Pose, p: vec3<f32>) -> vec3<f32> {
+    return t.x.xyz * p.x + t.y.xyz * p.y + t.z.xyz * p.z + t.t.xyz;
+}
+
+fn pose_vector(t: Pose, v: vec3<f32>) -> vec3<f32> {
+    return t.x.xyz * v.x + t.y.xyz * v.y + t.z.xyz * v.z;
+}
+
+// b * a (apply a first), as glam's `Affine3A * Affine3A`.
+fn pose_mul(b: Pose, a: Pose) -> Pose {
+    var r: Pose;
+    r.x = vec4<f32>(pose_vector(b, a.x.xyz), 0.0);
+    r.y = vec4<f32>(pose_vector(b, a.y.xyz), 0.0);
+    r.z = vec4<f32>(pose_vector(b, a.z.xyz), 0.0);
+    r.t = vec4<f32>(pose_point(b, a.t.xyz), 0.0);
+    return r;
+}
+
+// Distance between segments p1q1 and p2q2 (Ericson §5.1.9). Twin: `capsule::seg_seg_dist`.
+fn seg_seg_dist(p1: vec3<f32>, q1: vec3<f32>, p2: vec3<f32>, q2: vec3<f32>) -> f32 {
+    let d1 = q1 - p1;
+    let d2 = q2 - p2;
+    let r = p1 - p2;
+    let a = dot(d1, d1);
+    let e = dot(d2, d2);
+    let f = dot(d2, r);
+    let eps = 1e-12;
+    var s = 0.0;
+    var t = 0.0;
+    if a <= eps && e <= eps {
+        return length(r);
+    }
+    if a <= eps {
+        s = 0.0;
+        t = clamp(f / e, 0.0, 1.0);
+    } else {
+        let c = dot(d1, r);
+        if e <= eps {
+            t = 0.0;
+            s = clamp(-c / a, 0.0, 1.0);
+        } else {
+            let b = dot(d1, d2);
+            let denom = a * e - b * b;
+            var s0 = 0.0;
+            if denom > eps * a * e {
+                s0 = clamp((b * f - c * e) / denom, 0.0, 1.0);
+            }
+            var t0 = (b * s0 + f) / e;
+            if t0 < 0.0 {
+                t0 = 0.0;
+                s0 = clamp(-c / a, 0.0, 1.0);
+            } else if t0 > 1.0 {
+                t0 = 1.0;
+                s0 = clamp((b - c) / a, 0.0, 1.0);
+            }
+            s = s0;
+            t = t0;
+        }
+    }
+    return length((p1 + d1 * s) - (p2 + d2 * t));
+}
+
+// Twin: `capsule::lower_bound`.
+fn capsule_lower_bound(a0: vec3<f32>, a1: vec3<f32>, ra: f32, b0: vec3<f32>, b1: vec3<f32>, rb: f32) -> f32 {
+    let d = seg_seg_dist(a0, a1, b0, b1);
+    return d * (1.0 - 1e-5) - 1e-3 - ra - rb;
+}

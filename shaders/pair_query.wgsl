@@ -1,0 +1,233 @@
+// Stage `pair_query`: one invocation per configuration (ia, ib) of a pair table tile.
+// Cheapest first, as the CPU backend (`src/build/cpu.rs`, `eval_pair`): world root spheres,
+// then world capsules, then the relative transform T = pb_inv[ib] * pa[ia] and the exact dual
+// sphere-tree traversal of `src/build/query.rs` (thesis Eq. 2.16 over the sample points).
+// CPU twin: `src/gpu/twin_pair_query.rs`. Needs `common.wgsl` prepended.
+//
+// Two entry points: `threshold_main` (occupancy only: codes) and `min_distance_main`
+// (codes and f32 clearance). Codes go 4 bits per configuration into u32 words (atomicOr).
+
+@group(0) @binding(0) var<uniform> P: PairParams;
+@group(0) @binding(1) var<storage, read> nodes: array<Node>;
+@group(0) @binding(2) var<storage, read> points: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> poses: array<Pose>;
+@group(0) @binding(4) var<storage, read_write> codes: array<atomic<u32>>;
+@group(0) @binding(5) var<storage, read_write> clearance: array<f32>;
+
+// Per-invocation traversal stack of (node of A, node of B), body-local indices.
+var<private> stack: array<vec2<u32>, STACK>;
+var<private> leaf_a: array<vec3<f32>, LEAF_SIZE>;
+
+fn node_a(i: u32) -> Node {
+    return nodes[P.node_a + i];
+}
+
+fn node_b(i: u32) -> Node {
+    return nodes[P.node_b + i];
+}
+
+// Twin: `query::lower_bound`.
+fn lower_bound(t: Pose, na: Node, nb: Node) -> f32 {
+    let ca = pose_point(t, na.center);
+    return length(ca - nb.center) - na.radius - nb.radius;
+}
+
+// Twin: `query::split_a`.
+fn split_a(na: Node, nb: Node) -> bool {
+    return na.count == 0u && (nb.count > 0u || na.radius >= nb.radius);
+}
+
+// Load A's leaf points, transformed into B's frame, into `leaf_a`.
+fn load_leaf_a(t: Pose, na: Node) {
+    for (var k = 0u; k < na.count; k++) {
+        leaf_a[k] = pose_point(t, points[P.point_a + na.right_or_first + k].xyz);
+    }
+}
+
+// Twin: `query::threshold` without the witness hint (the hint never changes a result), and
+// `cpu::classify` turning its `Contact` into code bits.
+fn threshold(t: Pose, thr: f32) -> u32 {
+    let hi = thr + BAND_MM;
+    let lo = max(thr - BAND_MM, 0.0);
+    let lo2 = lo * lo;
+    let hi2 = hi * hi;
+    var near = 3.0e38;
+    var found_near = false;
+    stack[0] = vec2<u32>(0u, 0u);
+    var sp = 1u;
+    while sp > 0u {
+        sp -= 1u;
+        let ia = stack[sp].x;
+        let ib = stack[sp].y;
+        let na = node_a(ia);
+        let nb = node_b(ib);
+        if lower_bound(t, na, nb) > hi {
+            continue;
+        }
+        if na.count > 0u && nb.count > 0u {
+            load_leaf_a(t, na);
+            for (var jq = 0u; jq < nb.count; jq++) {
+                let q = points[P.point_b + nb.right_or_first + jq].xyz;
+                for (var jp = 0u; jp < na.count; jp++) {
+                    let d = leaf_a[jp] - q;
+                    let d2 = dot(d, d);
+                    if d2 <= hi2 {
+                        if d2 < lo2 {
+                            return CODE_COLLIDE | CODE_DEEP;
+                        }
+                        near = min(near, d2);
+                        found_near = true;
+                    }
+                }
+            }
+            continue;
+        }
+        if split_a(na, nb) {
+            stack[sp] = vec2<u32>(na.right_or_first, ib);
+            stack[sp + 1u] = vec2<u32>(ia + 1u, ib);
+        } else {
+            stack[sp] = vec2<u32>(ia, nb.right_or_first);
+            stack[sp + 1u] = vec2<u32>(ia, ib + 1u);
+        }
+        sp += 2u;
+    }
+    if found_near {
+        let d = sqrt(near);
+        var c = CODE_BAND;
+        if d <= thr {
+            c |= CODE_COLLIDE;
+        }
+        return c;
+    }
+    return 0u;
+}
+
+// Twin: `query::min_distance` without the witness hint: branch and bound, saturated at `cap`.
+fn min_distance(t: Pose, cap: f32) -> f32 {
+    var best2 = cap * cap;
+    var best = sqrt(best2);
+    stack[0] = vec2<u32>(0u, 0u);
+    var sp = 1u;
+    while sp > 0u {
+        sp -= 1u;
+        let ia = stack[sp].x;
+        let ib = stack[sp].y;
+        let na = node_a(ia);
+        let nb = node_b(ib);
+        if lower_bound(t, na, nb) >= best {
+            continue;
+        }
+        if na.count > 0u && nb.count > 0u {
+            load_leaf_a(t, na);
+            for (var jq = 0u; jq < nb.count; jq++) {
+                let q = points[P.point_b + nb.right_or_first + jq].xyz;
+                for (var jp = 0u; jp < na.count; jp++) {
+                    let d = leaf_a[jp] - q;
+                    best2 = min(best2, dot(d, d));
+                }
+            }
+            best = sqrt(best2);
+            continue;
+        }
+        // Visit the nearer child pair first so the bound tightens early.
+        var c0: vec2<u32>;
+        var c1: vec2<u32>;
+        if split_a(na, nb) {
+            c0 = vec2<u32>(ia + 1u, ib);
+            c1 = vec2<u32>(na.right_or_first, ib);
+        } else {
+            c0 = vec2<u32>(ia, ib + 1u);
+            c1 = vec2<u32>(ia, nb.right_or_first);
+        }
+        let d0 = lower_bound(t, node_a(c0.x), node_b(c0.y));
+        let d1 = lower_bound(t, node_a(c1.x), node_b(c1.y));
+        if d0 <= d1 {
+            stack[sp] = c1;
+            stack[sp + 1u] = c0;
+        } else {
+            stack[sp] = c0;
+            stack[sp + 1u] = c1;
+        }
+        sp += 2u;
+    }
+    return best;
+}
+
+// Twin: `cpu::code_of_distance`.
+fn code_of_distance(d: f32, thr: f32) -> u32 {
+    var c = 0u;
+    if d <= thr {
+        c |= CODE_COLLIDE;
+    }
+    if abs(d - thr) <= BAND_MM {
+        c |= CODE_BAND;
+    } else if d < thr {
+        c |= CODE_DEEP;
+    }
+    return c;
+}
+
+// True when the root spheres or the capsules prove the pair farther apart than `reach`.
+fn culled(ia: u32, ib: u32) -> bool {
+    let pa = poses[P.pose_a + ia];
+    let pb = poses[P.pose_b + ib];
+    let ra = node_a(0u);
+    let rb = node_b(0u);
+    let wa = pose_point(pa, ra.center);
+    let wb = pose_point(pb, rb.center);
+    if length(wa - wb) - ra.radius - rb.radius > P.reach {
+        return true;
+    }
+    let lb = capsule_lower_bound(
+        pose_point(pa, P.cap_a.p0), pose_point(pa, P.cap_a.p1), P.cap_a.radius,
+        pose_point(pb, P.cap_b.p0), pose_point(pb, P.cap_b.p1), P.cap_b.radius);
+    return lb > P.reach;
+}
+
+// The tile-local configuration of this invocation (2-D dispatch when > 65535 groups).
+fn local_index(gid: vec3<u32>) -> u32 {
+    return gid.x + gid.y * P.row_pitch;
+}
+
+fn relative(ia: u32, ib: u32) -> Pose {
+    return pose_mul(poses[P.pose_b_inv + ib], poses[P.pose_a + ia]);
+}
+
+fn put_code(lin: u32, c: u32) {
+    if c != 0u {
+        atomicOr(&codes[lin / CODES_PER_WORD], c << ((lin % CODES_PER_WORD) * 4u));
+    }
+}
+
+@compute @workgroup_size(64)
+fn threshold_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let lin = local_index(gid);
+    if lin >= P.len {
+        return;
+    }
+    let k = P.start + lin;
+    let ia = k / P.nb;
+    let ib = k % P.nb;
+    if culled(ia, ib) {
+        return;
+    }
+    put_code(lin, threshold(relative(ia, ib), P.thr));
+}
+
+@compute @workgroup_size(64)
+fn min_distance_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let lin = local_index(gid);
+    if lin >= P.len {
+        return;
+    }
+    let k = P.start + lin;
+    let ia = k / P.nb;
+    let ib = k % P.nb;
+    if culled(ia, ib) {
+        clearance[lin] = P.cap;
+        return;
+    }
+    let d = min_distance(relative(ia, ib), P.query_cap);
+    put_code(lin, code_of_distance(d, P.thr));
+    clearance[lin] = min(d, P.cap);
+}

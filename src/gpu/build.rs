@@ -1,0 +1,101 @@
+//! The `gpu` backend: the same pair decomposition as the `cpu` backend (`build::pairs`),
+//! each pair table computed by the `pair_query` kernel tile by tile, then folded and packed
+//! on the CPU by `build::finish` (shared with the `cpu` backend).
+
+use std::time::Instant;
+
+use crate::build::cpu::Prepared;
+use crate::build::{self, BuildOptions, BuildOutput, PairTable};
+use crate::error::Result;
+use crate::scene::Scene;
+
+use super::context::GpuContext;
+use super::pack::{PairPlan, ScenePack};
+use super::pair_query::{self, Buffers, Mode, PairKernel, TileOut};
+
+/// Build with the `gpu` backend on `ctx`.
+pub fn build_gpu(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Result<BuildOutput> {
+    let t0 = Instant::now();
+    let tables = pair_tables(scene, opts, ctx)?;
+    let cap = opts.clearance.then_some(scene.clearance_cap as f32);
+    Ok(build::finish(
+        scene,
+        tables,
+        cap,
+        t0,
+        "gpu",
+        Some(ctx.adapter_json()),
+    ))
+}
+
+/// Every checked pair's table, computed on the GPU.
+pub fn pair_tables(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Result<Vec<PairTable>> {
+    let prep = Prepared::new(scene);
+    let pack = ScenePack::new(&prep);
+    let cap = opts.clearance.then_some(scene.clearance_cap as f32);
+    let mode = if cap.is_some() {
+        Mode::MinDistance
+    } else {
+        Mode::Threshold
+    };
+    let plans: Vec<PairPlan> = build::jobs_for(scene, opts)
+        .iter()
+        .map(|j| PairPlan::new(scene, &prep, &pack, j, cap))
+        .collect();
+    let max_tile = pair_query::max_tile(ctx, mode);
+    let bufs = Buffers::new(ctx, &pack, max_tile, mode)?;
+    let pb = crate::cli::progress(plans.iter().map(|p| p.len() as u64).sum(), "gpu tiles");
+    if !opts.progress {
+        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let mut tables = Vec::with_capacity(plans.len());
+    for plan in &plans {
+        let t1 = Instant::now();
+        let kernel = PairKernel::new(ctx, &bufs, plan, mode)?;
+        let n = plan.len();
+        let mut table = PairTable {
+            joints: plan.joints.clone(),
+            codes: vec![0u8; n],
+            clearance: cap.map(|c| vec![c; n]),
+        };
+        for (start, len) in pair_query::tiles(n, max_tile) {
+            let out = kernel.run_tile(start, len)?;
+            scatter_tile(plan, start, len, &out, &mut table);
+            pb.inc(len as u64);
+        }
+        if build::trace() {
+            eprintln!(
+                "trace: gpu pair {}-{} on {} configs: {:.3} s",
+                scene.bodies[plan.a].name,
+                scene.bodies[plan.b].name,
+                n,
+                t1.elapsed().as_secs_f64()
+            );
+        }
+        tables.push(table);
+    }
+    pb.finish_and_clear();
+    ctx.check()?;
+    Ok(tables)
+}
+
+/// Put a tile's results into the pair table (through the plan's scatter when A's joints do
+/// not all come before B's).
+pub fn scatter_tile(plan: &PairPlan, start: usize, len: usize, out: &TileOut, t: &mut PairTable) {
+    if plan.scatter.is_none() {
+        for (lin, c) in t.codes[start..start + len].iter_mut().enumerate() {
+            *c = out.code(lin);
+        }
+        if let (Some(d), Some(s)) = (t.clearance.as_mut(), out.clearance.as_ref()) {
+            d[start..start + len].copy_from_slice(&s[..len]);
+        }
+        return;
+    }
+    for lin in 0..len {
+        let k = plan.table_index(start + lin);
+        t.codes[k] = out.code(lin);
+        if let (Some(d), Some(s)) = (t.clearance.as_mut(), out.clearance.as_ref()) {
+            d[k] = s[lin];
+        }
+    }
+}

@@ -1,0 +1,294 @@
+//! Device setup, separate from the work (as wgpu's examples do): instance → adapter → device
+//! → pipelines, built once. Kernels take a `&GpuContext`, so tests inject one made for a
+//! chosen backend (`Backends::VULKAN` for lavapipe, `Backends::GL` for llvmpipe).
+
+use std::sync::{Arc, Mutex};
+
+use serde_json::{json, Value};
+
+use crate::error::{Error, Result};
+
+/// Which adapters are acceptable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Require {
+    /// Any adapter, software ones (llvmpipe, lavapipe) included (`--backend gpu`).
+    Any,
+    /// A hardware adapter: device type not `Cpu` (`--backend auto`).
+    Hardware,
+}
+
+/// The compute stages, each a file in `shaders/` with `common.wgsl` prepended.
+pub const STAGES: &[(&str, &str)] =
+    &[("pair_query", include_str!("../../shaders/pair_query.wgsl"))];
+
+/// Shared structs and helpers, prepended to every stage.
+pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
+
+/// The full WGSL source of a stage (WGSL has no includes).
+pub fn shader_source(stage: &str) -> Option<String> {
+    STAGES
+        .iter()
+        .find(|(n, _)| *n == stage)
+        .map(|(_, s)| format!("{COMMON}\n{s}"))
+}
+
+/// Device, queue, pipelines and limits; the first fault (validation, out of memory, device
+/// lost) reported asynchronously by wgpu is kept in `fault` and checked after every tile.
+pub struct GpuContext {
+    pub instance: wgpu::Instance,
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub info: wgpu::AdapterInfo,
+    pub threshold_pipeline: wgpu::ComputePipeline,
+    pub min_distance_pipeline: wgpu::ComputePipeline,
+    /// Largest storage binding [bytes] (`max_storage_buffer_binding_size`, capped by
+    /// `max_buffer_size`).
+    pub max_binding: u64,
+    /// Workgroups per dispatch dimension (65535 on every adapter); tests lower it to exercise
+    /// the 2-D dispatch on small grids.
+    pub max_groups_x: u32,
+    /// Configurations per tile at most; tests lower it to exercise tiling.
+    pub tile_configs: usize,
+    fault: Arc<Mutex<Option<String>>>,
+}
+
+/// Default cap on a tile: keeps one dispatch on a software adapter to seconds and gives the
+/// progress bar something to show.
+pub const DEFAULT_TILE: usize = 1 << 23;
+
+impl GpuContext {
+    /// An adapter from the backends `WGPU_BACKEND` names (all when unset).
+    pub fn new(req: Require) -> Result<GpuContext> {
+        let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        Self::with_instance(desc, req)
+    }
+
+    /// An adapter of the given backends only.
+    pub fn with_backends(backends: wgpu::Backends, req: Require) -> Result<GpuContext> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        desc.backends = backends;
+        Self::with_instance(desc, req)
+    }
+
+    fn with_instance(desc: wgpu::InstanceDescriptor, req: Require) -> Result<GpuContext> {
+        let backends = desc.backends;
+        // Instance: the entry point to wgpu, for the chosen backends.
+        let instance = wgpu::Instance::new(desc);
+        // Adapters: every one those backends expose; pick the most capable acceptable one.
+        let adapters = pollster::block_on(instance.enumerate_adapters(backends));
+        let tried: Vec<String> = adapters
+            .iter()
+            .map(|a| {
+                let i = a.get_info();
+                format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
+            })
+            .collect();
+        let rank = |t: wgpu::DeviceType| match t {
+            wgpu::DeviceType::DiscreteGpu => 0,
+            wgpu::DeviceType::IntegratedGpu => 1,
+            wgpu::DeviceType::VirtualGpu => 2,
+            wgpu::DeviceType::Other => 3,
+            wgpu::DeviceType::Cpu => 4,
+        };
+        let adapter = adapters
+            .into_iter()
+            .filter(|a| req == Require::Any || a.get_info().device_type != wgpu::DeviceType::Cpu)
+            .min_by_key(|a| rank(a.get_info().device_type))
+            .ok_or_else(|| {
+                Error::runtime(format!(
+                    "no {}GPU adapter: tried backends {backends:?} (WGPU_BACKEND selects them); found {}. \
+                     Software adapters: Vulkan/lavapipe (apt-get install mesa-vulkan-drivers) or GL/llvmpipe (EGL, libegl-mesa0)",
+                    if req == Require::Hardware { "hardware " } else { "" },
+                    if tried.is_empty() { "none".to_string() } else { tried.join(", ") }
+                ))
+            })?;
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        if limits.max_storage_buffers_per_shader_stage < 5 {
+            return Err(Error::runtime(format!(
+                "GPU adapter {}: {} storage buffers per shader stage, the kernels need 5",
+                info.name, limits.max_storage_buffers_per_shader_stage
+            )));
+        }
+        // Device and queue: ask for everything the adapter offers (its real binding limits).
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("confmap"),
+            required_features: wgpu::Features::empty(),
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| Error::runtime(format!("GPU adapter {}: request_device: {e}", info.name)))?;
+        let fault = Arc::new(Mutex::new(None::<String>));
+        {
+            let f = fault.clone();
+            device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+                let mut g = f.lock().unwrap_or_else(|p| p.into_inner());
+                g.get_or_insert_with(|| format!("GPU error: {e}"));
+            }));
+            let f = fault.clone();
+            device.set_device_lost_callback(move |reason, msg| {
+                let mut g = f.lock().unwrap_or_else(|p| p.into_inner());
+                g.get_or_insert_with(|| format!("GPU device lost ({reason:?}): {msg}"));
+            });
+        }
+        // Shader module and pipelines (auto layout: one bind group per entry point).
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let src = shader_source("pair_query").expect("stage exists");
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("pair_query.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(src.into()),
+        });
+        let pipeline = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: None,
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let threshold_pipeline = pipeline("threshold_main");
+        let min_distance_pipeline = pipeline("min_distance_main");
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::runtime(format!(
+                "GPU adapter {}: shader pair_query.wgsl rejected: {e}",
+                info.name
+            )));
+        }
+        let max_binding =
+            (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        Ok(GpuContext {
+            instance,
+            adapter,
+            device,
+            queue,
+            max_groups_x: limits.max_compute_workgroups_per_dimension,
+            info,
+            threshold_pipeline,
+            min_distance_pipeline,
+            max_binding,
+            tile_configs: DEFAULT_TILE,
+            fault,
+        })
+    }
+
+    /// True for software rasterisers (llvmpipe, lavapipe, SwiftShader).
+    pub fn is_software(&self) -> bool {
+        self.info.device_type == wgpu::DeviceType::Cpu
+    }
+
+    /// The adapter for `build --json` (`adapter`): name, backend, device type, driver.
+    pub fn adapter_json(&self) -> Value {
+        json!({
+            "name": self.info.name,
+            "backend": format!("{:?}", self.info.backend).to_lowercase(),
+            "device_type": format!("{:?}", self.info.device_type),
+            "driver": self.info.driver,
+            "driver_info": self.info.driver_info,
+        })
+    }
+
+    /// One line for stderr.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} ({:?}, {:?})",
+            self.info.name, self.info.backend, self.info.device_type
+        )
+    }
+
+    /// The first asynchronous fault since the context was made, as a runtime error.
+    pub fn check(&self) -> Result<()> {
+        let g = self.fault.lock().unwrap_or_else(|p| p.into_inner());
+        match g.as_ref() {
+            Some(m) => Err(Error::runtime(format!("{m} (adapter {})", self.info.name))),
+            None => Ok(()),
+        }
+    }
+
+    /// Wait for all submitted work; device loss and timeouts become runtime errors.
+    pub fn wait(&self) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::runtime(format!("GPU {}: poll: {e}", self.info.name)))?;
+        self.check()
+    }
+
+    /// Create a buffer, turning an out-of-memory or validation failure into a runtime error.
+    pub fn buffer(
+        &self,
+        label: &str,
+        size: u64,
+        usage: wgpu::BufferUsages,
+    ) -> Result<wgpu::Buffer> {
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let val = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let b = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size.max(16).next_multiple_of(16),
+            usage,
+            mapped_at_creation: false,
+        });
+        let v = pollster::block_on(val.pop());
+        let o = pollster::block_on(oom.pop());
+        if let Some(e) = o.or(v) {
+            return Err(Error::runtime(format!(
+                "GPU {}: cannot allocate {label} ({size} bytes): {e}",
+                self.info.name
+            )));
+        }
+        Ok(b)
+    }
+
+    /// A storage buffer holding `data`.
+    pub fn upload(&self, label: &str, data: &[u8]) -> Result<wgpu::Buffer> {
+        let b = self.buffer(
+            label,
+            data.len() as u64,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        )?;
+        self.queue.write_buffer(&b, 0, data);
+        Ok(b)
+    }
+
+    /// Copy `size` bytes of `src` back to the host.
+    pub fn read_back(
+        &self,
+        src: &wgpu::Buffer,
+        staging: &wgpu::Buffer,
+        size: u64,
+    ) -> Result<Vec<u8>> {
+        let size = size.next_multiple_of(4);
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(src, 0, staging, 0, Some(size));
+        self.queue.submit([enc.finish()]);
+        let slot = Arc::new(Mutex::new(None));
+        let s2 = slot.clone();
+        staging.map_async(wgpu::MapMode::Read, 0..size, move |r| {
+            *s2.lock().unwrap_or_else(|p| p.into_inner()) = Some(r);
+        });
+        self.wait()?;
+        let r = slot.lock().unwrap_or_else(|p| p.into_inner()).take();
+        match r {
+            Some(Ok(())) => {}
+            Some(Err(e)) => {
+                return Err(Error::runtime(format!("GPU {}: map: {e}", self.info.name)))
+            }
+            None => {
+                return Err(Error::runtime(format!(
+                    "GPU {}: map did not complete",
+                    self.info.name
+                )))
+            }
+        }
+        let out = {
+            let view = staging.get_mapped_range(0..size).map_err(|e| {
+                Error::runtime(format!("GPU {}: mapped range: {e}", self.info.name))
+            })?;
+            view.to_vec()
+        };
+        staging.unmap();
+        Ok(out)
+    }
+}

@@ -1,0 +1,139 @@
+//! What the kernels read: the scene's sphere trees packed into one node and one point buffer,
+//! and per checked pair a `PairPlan` (the pair decomposition of `build::pairs`, with the chain
+//! poses composed on the CPU in f64 exactly as the `cpu` backend does).
+//!
+//! Chains that share joints share a prefix (both are paths from the world): `T = pb⁻¹ · pa`
+//! does not depend on the prefix, so the pair table lives on the remaining joints only and
+//! `combine::fold` broadcasts it over the shared ones.
+
+use crate::build::cpu::Prepared;
+use crate::build::pairs::{embed_offsets, PairJob};
+use crate::build::query::BAND_MM;
+use crate::build::sphere_tree::Node;
+use crate::math::Iso;
+use crate::scene::Scene;
+
+use super::structs::{GpuPose, PairParams};
+
+/// All bodies' trees, concatenated; node links and leaf ranges stay body-local.
+pub struct ScenePack {
+    pub nodes: Vec<Node>,
+    pub points: Vec<[f32; 4]>,
+    pub node_offset: Vec<u32>,
+    pub point_offset: Vec<u32>,
+}
+
+impl ScenePack {
+    pub fn new(prep: &Prepared) -> ScenePack {
+        let mut p = ScenePack {
+            nodes: Vec::new(),
+            points: Vec::new(),
+            node_offset: Vec::new(),
+            point_offset: Vec::new(),
+        };
+        for t in &prep.trees {
+            p.node_offset.push(p.nodes.len() as u32);
+            p.point_offset.push(p.points.len() as u32);
+            p.nodes.extend_from_slice(&t.nodes);
+            p.points
+                .extend(t.points.iter().map(|q| [q.x, q.y, q.z, 0.0]));
+        }
+        p
+    }
+}
+
+/// One checked pair, ready for the `pair_query` kernel.
+pub struct PairPlan {
+    pub a: usize,
+    pub b: usize,
+    /// Joints of the table the kernel fills (sorted): both chains minus their shared prefix.
+    pub joints: Vec<usize>,
+    /// Poses: chain A (`na`), then chain B (`nb`), then B's inverses (`nb`).
+    pub poses: Vec<GpuPose>,
+    pub na: usize,
+    pub nb: usize,
+    /// Where configuration `(ia, ib)` goes in the table over `joints`; `None` when it is
+    /// `ia * nb + ib` (A's joints all before B's).
+    pub scatter: Option<(Vec<usize>, Vec<usize>)>,
+    /// Everything but the tile fields (`start`, `len`, `row_pitch`).
+    pub params: PairParams,
+}
+
+impl PairPlan {
+    pub fn new(
+        scene: &Scene,
+        prep: &Prepared,
+        pack: &ScenePack,
+        job: &PairJob,
+        cap: Option<f32>,
+    ) -> PairPlan {
+        let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
+        let sa: Vec<usize> = ca.iter().copied().filter(|j| !cb.contains(j)).collect();
+        let sb: Vec<usize> = cb.iter().copied().filter(|j| !ca.contains(j)).collect();
+        let mut joints: Vec<usize> = sa.iter().chain(&sb).copied().collect();
+        joints.sort();
+        let pa = prep.chain_poses(scene, &sa);
+        let pb = prep.chain_poses(scene, &sb);
+        let pb_inv: Vec<Iso> = pb.iter().map(|t| t.inverse()).collect();
+        let (na, nb) = (pa.len(), pb.len());
+        let poses: Vec<GpuPose> = pa
+            .iter()
+            .chain(&pb)
+            .chain(&pb_inv)
+            .map(GpuPose::from_iso)
+            .collect();
+        let off_a = embed_offsets(scene, &sa, &joints);
+        let off_b = embed_offsets(scene, &sb, &joints);
+        let contiguous = off_b.iter().enumerate().all(|(i, &o)| o == i)
+            && off_a.iter().enumerate().all(|(i, &o)| o == i * nb);
+        let thr = job.thr;
+        // Same cull radius and search bound as `cpu::eval_pair`.
+        let reach = cap.map_or(thr + BAND_MM, |c| c.max(thr + 2.0 * BAND_MM));
+        let params = PairParams {
+            na: na as u32,
+            nb: nb as u32,
+            node_a: pack.node_offset[job.a],
+            point_a: pack.point_offset[job.a],
+            node_b: pack.node_offset[job.b],
+            point_b: pack.point_offset[job.b],
+            pose_a: 0,
+            pose_b: na as u32,
+            pose_b_inv: (na + nb) as u32,
+            thr,
+            cap: cap.unwrap_or(f32::INFINITY),
+            reach,
+            query_cap: reach,
+            cap_a: prep.capsules[job.a],
+            cap_b: prep.capsules[job.b],
+            ..Default::default()
+        };
+        PairPlan {
+            a: job.a,
+            b: job.b,
+            joints,
+            poses,
+            na,
+            nb,
+            scatter: (!contiguous).then_some((off_a, off_b)),
+            params,
+        }
+    }
+
+    /// Configurations of the pair table.
+    pub fn len(&self) -> usize {
+        self.na * self.nb
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Table index of kernel configuration `k = ia * nb + ib`.
+    #[inline]
+    pub fn table_index(&self, k: usize) -> usize {
+        match &self.scatter {
+            None => k,
+            Some((oa, ob)) => oa[k / self.nb] + ob[k % self.nb],
+        }
+    }
+}

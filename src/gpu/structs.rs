@@ -1,0 +1,96 @@
+//! `#[repr(C)]` Pod structs shared with WGSL: only 32-bit scalars, explicit padding. Each says
+//! which WGSL struct it mirrors; the WGSL side says which Rust struct. `Node` and `Capsule`
+//! live with their builders (`build::sphere_tree`, `build::capsule`) and are uploaded as is.
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::build::capsule::Capsule;
+use crate::math::Iso;
+
+/// An affine map as its four columns (x, y, z axes, translation), w unused.
+/// Keep in sync with `struct Pose` in `shaders/common.wgsl` (64 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuPose {
+    pub x: [f32; 4],
+    pub y: [f32; 4],
+    pub z: [f32; 4],
+    pub t: [f32; 4],
+}
+
+impl GpuPose {
+    pub fn from_iso(t: &Iso) -> GpuPose {
+        let c = |v: glam::Vec3A| [v.x, v.y, v.z, 0.0];
+        GpuPose {
+            x: c(t.matrix3.x_axis),
+            y: c(t.matrix3.y_axis),
+            z: c(t.matrix3.z_axis),
+            t: c(t.translation),
+        }
+    }
+
+    pub fn to_iso(&self) -> Iso {
+        let v = |a: [f32; 4]| glam::Vec3A::new(a[0], a[1], a[2]);
+        Iso {
+            matrix3: glam::Mat3A::from_cols(v(self.x), v(self.y), v(self.z)),
+            translation: v(self.t),
+        }
+    }
+}
+
+/// Uniform parameters of one `pair_query` dispatch (one tile of one pair table).
+/// Keep in sync with `struct PairParams` in `shaders/common.wgsl` (128 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct PairParams {
+    /// Configurations of chain A (rows) and chain B (columns).
+    pub na: u32,
+    pub nb: u32,
+    /// First pair-table configuration `ia * nb + ib` of the tile, and the tile's length.
+    pub start: u32,
+    pub len: u32,
+    /// Body A's first node / point in the scene-wide `nodes` / `points` buffers; same for B.
+    pub node_a: u32,
+    pub point_a: u32,
+    pub node_b: u32,
+    pub point_b: u32,
+    /// First pose of chain A, of chain B, and of B's inverses in the `poses` buffer.
+    pub pose_a: u32,
+    pub pose_b: u32,
+    pub pose_b_inv: u32,
+    /// Invocations per dispatch row (`groups_x * WORKGROUP`), for 2-D dispatch.
+    pub row_pitch: u32,
+    /// Collision threshold [mm].
+    pub thr: f32,
+    /// Stored clearances saturate here [mm].
+    pub cap: f32,
+    /// Cull radius: beyond it the pair is free and saturated.
+    pub reach: f32,
+    /// Bound of the min-distance search: `max(cap, thr + 2 · BAND_MM)`.
+    pub query_cap: f32,
+    pub cap_a: Capsule,
+    pub cap_b: Capsule,
+}
+
+/// Invocations per workgroup; keep in sync with `@workgroup_size` in `shaders/pair_query.wgsl`.
+pub const WORKGROUP: u32 = 64;
+/// Codes per u32 word (4 bits each); keep in sync with `CODES_PER_WORD` in `common.wgsl`.
+pub const CODES_PER_WORD: usize = 8;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn sizes_match_wgsl() {
+        assert_eq!(std::mem::size_of::<GpuPose>(), 64);
+        assert_eq!(std::mem::size_of::<PairParams>(), 128);
+        assert_eq!(std::mem::size_of::<Capsule>(), 32);
+        assert_eq!(std::mem::size_of::<crate::build::sphere_tree::Node>(), 32);
+    }
+
+    #[test]
+    fn pose_round_trips() {
+        let t = Iso::from_rotation_y(0.3) * Iso::from_translation(glam::Vec3::new(1.0, 2.0, 3.0));
+        assert_eq!(GpuPose::from_iso(&t).to_iso(), t);
+    }
+}
