@@ -14,9 +14,6 @@
 @group(0) @binding(4) var<storage, read_write> codes: array<atomic<u32>>;
 @group(0) @binding(5) var<storage, read_write> clearance: array<f32>;
 
-// Per-invocation traversal stack of (node of A, node of B), body-local indices.
-var<private> stack: array<vec2<u32>, STACK>;
-var<private> leaf_a: array<vec3<f32>, LEAF_SIZE>;
 
 fn node_a(i: u32) -> Node {
     return nodes[P.node_a + i];
@@ -37,13 +34,6 @@ fn split_a(na: Node, nb: Node) -> bool {
     return na.count == 0u && (nb.count > 0u || na.radius >= nb.radius);
 }
 
-// Load A's leaf points, transformed into B's frame, into `leaf_a`.
-fn load_leaf_a(t: Pose, na: Node) {
-    for (var k = 0u; k < na.count; k++) {
-        leaf_a[k] = pose_point(t, points[P.point_a + na.right_or_first + k].xyz);
-    }
-}
-
 // Twin: `query::threshold` without the witness hint (the hint never changes a result), and
 // `cpu::classify` turning its `Contact` into code bits.
 fn threshold(t: Pose, thr: f32) -> u32 {
@@ -51,6 +41,9 @@ fn threshold(t: Pose, thr: f32) -> u32 {
     let lo = max(thr - BAND_MM, 0.0);
     let lo2 = lo * lo;
     let hi2 = hi * hi;
+    // Traversal stack of (node of A, node of B), body-local indices, and A's leaf points.
+    var stack: array<vec2<u32>, STACK>;
+    var leaf_a: array<vec3<f32>, LEAF_SIZE>;
     var near = 3.0e38;
     var found_near = false;
     stack[0] = vec2<u32>(0u, 0u);
@@ -65,18 +58,28 @@ fn threshold(t: Pose, thr: f32) -> u32 {
             continue;
         }
         if na.count > 0u && nb.count > 0u {
-            load_leaf_a(t, na);
-            for (var jq = 0u; jq < nb.count; jq++) {
-                let q = points[P.point_b + nb.right_or_first + jq].xyz;
-                for (var jp = 0u; jp < na.count; jp++) {
-                    let d = leaf_a[jp] - q;
-                    let d2 = dot(d, d);
-                    if d2 <= hi2 {
-                        if d2 < lo2 {
-                            return CODE_COLLIDE | CODE_DEEP;
+            // A's leaf points, transformed into B's frame. Fixed trip counts with guards:
+            // lavapipe (Mesa 22.3) drops lanes from loops whose trip counts diverge.
+            for (var k = 0u; k < LEAF_SIZE; k++) {
+                if k < na.count {
+                    leaf_a[k] = pose_point(t, points[P.point_a + na.right_or_first + k].xyz);
+                }
+            }
+            for (var jq = 0u; jq < LEAF_SIZE; jq++) {
+                if jq < nb.count {
+                    let q = points[P.point_b + nb.right_or_first + jq].xyz;
+                    for (var jp = 0u; jp < LEAF_SIZE; jp++) {
+                        if jp < na.count {
+                            let d = leaf_a[jp] - q;
+                            let d2 = dot(d, d);
+                            if d2 <= hi2 {
+                                if d2 < lo2 {
+                                    return CODE_COLLIDE | CODE_DEEP;
+                                }
+                                near = min(near, d2);
+                                found_near = true;
+                            }
                         }
-                        near = min(near, d2);
-                        found_near = true;
                     }
                 }
             }
@@ -104,6 +107,9 @@ fn threshold(t: Pose, thr: f32) -> u32 {
 
 // Twin: `query::min_distance` without the witness hint: branch and bound, saturated at `cap`.
 fn min_distance(t: Pose, cap: f32) -> f32 {
+    // Traversal stack of (node of A, node of B), body-local indices, and A's leaf points.
+    var stack: array<vec2<u32>, STACK>;
+    var leaf_a: array<vec3<f32>, LEAF_SIZE>;
     var best2 = cap * cap;
     var best = sqrt(best2);
     stack[0] = vec2<u32>(0u, 0u);
@@ -118,12 +124,21 @@ fn min_distance(t: Pose, cap: f32) -> f32 {
             continue;
         }
         if na.count > 0u && nb.count > 0u {
-            load_leaf_a(t, na);
-            for (var jq = 0u; jq < nb.count; jq++) {
-                let q = points[P.point_b + nb.right_or_first + jq].xyz;
-                for (var jp = 0u; jp < na.count; jp++) {
-                    let d = leaf_a[jp] - q;
-                    best2 = min(best2, dot(d, d));
+            // Fixed trip counts with guards, as in `threshold`.
+            for (var k = 0u; k < LEAF_SIZE; k++) {
+                if k < na.count {
+                    leaf_a[k] = pose_point(t, points[P.point_a + na.right_or_first + k].xyz);
+                }
+            }
+            for (var jq = 0u; jq < LEAF_SIZE; jq++) {
+                if jq < nb.count {
+                    let q = points[P.point_b + nb.right_or_first + jq].xyz;
+                    for (var jp = 0u; jp < LEAF_SIZE; jp++) {
+                        if jp < na.count {
+                            let d = leaf_a[jp] - q;
+                            best2 = min(best2, dot(d, d));
+                        }
+                    }
                 }
             }
             best = sqrt(best2);

@@ -91,10 +91,13 @@ impl GpuContext {
             wgpu::DeviceType::Other => 3,
             wgpu::DeviceType::Cpu => 4,
         };
+        // Among software adapters prefer GL/llvmpipe: lavapipe's min-distance kernel is
+        // wrong (see `GpuContext::min_distance_broken`).
+        let rank = |i: &wgpu::AdapterInfo| (rank(i.device_type), is_lavapipe(i) as u8);
         let adapter = adapters
             .into_iter()
             .filter(|a| req == Require::Any || a.get_info().device_type != wgpu::DeviceType::Cpu)
-            .min_by_key(|a| rank(a.get_info().device_type))
+            .min_by_key(|a| rank(&a.get_info()))
             .ok_or_else(|| {
                 Error::runtime(format!(
                     "no {}GPU adapter: tried backends {backends:?} (WGPU_BACKEND selects them); found {}. \
@@ -172,6 +175,14 @@ impl GpuContext {
             tile_configs: DEFAULT_TILE,
             fault,
         })
+    }
+
+    /// Lavapipe (Mesa 22.3.6, Vulkan on llvmpipe) miscompiles the min-distance traversal:
+    /// it misses contacts in many configurations (found by `tests/gpu_agreement.rs`; the same
+    /// WGSL through GL on llvmpipe, and the CPU twin, are exact). The threshold kernel is
+    /// exact there. Clearance builds refuse this adapter rather than return wrong numbers.
+    pub fn min_distance_broken(&self) -> bool {
+        is_lavapipe(&self.info)
     }
 
     /// True for software rasterisers (llvmpipe, lavapipe, SwiftShader).
@@ -291,4 +302,11 @@ impl GpuContext {
         staging.unmap();
         Ok(out)
     }
+}
+
+/// Mesa's lavapipe: the Vulkan driver on llvmpipe.
+pub fn is_lavapipe(i: &wgpu::AdapterInfo) -> bool {
+    i.backend == wgpu::Backend::Vulkan
+        && i.device_type == wgpu::DeviceType::Cpu
+        && (i.name.contains("llvmpipe") || i.driver.contains("llvmpipe"))
 }

@@ -1,0 +1,236 @@
+//! GPU against CPU, on both software backends (Vulkan/lavapipe and GL/llvmpipe) in one run:
+//! every bundled scene and seeded random small scenes, occupancy and clearance. Bits must be
+//! identical except configurations whose distance lies within `BAND_MM` of the threshold
+//! (counted, printed, and below 1e-4 of all configurations); clearance within f16 rounding
+//! plus 1e-3 mm. Random scenes run with tiny tiles and a tiny dispatch width, so tiling and the
+//! 2-D dispatch are exercised, and each tile is also checked against the kernel's CPU twin.
+#![cfg(feature = "gpu")]
+
+mod common;
+
+use std::path::Path;
+
+use confmap::build::{
+    self, combine, cpu, query::BAND_MM, BuildOptions, PairTable, CODE_BAND, CODE_COLLIDE, CODE_DEEP,
+};
+use confmap::gpu::pack::{PairPlan, ScenePack};
+use confmap::gpu::pair_query::{self, Buffers, Mode, PairKernel};
+use confmap::gpu::{twin_pair_query, GpuContext};
+use confmap::scene::Scene;
+
+fn in_band(c: u8) -> bool {
+    c & (CODE_BAND | CODE_DEEP) == CODE_BAND
+}
+
+fn full(scene: &Scene, tables: Vec<PairTable>, cap: Option<f32>) -> PairTable {
+    let all: Vec<usize> = (0..scene.joints.len()).collect();
+    combine::fold(scene, tables, &all, cap)
+}
+
+/// Every grid step doubled (where the axis allows): a quarter of the configurations per pair
+/// of axes, for the slow clearance runs on software adapters.
+fn coarsen(scene: &Scene) -> Scene {
+    let mut s = scene.clone();
+    for j in &mut s.joints {
+        let a = &mut j.axis;
+        if a.wrap && a.count % 2 == 0 {
+            a.count /= 2;
+            a.step *= 2.0;
+        } else if !a.wrap && a.count % 2 == 1 && a.count > 1 {
+            a.count = (a.count - 1) / 2 + 1;
+            a.step *= 2.0;
+        }
+    }
+    s
+}
+
+/// Compare the folded GPU and CPU tables of `scene`; returns (band, configurations).
+fn compare(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usize) {
+    let opts = BuildOptions {
+        clearance,
+        certified: false,
+        progress: false,
+    };
+    let cap = clearance.then_some(scene.clearance_cap as f32);
+    let prep = cpu::Prepared::new(scene);
+    let cpu_tables: Vec<PairTable> = build::jobs_for(scene, &opts)
+        .iter()
+        .map(|j| cpu::eval_pair(scene, &prep, j, cap))
+        .collect();
+    if clearance && ctx.min_distance_broken() {
+        // Lavapipe's min-distance kernel is known wrong: the build must refuse, not lie.
+        let e = confmap::gpu::build::pair_tables(scene, &opts, ctx).expect_err("refused");
+        assert!(e.to_string().contains("lavapipe"), "{e}");
+        eprintln!(
+            "!!!!! {}: clearance refused on lavapipe (known Mesa defect): {e}",
+            scene.name
+        );
+        return (0, 0);
+    }
+    let gpu_tables = confmap::gpu::build::pair_tables(scene, &opts, ctx)
+        .unwrap_or_else(|e| panic!("{}: gpu failed: {e}", scene.name));
+    let (c, g) = (full(scene, cpu_tables, cap), full(scene, gpu_tables, cap));
+    assert_eq!(c.codes.len(), g.codes.len());
+    let mut band = 0;
+    for i in 0..c.codes.len() {
+        if in_band(c.codes[i]) || in_band(g.codes[i]) {
+            band += 1;
+            continue;
+        }
+        assert_eq!(
+            c.codes[i] & CODE_COLLIDE,
+            g.codes[i] & CODE_COLLIDE,
+            "{} ({}): config {i}: cpu code {} gpu code {}",
+            scene.name,
+            ctx.describe(),
+            c.codes[i],
+            g.codes[i]
+        );
+    }
+    if let (Some(cc), Some(gc)) = (&c.clearance, &g.clearance) {
+        for i in 0..cc.len() {
+            let tol = cc[i].abs() * 2f32.powi(-11) + 1e-3;
+            assert!(
+                (cc[i] - gc[i]).abs() <= tol,
+                "{} ({}): config {i}: clearance cpu {} gpu {}",
+                scene.name,
+                ctx.describe(),
+                cc[i],
+                gc[i]
+            );
+        }
+    }
+    (band, c.codes.len())
+}
+
+/// Every tile of every pair against the CPU twin of the kernel.
+fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) {
+    let opts = BuildOptions {
+        clearance,
+        certified: false,
+        progress: false,
+    };
+    let cap = clearance.then_some(scene.clearance_cap as f32);
+    let mode = if clearance {
+        Mode::MinDistance
+    } else {
+        Mode::Threshold
+    };
+    if clearance && ctx.min_distance_broken() {
+        return;
+    }
+    let prep = cpu::Prepared::new(scene);
+    let pack = ScenePack::new(&prep);
+    let max = pair_query::max_tile(ctx, mode);
+    let bufs = Buffers::new(ctx, &pack, max, mode).unwrap();
+    for job in build::jobs_for(scene, &opts) {
+        let plan = PairPlan::new(scene, &prep, &pack, &job, cap);
+        let k = PairKernel::new(ctx, &bufs, &plan, mode).unwrap();
+        for (start, len) in pair_query::tiles(plan.len(), max) {
+            let g = k.run_tile(start, len).unwrap();
+            let p = confmap::gpu::structs::PairParams {
+                start: start as u32,
+                len: len as u32,
+                ..plan.params
+            };
+            let t = twin_pair_query::run_tile(&prep.trees, &plan, &p, mode);
+            for lin in 0..len {
+                let (a, b) = (g.code(lin), t.code(lin));
+                if !(in_band(a) || in_band(b)) {
+                    assert_eq!(
+                        a,
+                        b,
+                        "{}: twin: pair {}-{} config {}",
+                        scene.name,
+                        job.a,
+                        job.b,
+                        start + lin
+                    );
+                }
+                if let (Some(x), Some(y)) = (&g.clearance, &t.clearance) {
+                    assert!((x[lin] - y[lin]).abs() <= y[lin].abs() * 1e-5 + 1e-3);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn gpu_matches_cpu_on_bundled_and_random_scenes() {
+    let dir = tempfile::tempdir().unwrap();
+    let n_random = common::cases(6);
+    let mut bundled: Vec<Scene> = Vec::new();
+    for p in [
+        "meshes/double_turret/scene_5deg.toml",
+        "meshes/dual_arm_scara/scene.toml",
+        "meshes/triple_turret/scene.toml",
+    ] {
+        let s = Scene::load(Path::new(p)).unwrap();
+        if s.groups.is_empty() {
+            bundled.push(s);
+        } else {
+            bundled.extend(s.groups.iter().map(|g| s.group_scene(g)));
+        }
+    }
+    let random: Vec<Scene> = (0..n_random as u64)
+        .map(|seed| Scene::load(&common::random_scene(dir.path(), 1000 + seed)).unwrap())
+        .collect();
+    let mut ran = 0;
+    for &(name, backends) in common::BACKENDS {
+        let Some(mut ctx) = common::context(name, backends) else {
+            continue;
+        };
+        ran += 1;
+        let (mut band, mut total) = (0, 0);
+        for s in &bundled {
+            for clearance in [false, true] {
+                let coarse;
+                let s = if clearance {
+                    coarse = coarsen(s);
+                    &coarse
+                } else {
+                    s
+                };
+                let (b, n) = compare(&ctx, s, clearance);
+                eprintln!("{name}: {} clearance={clearance}: {n} configurations, {b} in the ±{BAND_MM} mm band", s.name);
+                band += b;
+                total += n;
+            }
+        }
+        // Tiny tiles and dispatch rows: many tiles, each a 2-D dispatch.
+        ctx.tile_configs = 1000;
+        ctx.max_groups_x = 3;
+        for s in &random {
+            for clearance in [false, true] {
+                let (b, n) = compare(&ctx, s, clearance);
+                compare_twin(&ctx, s, clearance);
+                band += b;
+                total += n;
+            }
+        }
+        eprintln!("{name}: {total} configurations compared ({} random scenes), {band} in the ±{BAND_MM} mm band", random.len());
+        assert!(
+            (band as f64) < 1e-4 * total as f64,
+            "{name}: band {band} of {total} is not below 1e-4"
+        );
+    }
+    if ran == 0 {
+        eprintln!("!!!!! gpu_matches_cpu: no software adapter at all: nothing compared");
+    }
+}
+
+#[test]
+fn allocation_failure_is_a_runtime_error() {
+    for &(name, backends) in common::BACKENDS {
+        let Some(ctx) = common::context(name, backends) else {
+            continue;
+        };
+        let e = ctx
+            .buffer("huge", 1 << 45, wgpu::BufferUsages::STORAGE)
+            .expect_err("a 32 TiB buffer cannot be allocated");
+        let msg = e.to_string();
+        assert!(msg.contains("cannot allocate huge"), "{msg}");
+        // The context stays usable after a refused allocation.
+        ctx.check().unwrap();
+    }
+}

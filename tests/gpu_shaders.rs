@@ -1,0 +1,106 @@
+//! Every WGSL stage validates with naga (the version wgpu 30.0.2 uses), with no adapter
+//! needed; the shared structs have the sizes of their `#[repr(C)]` Rust twins.
+
+use std::path::Path;
+
+const STAGES: &[&str] = &["pair_query"];
+
+fn source(stage: &str) -> String {
+    let common = std::fs::read_to_string("shaders/common.wgsl").unwrap();
+    let s = std::fs::read_to_string(Path::new("shaders").join(format!("{stage}.wgsl"))).unwrap();
+    format!("{common}\n{s}")
+}
+
+fn validate(src: &str) -> Result<naga::Module, String> {
+    let module = naga::front::wgsl::parse_str(src).map_err(|e| e.emit_to_string(src))?;
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .map_err(|e| e.emit_to_string(src))?;
+    Ok(module)
+}
+
+#[test]
+fn every_stage_validates() {
+    for stage in STAGES {
+        if let Err(e) = validate(&source(stage)) {
+            panic!("shaders/{stage}.wgsl does not validate:\n{e}");
+        }
+    }
+    // Every file in shaders/ is a stage or common.wgsl.
+    for f in std::fs::read_dir("shaders").unwrap() {
+        let name = f.unwrap().file_name().to_string_lossy().to_string();
+        let stem = name.trim_end_matches(".wgsl");
+        assert!(
+            stem == "common" || STAGES.contains(&stem),
+            "{name} is not listed as a stage"
+        );
+    }
+}
+
+#[test]
+fn a_broken_shader_fails_validation() {
+    let src = source("pair_query").replace(
+        "fn put_code(lin: u32, c: u32)",
+        "fn put_code(lin: u32, c: f32)",
+    );
+    assert!(validate(&src).is_err(), "a type error must be caught");
+    let src = source("pair_query").replace("let d0 = ", "let target = ");
+    assert!(validate(&src).is_err(), "`target` is reserved in WGSL");
+}
+
+/// Byte sizes of the shared structs as naga lays them out.
+#[test]
+fn shared_structs_match_rust() {
+    let module = validate(&source("pair_query")).unwrap();
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    let want = [
+        ("Node", 32u32),
+        ("Capsule", 32),
+        ("Pose", 64),
+        ("PairParams", 128),
+    ];
+    for (name, size) in want {
+        let (h, _) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("struct {name} missing"));
+        assert_eq!(layouter[h].size, size, "WGSL struct {name}");
+    }
+    #[cfg(feature = "gpu")]
+    {
+        assert_eq!(std::mem::size_of::<confmap::gpu::structs::GpuPose>(), 64);
+        assert_eq!(
+            std::mem::size_of::<confmap::gpu::structs::PairParams>(),
+            128
+        );
+    }
+    assert_eq!(std::mem::size_of::<confmap::build::sphere_tree::Node>(), 32);
+    assert_eq!(std::mem::size_of::<confmap::build::capsule::Capsule>(), 32);
+}
+
+#[test]
+fn shared_structs_say_keep_in_sync() {
+    let common = std::fs::read_to_string("shaders/common.wgsl").unwrap();
+    for rust in ["sphere_tree.rs", "capsule.rs", "src/gpu/structs.rs"] {
+        assert!(
+            common.contains(rust),
+            "common.wgsl does not point to {rust}"
+        );
+    }
+    for f in [
+        "src/build/sphere_tree.rs",
+        "src/build/capsule.rs",
+        "src/gpu/structs.rs",
+    ] {
+        let s = std::fs::read_to_string(f).unwrap();
+        assert!(
+            s.contains("Keep in sync") && s.contains("common.wgsl"),
+            "{f}"
+        );
+    }
+}
