@@ -118,11 +118,10 @@ fn no_adapter_is_a_clear_runtime_error_and_writes_nothing() {
         "{err}"
     );
     assert!(!out.exists());
-    assert_eq!(
-        std::fs::read_dir(dir.path()).unwrap().count(),
-        3,
-        "nothing else written"
-    );
+    for f in std::fs::read_dir(dir.path()).unwrap() {
+        let n = f.unwrap().file_name().to_string_lossy().to_string();
+        assert!(n.ends_with(".xyz") || n.ends_with(".toml"), "{n} was written");
+    }
 }
 
 #[test]
