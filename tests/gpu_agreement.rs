@@ -103,8 +103,9 @@ fn compare(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usize) {
     (band, c.codes.len())
 }
 
-/// Every tile of every pair against the CPU twin of the kernel.
-fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) {
+/// Every tile of every pair against the CPU twin of the kernel. Returns how many pairs had
+/// interleaved joints (scattered tables) and shared chain prefixes (reduced tables).
+fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usize) {
     let opts = BuildOptions {
         clearance,
         certified: false,
@@ -117,14 +118,17 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) {
         Mode::Threshold
     };
     if clearance && ctx.min_distance_broken() {
-        return;
+        return (0, 0);
     }
+    let (mut scattered, mut reduced) = (0, 0);
     let prep = cpu::Prepared::new(scene);
     let pack = ScenePack::new(&prep);
     let max = pair_query::max_tile(ctx, mode);
     let bufs = Buffers::new(ctx, &pack, max, mode).unwrap();
     for job in build::jobs_for(scene, &opts) {
         let plan = PairPlan::new(scene, &prep, &pack, &job, cap);
+        scattered += plan.scatter.is_some() as usize;
+        reduced += (plan.joints != job.joints) as usize;
         let k = PairKernel::new(ctx, &bufs, &plan, mode).unwrap();
         for (start, len) in pair_query::tiles(plan.len(), max) {
             let g = k.run_tile(start, len).unwrap();
@@ -153,6 +157,7 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) {
             }
         }
     }
+    (scattered, reduced)
 }
 
 #[test]
@@ -200,13 +205,33 @@ fn gpu_matches_cpu_on_bundled_and_random_scenes() {
         // Tiny tiles and dispatch rows: many tiles, each a 2-D dispatch.
         ctx.tile_configs = 1000;
         ctx.max_groups_x = 3;
+        let (mut scattered, mut reduced, mut colliding) = (0, 0, 0);
         for s in &random {
             for clearance in [false, true] {
                 let (b, n) = compare(&ctx, s, clearance);
-                compare_twin(&ctx, s, clearance);
+                let (sc, re) = compare_twin(&ctx, s, clearance);
+                scattered += sc;
+                reduced += re;
+                colliding += build::build_cpu(
+                    s,
+                    &BuildOptions {
+                        clearance: false,
+                        certified: false,
+                        progress: false,
+                    },
+                )
+                .occupancy
+                .count_ones();
                 band += b;
                 total += n;
             }
+        }
+        eprintln!("{name}: random scenes: {scattered} pair tables with interleaved joints, {reduced} with shared chain prefixes, {colliding} colliding configurations");
+        if random.len() >= 6 {
+            assert!(
+                scattered > 0 && reduced > 0 && colliding > 0,
+                "random scenes too tame"
+            );
         }
         eprintln!("{name}: {total} configurations compared ({} random scenes), {band} in the ±{BAND_MM} mm band", random.len());
         assert!(

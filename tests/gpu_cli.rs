@@ -120,7 +120,10 @@ fn no_adapter_is_a_clear_runtime_error_and_writes_nothing() {
     assert!(!out.exists());
     for f in std::fs::read_dir(dir.path()).unwrap() {
         let n = f.unwrap().file_name().to_string_lossy().to_string();
-        assert!(n.ends_with(".xyz") || n.ends_with(".toml"), "{n} was written");
+        assert!(
+            n.ends_with(".xyz") || n.ends_with(".toml"),
+            "{n} was written"
+        );
     }
 }
 

@@ -60,7 +60,14 @@ pub fn ensure_runtime_dir() {
 /// one or two fixed obstacles) into `dir`; returns the scene file.
 pub fn random_scene(dir: &Path, seed: u64) -> PathBuf {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let nj = rng.random_range(2..=4usize);
+    // Even seeds: j1 on the world and j2 on j0, so pairs (b1, b2) have interleaved joints
+    // ({1} against {0, 2}) and pairs (b0, b2) a shared prefix.
+    let shaped = seed % 2 == 0;
+    let nj = if shaped {
+        rng.random_range(3..=4usize)
+    } else {
+        rng.random_range(2..=4usize)
+    };
     let steps = [20.0, 30.0, 40.0, 45.0];
     let mut toml = format!(
         "name = \"random-{seed}\"\nsafe_distance = {:.3}\nclearance_cap = {:.1}\n",
@@ -69,7 +76,11 @@ pub fn random_scene(dir: &Path, seed: u64) -> PathBuf {
     );
     let mut pivots = Vec::new();
     for j in 0..nj {
-        let parent = if j > 0 && rng.random_bool(0.6) {
+        let parent = if shaped && j == 1 {
+            "world".into()
+        } else if shaped && j == 2 {
+            "j0".into()
+        } else if j > 0 && rng.random_bool(0.6) {
             format!("j{}", rng.random_range(0..j))
         } else {
             "world".into()
