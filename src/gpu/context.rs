@@ -181,8 +181,10 @@ impl GpuContext {
     /// it misses contacts in many configurations (found by `tests/gpu_agreement.rs`; the same
     /// WGSL through GL on llvmpipe, and the CPU twin, are exact). The threshold kernel is
     /// exact there. Clearance builds refuse this adapter rather than return wrong numbers.
+    /// `CONFMAP_GPU_TRUST_LAVAPIPE=1` lifts the refusal (to try a newer Mesa).
     pub fn min_distance_broken(&self) -> bool {
         is_lavapipe(&self.info)
+            && std::env::var("CONFMAP_GPU_TRUST_LAVAPIPE").map_or(true, |v| v != "1")
     }
 
     /// True for software rasterisers (llvmpipe, lavapipe, SwiftShader).
