@@ -62,7 +62,7 @@ pub fn random_scene(dir: &Path, seed: u64) -> PathBuf {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     // Even seeds: j1 on the world and j2 on j0, so pairs (b1, b2) have interleaved joints
     // ({1} against {0, 2}) and pairs (b0, b2) a shared prefix.
-    let shaped = seed % 2 == 0;
+    let shaped = seed.is_multiple_of(2);
     let nj = if shaped {
         rng.random_range(3..=4usize)
     } else {
