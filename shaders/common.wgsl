@@ -59,6 +59,7 @@ const CODE_BAND: u32 = 2u;
 const CODE_DEEP: u32 = 4u;
 const BAND_MM: f32 = 1e-3;
 const STACK: u32 = 96u;
+// Keep in sync with `gpu::GPU_LEAF_SIZE` (tests/gpu_shaders.rs checks).
 const LEAF_SIZE: u32 = 8u;
 // Codes are packed 4 bits per configuration, 8 configurations per u32 word.
 const CODES_PER_WORD: u32 = 8u;

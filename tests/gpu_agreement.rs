@@ -121,7 +121,7 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
         return (0, 0);
     }
     let (mut scattered, mut reduced) = (0, 0);
-    let prep = cpu::Prepared::new(scene);
+    let prep = cpu::Prepared::with_leaf(scene, confmap::gpu::GPU_LEAF_SIZE);
     let pack = ScenePack::new(&prep);
     let max = pair_query::max_tile(ctx, mode);
     let bufs = Buffers::new(ctx, &pack, max, mode).unwrap();

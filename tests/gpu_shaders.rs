@@ -104,3 +104,29 @@ fn shared_structs_say_keep_in_sync() {
         );
     }
 }
+
+#[cfg(feature = "gpu")]
+#[test]
+fn constants_match_rust() {
+    // The kernels loop over leaves with fixed trip counts: a WGSL LEAF_SIZE below the CPU's
+    // would silently skip points.
+    let src = source("common");
+    let want = [
+        ("LEAF_SIZE", confmap::gpu::GPU_LEAF_SIZE.to_string()),
+        ("STACK", confmap::build::query::STACK.to_string()),
+        ("CODE_COLLIDE", confmap::build::CODE_COLLIDE.to_string()),
+        ("CODE_BAND", confmap::build::CODE_BAND.to_string()),
+        ("CODE_DEEP", confmap::build::CODE_DEEP.to_string()),
+    ];
+    for (name, v) in want {
+        let line = format!("const {name}: u32 = {v}u;");
+        assert!(src.contains(&line), "shaders/common.wgsl lacks `{line}`");
+    }
+    assert!(
+        src.contains(&format!(
+            "const BAND_MM: f32 = {:e};",
+            confmap::build::query::BAND_MM
+        )),
+        "BAND_MM differs"
+    );
+}

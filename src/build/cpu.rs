@@ -22,11 +22,16 @@ pub struct Prepared {
 
 impl Prepared {
     pub fn new(scene: &Scene) -> Prepared {
+        Self::with_leaf(scene, super::sphere_tree::LEAF_SIZE)
+    }
+
+    /// With sphere-tree leaves of at most `leaf` points (the GPU backend uses its own size).
+    pub fn with_leaf(scene: &Scene, leaf: usize) -> Prepared {
         Prepared {
             trees: scene
                 .bodies
                 .par_iter()
-                .map(|b| SphereTree::build(&b.points))
+                .map(|b| SphereTree::build_with_leaf(&b.points, leaf))
                 .collect(),
             capsules: scene
                 .bodies

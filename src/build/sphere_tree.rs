@@ -62,13 +62,23 @@ pub struct LeafLanes {
 pub const PAD: f32 = 1.0e15;
 
 impl SphereTree {
-    /// Build by median split on the longest box axis.
+    /// Build by median split on the longest box axis, leaves of at most [`LEAF_SIZE`] points.
     pub fn build(points: &[Vec3]) -> SphereTree {
+        Self::build_with_leaf(points, LEAF_SIZE)
+    }
+
+    /// Build with leaves of at most `leaf` (1 ..= [`LEAF_SIZE`]) points; the GPU kernels use
+    /// smaller leaves than the CPU (see `gpu::GPU_LEAF_SIZE`). Results never depend on it.
+    pub fn build_with_leaf(points: &[Vec3], leaf: usize) -> SphereTree {
         assert!(!points.is_empty(), "sphere tree of no points");
+        assert!(
+            (1..=LEAF_SIZE).contains(&leaf),
+            "leaf size {leaf} out of 1..={LEAF_SIZE}"
+        );
         let mut pts = points.to_vec();
-        let mut nodes = Vec::with_capacity(2 * points.len() / LEAF_SIZE + 2);
+        let mut nodes = Vec::with_capacity(2 * points.len() / leaf + 2);
         let n = pts.len();
-        build_rec(&mut pts, 0, n, &mut nodes);
+        build_rec(&mut pts, 0, n, &mut nodes, leaf);
         let mut lanes = Vec::new();
         let mut leaf_slot = vec![u32::MAX; nodes.len()];
         for (i, nd) in nodes.iter().enumerate() {
@@ -145,7 +155,7 @@ impl SphereTree {
     }
 }
 
-fn build_rec(pts: &mut [Vec3], lo: usize, hi: usize, nodes: &mut Vec<Node>) {
+fn build_rec(pts: &mut [Vec3], lo: usize, hi: usize, nodes: &mut Vec<Node>, leaf: usize) {
     let slice = &mut pts[lo..hi];
     let (mut mn, mut mx) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for p in slice.iter() {
@@ -167,7 +177,7 @@ fn build_rec(pts: &mut [Vec3], lo: usize, hi: usize, nodes: &mut Vec<Node>) {
         count: (hi - lo) as u32,
         _pad: [0; 2],
     });
-    if hi - lo <= LEAF_SIZE {
+    if hi - lo <= leaf {
         return;
     }
     let ext = mx - mn;
@@ -181,9 +191,9 @@ fn build_rec(pts: &mut [Vec3], lo: usize, hi: usize, nodes: &mut Vec<Node>) {
     let mid = (hi - lo) / 2;
     slice.select_nth_unstable_by(mid, |a, b| a[axis].total_cmp(&b[axis]));
     nodes[me].count = 0;
-    build_rec(pts, lo, lo + mid, nodes);
+    build_rec(pts, lo, lo + mid, nodes, leaf);
     nodes[me].right_or_first = nodes.len() as u32;
-    build_rec(pts, lo + mid, hi, nodes);
+    build_rec(pts, lo + mid, hi, nodes, leaf);
 }
 
 #[cfg(test)]

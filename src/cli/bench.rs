@@ -10,8 +10,8 @@ use crate::error::{Error, Result};
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Which suite: `build` (W1 on the cpu backend against the reference), `planner` (rct and
-    /// full on random pairs of the 5° file, beside thesis Table 3.3), `damp` (End Damping), or
-    /// `all`.
+    /// full on random pairs of the 5° file, beside thesis Table 3.3), `damp` (End Damping), `gpu`
+    /// (gpu vs cpu on any adapter, software ones included), or `all`.
     #[arg(long, default_value = "build")]
     pub suite: String,
     /// Shortcut for `--suite planner`.
@@ -92,14 +92,36 @@ pub fn run(a: Args) -> Result<u8> {
         eprintln!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
         out.insert("damp".into(), v);
     }
+    if want("gpu") {
+        out.insert("gpu".into(), gpu_suite()?);
+    }
     if a.json {
         crate::cli::emit_json(&Value::Object(out));
     }
     Ok(0)
 }
 
+/// `gpu` vs `cpu` on the 5° scene and W1 in the same run, with the adapter's name.
+#[cfg(feature = "gpu")]
+fn gpu_suite() -> Result<Value> {
+    eprintln!(
+        "bench: gpu vs cpu (occupancy) on {:?}",
+        crate::gpu::bench::SCENES
+    );
+    let v = crate::gpu::bench::run(None, crate::gpu::bench::SCENES, false)?;
+    eprintln!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+    Ok(v)
+}
+
+#[cfg(not(feature = "gpu"))]
+fn gpu_suite() -> Result<Value> {
+    Err(Error::runtime(
+        "bench --suite gpu: this binary was built without the `gpu` feature",
+    ))
+}
+
 /// The suites `--suite` accepts.
-pub const SUITES: &[&str] = &["build", "planner", "damp", "all"];
+pub const SUITES: &[&str] = &["build", "planner", "damp", "gpu", "all"];
 
 /// The 5° double-turret file, built when missing.
 fn planner_file() -> Result<PathBuf> {

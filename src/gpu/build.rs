@@ -30,7 +30,7 @@ pub fn build_gpu(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Result
 
 /// Every checked pair's table, computed on the GPU.
 pub fn pair_tables(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Result<Vec<PairTable>> {
-    let prep = Prepared::new(scene);
+    let prep = Prepared::with_leaf(scene, super::GPU_LEAF_SIZE);
     let pack = ScenePack::new(&prep);
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
     let mode = if cap.is_some() {

@@ -16,3 +16,9 @@ pub mod twin_pair_query;
 
 pub use build::build_gpu;
 pub use context::{GpuContext, Require};
+
+/// Sphere-tree leaf size of the GPU trees. Keep in sync with `LEAF_SIZE` in
+/// `shaders/common.wgsl` (checked by `tests/gpu_shaders.rs`). Smaller than the CPU's: the
+/// kernels loop over leaves with fixed trip counts, and lavapipe (Mesa 22.3) miscompiles the
+/// traversal with 16-point leaves (docs/gpu.md).
+pub const GPU_LEAF_SIZE: usize = 8;
