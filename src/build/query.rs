@@ -63,8 +63,20 @@ fn hint_d2(a: &SphereTree, b: &SphereTree, t: &Iso, h: &Hint) -> f32 {
 /// (of B), with the offsets of that pair inside the two leaves. Loops over B's lanes are
 /// fixed-length so they vectorise; padding lanes never win.
 #[inline]
-fn leaf_pair_min(a: &SphereTree, b: &SphereTree, t: &Iso, ia: u32, ib: u32) -> (f32, u32, u32) {
+///
+/// A point of A whose distance to B's leaf sphere is at least `bound` cannot give a distance
+/// below `bound`, so its lane loop is skipped (the result is then exact below `bound`).
+fn leaf_pair_min(
+    a: &SphereTree,
+    b: &SphereTree,
+    t: &Iso,
+    ia: u32,
+    ib: u32,
+    bound: f32,
+) -> (f32, u32, u32) {
     let na = &a.nodes[ia as usize];
+    let nb = &b.nodes[ib as usize];
+    let (cb, rb) = (Vec3A::from_array(nb.center), nb.radius);
     let lb = &b.lanes[b.leaf_slot[ib as usize] as usize];
     let first = na.right_or_first as usize;
     // Lane-wise running minimum over A's points (vectorises to packed min), then locate it.
@@ -74,6 +86,9 @@ fn leaf_pair_min(a: &SphereTree, b: &SphereTree, t: &Iso, ia: u32, ib: u32) -> (
     for (jp, p) in pts.iter().enumerate() {
         let p = t.transform_point3a(Vec3A::from(*p));
         moved[jp] = p;
+        if (p - cb).length() - rb >= bound {
+            continue;
+        }
         let (px, py, pz) = (p.x, p.y, p.z);
         #[allow(clippy::needless_range_loop)] // fixed trip count: vectorises
         for k in 0..LEAF_SIZE {
@@ -117,7 +132,7 @@ pub fn threshold(a: &SphereTree, b: &SphereTree, t: &Iso, thr: f32, hint: &mut H
             continue;
         }
         if na.is_leaf() && nb.is_leaf() {
-            let (d2, jp, jq) = leaf_pair_min(a, b, t, ia, ib);
+            let (d2, jp, jq) = leaf_pair_min(a, b, t, ia, ib, hi);
             if d2 <= hi2 {
                 if d2 < lo2 {
                     *hint = [na.right_or_first + jp, nb.right_or_first + jq];
@@ -159,7 +174,7 @@ pub fn min_distance(a: &SphereTree, b: &SphereTree, t: &Iso, cap: f32, hint: &mu
         }
         let (na, nb) = (&a.nodes[ia as usize], &b.nodes[ib as usize]);
         if na.is_leaf() && nb.is_leaf() {
-            let (d2, jp, jq) = leaf_pair_min(a, b, t, ia, ib);
+            let (d2, jp, jq) = leaf_pair_min(a, b, t, ia, ib, best);
             if d2 < best2 {
                 best2 = d2;
                 *hint = [na.right_or_first + jp, nb.right_or_first + jq];
