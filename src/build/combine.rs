@@ -26,8 +26,8 @@ pub fn broadcast_into(scene: &Scene, src: &PairTable, dst: &mut PairTable) {
     let row_len = scene.joints[last].axis.count;
     let prefix: Vec<usize> = dj[..dj.len() - 1].to_vec();
     let has_last = src.joints.contains(&last);
-    // Offset of each dst row (prefix configuration) in src.
-    // For each dst prefix index, the src index of its row start.
+    // A dst row is one configuration of the prefix joints; `row_src` maps it to the index of
+    // its row start in src (stride 0 for prefix joints src does not have).
     let pg = crate::cspace::Grid::new(
         prefix
             .iter()
