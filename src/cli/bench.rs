@@ -83,13 +83,21 @@ pub fn run(a: Args) -> Result<u8> {
             a.queries
         );
         let v = crate::plan::bench::run(&file, a.queries, 1)?;
-        eprintln!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+        print_planner(&v);
         out.insert("planner".into(), v);
     }
     if want("damp") {
         eprintln!("bench: End Damping step and the 1000 s noisy scenario at 1 kHz");
         let v = crate::damp::bench::run();
-        eprintln!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+        let f = |p: &str| v.pointer(p).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
+        eprintln!(
+            "  End Damping step (n_o {}, n_c {}): {:.0} ns (thesis as written {:.0} ns; target ≤ 1000 ns)",
+            v["step"]["n_o"], v["step"]["n_c"], f("/step/ns_per_step"), f("/step/ns_per_step_thesis_only")
+        );
+        eprintln!(
+            "  1000 s noisy scenario at 1 kHz: {:.3} s (as written {:.3} s; target ≤ 1 s), collided = {}",
+            f("/noisy_1000s/seconds"), f("/noisy_1000s/seconds_thesis_only"), v["noisy_1000s"]["collided"]
+        );
         out.insert("damp".into(), v);
     }
     if want("gpu") {
@@ -109,7 +117,17 @@ fn gpu_suite() -> Result<Value> {
         crate::gpu::bench::SCENES
     );
     let v = crate::gpu::bench::run(None, crate::gpu::bench::SCENES, false)?;
-    eprintln!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+    eprintln!(
+        "  adapter: {} ({})",
+        v["adapter"]["name"], v["adapter"]["backend"]
+    );
+    for r in v["scenes"].as_array().into_iter().flatten() {
+        let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+        eprintln!(
+            "  {}: {} configurations, gpu {:.3} s ({:.3e}/s), cpu {:.3} s ({:.3e}/s), gpu/cpu {:.3}, bits differing {}",
+            r["scene"], r["configs"], f("gpu_seconds"), f("gpu_configs_per_s"), f("cpu_seconds"), f("cpu_configs_per_s"), f("gpu_over_cpu"), r["bits_differing"]
+        );
+    }
     Ok(v)
 }
 
@@ -145,6 +163,28 @@ fn planner_file() -> Result<PathBuf> {
         eprintln!("bench: built {}", out.display());
     }
     Ok(out)
+}
+
+fn print_planner(v: &Value) {
+    eprintln!(
+        "  {:<12} {:>12} {:>10} {:>16} {:>14}",
+        "method", "mean/query", "max", "moves", "thesis T. 3.3"
+    );
+    for r in v["results"].as_array().into_iter().flatten() {
+        let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+        let thesis = r["thesis_mean_seconds"]
+            .as_f64()
+            .map_or("—".to_string(), |t| format!("{:.1} ms", t * 1e3));
+        eprintln!(
+            "  {:<12} {:>9.3} ms {:>7.2} ms {:>8.1} ± {:<5.1} {:>14}",
+            r["method"].as_str().unwrap_or(""),
+            f("mean_seconds") * 1e3,
+            f("max_seconds") * 1e3,
+            f("mean_steps"),
+            f("std_steps"),
+            thesis
+        );
+    }
 }
 
 fn print_w1(v: &Value) {
