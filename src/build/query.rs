@@ -182,14 +182,25 @@ pub fn min_distance(a: &SphereTree, b: &SphereTree, t: &Iso, cap: f32, hint: &mu
             }
             continue;
         }
-        // Visit the nearer child pair first so the bound tightens early.
-        let (c0, c1) = if split_a(na, nb) {
-            ((ia + 1, ib), (na.right_or_first, ib))
+        // Visit the nearer child pair first so the bound tightens early. Splitting B keeps A's
+        // node, so its moved centre is computed once for both children.
+        let (c0, c1, d0, d1) = if split_a(na, nb) {
+            let (c0, c1) = ((ia + 1, ib), (na.right_or_first, ib));
+            let d0 = lower_bound(t, &a.nodes[c0.0 as usize], nb);
+            let d1 = lower_bound(t, &a.nodes[c1.0 as usize], nb);
+            (c0, c1, d0, d1)
         } else {
-            ((ia, ib + 1), (ia, nb.right_or_first))
+            let (c0, c1) = ((ia, ib + 1), (ia, nb.right_or_first));
+            let ca = t.transform_point3a(Vec3A::from_array(na.center));
+            let bound =
+                |n: &Node| (ca - Vec3A::from_array(n.center)).length() - na.radius - n.radius;
+            (
+                c0,
+                c1,
+                bound(&b.nodes[c0.1 as usize]),
+                bound(&b.nodes[c1.1 as usize]),
+            )
         };
-        let d0 = lower_bound(t, &a.nodes[c0.0 as usize], &b.nodes[c0.1 as usize]);
-        let d1 = lower_bound(t, &a.nodes[c1.0 as usize], &b.nodes[c1.1 as usize]);
         let (near, far) = if d0 <= d1 {
             ((c0, d0), (c1, d1))
         } else {
