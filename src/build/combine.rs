@@ -8,6 +8,7 @@
 
 use rayon::prelude::*;
 
+use super::pairs::sub_grid;
 use super::PairTable;
 use crate::scene::Scene;
 
@@ -28,19 +29,9 @@ pub fn broadcast_into(scene: &Scene, src: &PairTable, dst: &mut PairTable) {
     let has_last = src.joints.contains(&last);
     // A dst row is one configuration of the prefix joints; `row_src` maps it to the index of
     // its row start in src (stride 0 for prefix joints src does not have).
-    let pg = crate::cspace::Grid::new(
-        prefix
-            .iter()
-            .map(|&j| scene.joints[j].axis.clone())
-            .collect(),
-    );
+    let pg = sub_grid(scene, &prefix);
     let src_strides: Vec<usize> = {
-        let sg = crate::cspace::Grid::new(
-            src.joints
-                .iter()
-                .map(|&j| scene.joints[j].axis.clone())
-                .collect(),
-        );
+        let sg = sub_grid(scene, &src.joints);
         prefix
             .iter()
             .map(|j| {

@@ -8,7 +8,6 @@ use super::pairs::{embed_offsets, PairJob};
 use super::query::{self, Contact, BAND_MM};
 use super::sphere_tree::SphereTree;
 use super::{PairTable, CODE_BAND, CODE_COLLIDE, CODE_DEEP};
-use crate::cspace::Grid;
 use crate::math::{DIso, Iso, Vec3A};
 use crate::scene::Scene;
 
@@ -45,12 +44,7 @@ impl Prepared {
     /// Poses of a chain over its own sub-grid (row-major over the chain's joints), composed
     /// in f64, stored f32.
     pub fn chain_poses(&self, scene: &Scene, chain: &[usize]) -> Vec<Iso> {
-        let g = Grid::new(
-            chain
-                .iter()
-                .map(|&j| scene.joints[j].axis.clone())
-                .collect(),
-        );
+        let g = super::pairs::sub_grid(scene, chain);
         (0..g.len())
             .map(|i| {
                 let idx = g.unindex(i);

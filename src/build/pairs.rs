@@ -20,12 +20,7 @@ pub struct PairJob {
 impl PairJob {
     /// The pair's sub-grid.
     pub fn grid(&self, scene: &Scene) -> Grid {
-        Grid::new(
-            self.joints
-                .iter()
-                .map(|&j| scene.joints[j].axis.clone())
-                .collect(),
-        )
+        sub_grid(scene, &self.joints)
     }
 }
 
@@ -58,15 +53,20 @@ pub fn sub_axes(scene: &Scene, joints: &[usize]) -> Vec<Axis> {
         .collect()
 }
 
+/// The sub-grid over a joint list (row-major in the list's order).
+pub fn sub_grid(scene: &Scene, joints: &[usize]) -> Grid {
+    Grid::new(sub_axes(scene, joints))
+}
+
 /// For each configuration of the sub-grid over `of` (sorted joints), its linear index in the
 /// sub-grid over `within` (a sorted superset), row-major in `of`'s order.
 pub fn embed_offsets(scene: &Scene, of: &[usize], within: &[usize]) -> Vec<usize> {
-    let w = Grid::new(sub_axes(scene, within));
+    let w = sub_grid(scene, within);
     let strides: Vec<usize> = of
         .iter()
         .map(|j| w.stride(within.iter().position(|x| x == j).expect("superset")))
         .collect();
-    let g = Grid::new(sub_axes(scene, of));
+    let g = sub_grid(scene, of);
     (0..g.len())
         .map(|i| g.unindex(i).iter().zip(&strides).map(|(a, s)| a * s).sum())
         .collect()
