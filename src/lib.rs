@@ -17,6 +17,7 @@ pub mod gpu;
 pub mod math;
 pub mod plan;
 pub mod render;
+pub mod resources;
 pub mod scene;
 
 pub use error::{Error, Result};

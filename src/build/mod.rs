@@ -96,11 +96,9 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
     (n as f64 * per) as u64 + (64 << 20)
 }
 
-/// Available memory [bytes] from `/proc/meminfo`, if known.
+/// Available memory [bytes] (see [`crate::resources::available_bytes`]).
 pub fn memory_available() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let l = s.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    Some(l.split_whitespace().nth(1)?.parse::<u64>().ok()? * 1024)
+    crate::resources::available_bytes()
 }
 
 /// Per-pair thresholds for the scene: δ, plus the cell margins when certified.
