@@ -60,38 +60,47 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// Like [`write_atomic`], with a writer callback for large or streamed outputs.
+///
+/// The temporary file comes from `tempfile` (`O_CREAT|O_EXCL`, random name, never follows a
+/// symlink), is registered for removal on SIGINT/SIGTERM ([`crate::output`]) and removed on
+/// failure. The final path is checked again here ([`crate::output::check_output`]: no folder,
+/// device, FIFO or symlink), and every error names it, never the temporary file.
 pub fn write_atomic_with(
     path: &Path,
     fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
 ) -> Result<()> {
     use std::io::Write;
+    crate::output::check_output(path, &[])?;
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    std::fs::create_dir_all(&dir).map_err(|e| Error::write(&dir, e))?;
+    std::fs::create_dir_all(&dir).map_err(|e| Error::write(path, e))?;
     let name = path
         .file_name()
         .ok_or_else(|| Error::input(format!("{}: not a file name", path.display())))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!(".{}.", name.to_string_lossy()))
+        .suffix(".tmp")
+        .tempfile_in(&dir)
+        .map_err(|e| Error::write(path, e))?;
+    let tmp_path = tmp.path().to_path_buf();
+    crate::output::register(&tmp_path);
     let result = (|| -> std::io::Result<()> {
-        let f = std::fs::File::create(&tmp)?;
-        let mut w = std::io::BufWriter::new(f);
+        let mut w = std::io::BufWriter::new(tmp.as_file().try_clone()?);
         fill(&mut w)?;
         w.flush()?;
         w.get_ref().sync_all()?;
         Ok(())
     })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::write(path, e));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::write(path, e)
-    })
+    let done = match result {
+        // Dropping `tmp` removes the temporary file.
+        Err(e) => Err(Error::write(path, e)),
+        Ok(()) => tmp
+            .persist(path)
+            .map(|_| ())
+            .map_err(|e| Error::write(path, e.error)),
+    };
+    crate::output::unregister(&tmp_path);
+    done
 }

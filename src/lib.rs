@@ -15,9 +15,11 @@ pub mod export;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 pub mod math;
+pub mod output;
 pub mod plan;
 pub mod render;
 pub mod resources;
 pub mod scene;
+pub mod term;
 
 pub use error::{Error, Result};

@@ -54,6 +54,11 @@ pub fn run(a: Args) -> Result<u8> {
         .scene
         .clone()
         .unwrap_or_else(|| PathBuf::from(DEFAULT_SCENE));
+    // A refused -o costs nothing: checked before the scene is even loaded (a folder -o is
+    // checked with the group outputs below).
+    if let Some(o) = a.output.as_deref().filter(|o| !o.is_dir()) {
+        crate::output::check_output(o, &[&scene_path])?;
+    }
     let scene = Scene::load(&scene_path)?;
     let opts = BuildOptions {
         clearance: a.clearance,
@@ -61,10 +66,9 @@ pub fn run(a: Args) -> Result<u8> {
         progress: true,
     };
     let targets: Vec<(Scene, PathBuf)> = if scene.groups.is_empty() {
-        let out = a
-            .output
-            .clone()
-            .unwrap_or_else(|| PathBuf::from(format!("out/{}.cspace", scene.name)));
+        let out = a.output.clone().unwrap_or_else(|| {
+            crate::output::default_path(Path::new("out"), &scene.name, "cspace")
+        });
         vec![(scene.clone(), out)]
     } else {
         scene
@@ -77,11 +81,19 @@ pub fn run(a: Args) -> Result<u8> {
             })
             .collect()
     };
+    // Every output is checked before any computation: not an input (scene, meshes), not a
+    // folder/device/FIFO/symlink, no two groups on one file.
+    let mut inputs: Vec<&Path> = vec![&scene_path];
+    inputs.extend(scene.bodies.iter().map(|b| b.source.as_path()));
+    for (_, out) in &targets {
+        crate::output::check_output(out, &inputs)?;
+    }
+    crate::output::check_distinct(&targets.iter().map(|(_, o)| o.as_path()).collect::<Vec<_>>())?;
     let mut reports = Vec::new();
     for (sc, out) in &targets {
         eprintln!(
             "build: scene `{}` ({} bodies, {} points, {} checked pairs), {} configurations → {}",
-            sc.name,
+            crate::term::esc(&sc.name),
             sc.bodies.len(),
             sc.point_count(),
             sc.pairs.len(),
@@ -110,7 +122,7 @@ pub fn run(a: Args) -> Result<u8> {
             res.occupancy.count_ones(),
             res.occupancy.len(),
             res.band,
-            disp.iter().map(|(n, d)| format!("{n} {d:.2} mm")).collect::<Vec<_>>().join(", ")
+            disp.iter().map(|(n, d)| format!("{} {d:.2} mm", crate::term::esc(n))).collect::<Vec<_>>().join(", ")
         );
         reports.push(json!({
             "configs": res.occupancy.len(),
@@ -154,18 +166,22 @@ fn disp_json(d: &[(String, f64)]) -> Value {
     Value::Object(d.iter().map(|(n, v)| (n.clone(), json!(v))).collect())
 }
 
+/// Output of one `[[cspace]]` group. Names from the scene pass through
+/// [`crate::output::safe_stem`], so no scene or group name can leave the chosen folder.
 fn group_output(out: Option<&Path>, scene: &str, group: &str) -> PathBuf {
+    let both = format!("{scene}-{group}");
     match out {
-        None => PathBuf::from(format!("out/{scene}-{group}.cspace")),
+        None => crate::output::default_path(Path::new("out"), &both, "cspace"),
         Some(p) if p.is_dir() || p.extension().is_none() => {
-            p.join(format!("{scene}-{group}.cspace"))
+            crate::output::default_path(p, &both, "cspace")
         }
         Some(p) => {
             let stem = p
                 .file_stem()
                 .map(|s| s.to_string_lossy().to_string())
                 .unwrap_or_default();
-            p.with_file_name(format!("{stem}-{group}.cspace"))
+            let dir = p.parent().unwrap_or(Path::new(""));
+            dir.join(format!("{stem}-{}.cspace", crate::output::safe_stem(group)))
         }
     }
 }

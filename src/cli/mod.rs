@@ -56,13 +56,15 @@ pub fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    crate::output::install_signal_cleanup();
     match dispatch(
         cli.command
             .unwrap_or_else(|| Command::Build(build::Args::default())),
     ) {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
-            eprintln!("error: {e}");
+            // Messages quote names from files: no raw control characters reach the terminal.
+            eprintln!("error: {}", crate::term::esc_text(&e.to_string()));
             ExitCode::from(e.exit_code())
         }
     }

@@ -119,6 +119,7 @@ fn collision_error(
 fn plan_single(a: &Args, path: &str, method: &str, converge: Converge) -> Result<Outcome> {
     let f = CSpaceFile::read(std::path::Path::new(path))?;
     let grid = f.grid();
+    crate::plan::budget::check_plan(path, &grid, method == "full")?;
     let sa = crate::cli::parse_angles("--start", &a.start)?;
     let ta = crate::cli::parse_angles("--target", &a.target)?;
     let s = to_grid(&grid, &sa, "--start")?;
@@ -140,7 +141,7 @@ fn plan_single(a: &Args, path: &str, method: &str, converge: Converge) -> Result
     let p = if method == "full" {
         extra.insert("converge".into(), Value::Null);
         extra.insert("sequence".into(), Value::Null);
-        FullPlanner::new(&grid, &f.occupancy).plan(&s, &t).0
+        full_bounded(&grid, &f.occupancy, &s, &t, path)?
     } else {
         let o = rct_options(a, grid.dims(), converge)?;
         let r = rct::plan(&grid, &f.occupancy, &s, &t, &o)?;
@@ -178,11 +179,47 @@ fn plan_single(a: &Args, path: &str, method: &str, converge: Converge) -> Result
     })
 }
 
+/// `--method full` with a progress bar (BFS layers; the bar's length is the Chebyshev distance,
+/// the fewest layers a path needs) and the work bound [`crate::plan::budget::FULL_MAX_WORK`].
+fn full_bounded(
+    grid: &Grid,
+    occ: &crate::cspace::Bitmap,
+    s: &[usize],
+    t: &[usize],
+    file: &str,
+) -> Result<Option<Path>> {
+    use crate::plan::budget::FULL_MAX_WORK;
+    let cheb = (0..grid.dims())
+        .map(|k| grid.axes[k].delta(s[k], t[k]).unsigned_abs())
+        .max()
+        .unwrap_or(0);
+    let pb = crate::cli::progress(cheb as u64, "BFS layers");
+    let r = FullPlanner::new(grid, occ).plan_bounded(s, t, FULL_MAX_WORK, &mut |l| {
+        if l > cheb {
+            pb.set_length(l as u64);
+        }
+        pb.set_position(l as u64)
+    });
+    pb.finish_and_clear();
+    match r {
+        Ok((p, _)) => Ok(p),
+        Err(w) => Err(Error::input(format!(
+            "{file}: --method full gave up after {w} word operations (its bound is \
+             {FULL_MAX_WORK}, about a minute): the grid of {} configurations is too large for \
+             an exact search between these ends; try --method rct",
+            grid.len()
+        ))),
+    }
+}
+
 fn plan_chain(a: &Args, paths: &[&str], method: &str, converge: Converge) -> Result<Outcome> {
     let files = paths
         .iter()
         .map(|p| CSpaceFile::read(std::path::Path::new(p)).map(|f| (p.to_string(), f)))
         .collect::<Result<Vec<_>>>()?;
+    for (p, f) in &files {
+        crate::plan::budget::check_plan(p, &f.grid(), method == "full")?;
+    }
     let chain = Chain::new(files)?;
     let grid = chain.grid.clone();
     let sa = crate::cli::parse_angles("--start", &a.start)?;
@@ -271,6 +308,10 @@ pub fn run(a: Args) -> Result<u8> {
             "FILE: `{}` has an empty file name",
             a.file
         )));
+    }
+    if let Some(out) = &a.output {
+        let inputs: Vec<&std::path::Path> = files.iter().map(std::path::Path::new).collect();
+        crate::output::check_output(out, &inputs)?;
     }
     let o = if files.len() == 1 {
         plan_single(&a, files[0], method, converge)?

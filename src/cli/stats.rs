@@ -34,8 +34,11 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<u8> {
+    // Bounded before the file is read: --runs 10⁹ would keep ~300 GB of results.
+    crate::resources::check_work("stats --runs", a.runs as u64, crate::plan::budget::MAX_RUNS)?;
     let f = CSpaceFile::read(&a.file)?;
     let grid = f.grid();
+    crate::plan::budget::check_stats(&a.file.display().to_string(), &grid, a.runs as u64)?;
     let pa = crate::cli::plan::Args {
         file: String::new(),
         start: String::new(),

@@ -299,15 +299,34 @@ impl FullPlanner {
     ///
     /// # Returns
     /// The path (start and target included) and search statistics.
-    #[allow(clippy::needless_range_loop)] // one index over six word arrays
     pub fn plan(&self, start: &[usize], target: &[usize]) -> (Option<Path>, FullStats) {
+        match self.plan_bounded(start, target, u64::MAX, &mut |_| {}) {
+            Ok(r) => r,
+            Err(_) => unreachable!("an unbounded search never gives up"),
+        }
+    }
+
+    /// [`FullPlanner::plan`] that gives up once it has spent `max_work` word operations
+    /// (`Err(work done)`), calling `on_layer(layers so far)` after every BFS layer, so the
+    /// caller can show progress and bound the time of a query on a huge grid.
+    #[allow(clippy::needless_range_loop)] // one index over six word arrays
+    #[allow(clippy::type_complexity)]
+    pub fn plan_bounded(
+        &self,
+        start: &[usize],
+        target: &[usize],
+        max_work: u64,
+        on_layer: &mut dyn FnMut(usize),
+    ) -> Result<(Option<Path>, FullStats), u64> {
+        let mut work = 0u64;
+        let passes = self.grid.dims() as u64 + 1;
         let mut stats = FullStats::default();
         let (si, ti) = (self.grid.index(start), self.grid.index(target));
         if !self.is_free(si) || !self.is_free(ti) {
-            return (None, stats);
+            return Ok((None, stats));
         }
         if si == ti {
-            return (Some(Path::new(vec![start.to_vec()])), stats);
+            return Ok((Some(Path::new(vec![start.to_vec()])), stats));
         }
         let n = self.n;
         let mut sides = [Side::new(n, si), Side::new(n, ti)];
@@ -323,6 +342,12 @@ impl FullPlanner {
             };
             self.dilate(&sides[a].frontier, &mut dil, &mut tmp, &mut act);
             stats.layers += 1;
+            let reach: usize = runs(&dil.act, self.n).map(|(w0, w1)| w1 - w0).sum();
+            work = work.saturating_add(passes * reach as u64);
+            on_layer(stats.layers);
+            if work > max_work {
+                return Err(work);
+            }
             let depth = sides[a].depth + 1;
             let (sa, sb) = {
                 let (x, y) = sides.split_at_mut(1);
@@ -362,10 +387,10 @@ impl FullPlanner {
                 let to_target = self.backtrack(&sides[1], m);
                 to_start.reverse();
                 to_start.extend(to_target.into_iter().skip(1));
-                return (Some(Path::new(to_start)), stats);
+                return Ok((Some(Path::new(to_start)), stats));
             }
             if count == 0 {
-                return (None, stats);
+                return Ok((None, stats));
             }
         }
     }

@@ -40,6 +40,7 @@
 
 pub mod astar;
 pub mod bench;
+pub mod budget;
 pub mod chain;
 pub mod full;
 pub mod grid_map;

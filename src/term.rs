@@ -1,0 +1,52 @@
+//! Terminal safety: names read from files (scene, axes, bodies, groups) are printed through
+//! [`esc`], so no raw newline, escape sequence or bidi override from a file reaches the
+//! terminal. JSON output needs nothing: serde_json escapes control characters itself.
+
+use std::borrow::Cow;
+
+/// True for characters that move the cursor, start an escape sequence or reorder text.
+fn unsafe_char(c: char) -> bool {
+    c.is_control() // C0, DEL, C1 (0x80–0x9f, includes the 8-bit CSI)
+        || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+        || matches!(c, '\u{2028}' | '\u{2029}')
+}
+
+/// `s` with every unsafe character written as `\u{..}` (`\n`, `\t`, `\r` as such), and `\` as
+/// `\\` once anything was escaped, so the printed text is unambiguous. Borrowed when clean.
+pub fn esc(s: &str) -> Cow<'_, str> {
+    if !s.chars().any(unsafe_char) {
+        return Cow::Borrowed(s);
+    }
+    let mut o = String::with_capacity(s.len() + 8);
+    for c in s.chars() {
+        match c {
+            '\n' => o.push_str("\\n"),
+            '\t' => o.push_str("\\t"),
+            '\r' => o.push_str("\\r"),
+            '\\' => o.push_str("\\\\"),
+            c if unsafe_char(c) => o.push_str(&format!("\\u{{{:x}}}", c as u32)),
+            c => o.push(c),
+        }
+    }
+    Cow::Owned(o)
+}
+
+/// Like [`esc`] but keeps `\n`: for whole messages whose own line breaks are meant (errors).
+pub fn esc_text(s: &str) -> String {
+    s.split('\n').map(|l| esc(l)).collect::<Vec<_>>().join("\n")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn escapes_controls_only() {
+        assert_eq!(esc("t1"), "t1");
+        assert_eq!(esc("a\nb"), "a\\nb");
+        assert_eq!(esc("\u{1b}[31mred"), "\\u{1b}[31mred");
+        assert_eq!(esc("x\u{9b}2J"), "x\\u{9b}2J");
+        assert_eq!(esc("ab\u{202e}c"), "ab\\u{202e}c");
+        assert_eq!(esc_text("l1\nl2\u{7}"), "l1\nl2\\u{7}");
+        assert!(matches!(esc("ünïcode °"), Cow::Borrowed(_)));
+    }
+}
