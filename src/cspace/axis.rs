@@ -76,13 +76,24 @@ impl Axis {
         }
     }
 
-    /// Check internal consistency (count ≥ 1, finite positive step, full turn for wrap).
+    /// Check internal consistency (count ≥ 1, finite min, finite positive step, finite end, full
+    /// turn for wrap).
     pub fn check(&self) -> Result<(), String> {
         if self.count == 0 {
             return Err(format!("axis `{}`: count is 0", self.name));
         }
         if !(self.step.is_finite() && self.step > 0.0 && self.min.is_finite()) {
-            return Err(format!("axis `{}`: step must be finite and > 0", self.name));
+            return Err(format!(
+                "axis `{}`: min = {}, step = {}: both must be finite and step > 0",
+                self.name, self.min, self.step
+            ));
+        }
+        let end = self.max();
+        if !end.is_finite() {
+            return Err(format!(
+                "axis `{}`: ends at min + (count-1)·step = {end}, not a finite angle",
+                self.name
+            ));
         }
         if self.wrap && (self.count as f64 * self.step - 360.0).abs() > 1e-6 {
             return Err(format!(

@@ -11,6 +11,8 @@ use serde_json::{Map, Value};
 
 use super::{Axis, Bitmap, Grid};
 use crate::error::{write_atomic_with, Error, Result};
+use crate::resources::{check_memory, estimate};
+use crate::term::esc;
 
 /// File magic, bytes 0..8.
 pub const MAGIC: &[u8; 8] = b"CSPACE01";
@@ -106,7 +108,8 @@ impl CSpaceFile {
         self.clearance.as_ref().map(|c| c[i].to_f32())
     }
 
-    /// Serialize: fills `header.sections` with offsets, sizes and CRCs.
+    /// Serialize: fills `header.sections` with offsets, sizes and CRCs, and ends the header
+    /// with `"header_crc32":"XXXXXXXX"` (contract §2).
     pub fn to_bytes(&mut self) -> Vec<u8> {
         let occ = self.occupancy.to_le_bytes();
         let mut sections = Map::new();
@@ -138,7 +141,8 @@ impl CSpaceFile {
             );
         }
         self.header.sections = sections;
-        let json = serde_json::to_vec(&self.header).expect("header serializes");
+        self.header.extra.remove(HEADER_CRC_KEY);
+        let json = header_json_with_crc(&self.header);
         let data_start = align64(16 + json.len() as u64) as usize;
         let total = data_start
             + clr
@@ -166,126 +170,335 @@ impl CSpaceFile {
         })
     }
 
-    /// Read and verify a file; errors name the file.
+    /// Read and verify a file; errors name the file. Reads no more than it has validated: the
+    /// path must be a regular file (a FIFO or `/dev/zero` is refused before any read), then the
+    /// 16-byte prefix (magic, header length, checked against the file size), then the header
+    /// (validated in full), then only the sections' bytes, after the memory budget allows them.
     pub fn read(path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| Error::read(path, e))?;
-        Self::parse(&bytes).map_err(|e| e.context(path.display()))
+        use std::io::{Read, Seek, SeekFrom};
+        let ctx = |e: Error| e.context(esc(&path.display().to_string()));
+        let io = |e: std::io::Error| Error::read(path, e);
+        let meta = std::fs::metadata(path).map_err(io)?;
+        if !meta.is_file() {
+            return Err(ctx(Error::input(
+                "not a regular file (a .cspace input must be a file, not a folder, FIFO or device)",
+            )));
+        }
+        let len = meta.len();
+        let mut f = std::fs::File::open(path).map_err(io)?;
+        let mut pre = [0u8; 16];
+        let got = read_up_to(&mut f, &mut pre).map_err(io)?;
+        let n = prefix(&pre[..got], len).map_err(ctx)?;
+        let mut json = vec![0u8; n as usize];
+        f.read_exact(&mut json).map_err(io)?;
+        let (header, lay) = parse_header(&json, 16 + n, len).map_err(ctx)?;
+        check_memory(
+            &format!("{}: a grid of {} configurations", path.display(), lay.count),
+            estimate(lay.end - lay.data_start, 2.0, 0)
+                .saturating_add(estimate(lay.count, 0.125, 0)),
+        )?;
+        f.seek(SeekFrom::Start(lay.data_start)).map_err(io)?;
+        let mut data = vec![0u8; (lay.end - lay.data_start) as usize];
+        f.read_exact(&mut data).map_err(io)?;
+        decode(header, &lay, &data).map_err(ctx)
     }
 
-    /// Parse and verify bytes: magic, version, header, section bounds, sizes, CRC-32.
-    pub fn parse(bytes: &[u8]) -> Result<Self> {
-        let bad = |m: String| Error::input(m);
-        if bytes.len() < 16 {
-            return Err(bad(format!(
-                "truncated: {} bytes, a .cspace file has at least 16",
-                bytes.len()
-            )));
-        }
-        if &bytes[0..8] != MAGIC {
-            return Err(bad(
-                "bad magic: not a .cspace file (expected CSPACE01)".into()
-            ));
-        }
-        let n = u64::from_le_bytes(bytes[8..16].try_into().unwrap());
-        let json_end = 16u64
-            .checked_add(n)
-            .filter(|&e| e <= bytes.len() as u64)
-            .ok_or_else(|| {
-                bad(format!(
-                    "truncated: header of {n} bytes does not fit in {} bytes",
-                    bytes.len()
-                ))
-            })?;
-        let json = &bytes[16..json_end as usize];
-        let raw: Value = serde_json::from_slice(json)
-            .map_err(|e| bad(format!("header is not valid JSON: {e}")))?;
-        let major = raw
-            .get("version")
-            .and_then(|v| v.as_f64())
-            .ok_or_else(|| bad("header: missing numeric `version`".into()))?;
-        if major.floor() as i64 != VERSION as i64 {
-            return Err(bad(format!(
-                "unknown version {major}: this reader understands version {VERSION}"
-            )));
-        }
-        let header: Header =
-            serde_json::from_value(raw).map_err(|e| bad(format!("header: {e}")))?;
-        if header.format != "cspace" {
-            return Err(bad(format!(
-                "header: format is `{}`, expected `cspace`",
-                header.format
-            )));
-        }
-        if header.axes.is_empty() {
-            return Err(bad("header: no axes".into()));
-        }
-        let mut count: u64 = 1;
-        for a in &header.axes {
-            a.check().map_err(|e| bad(format!("header: {e}")))?;
-            count = count
-                .checked_mul(a.count as u64)
-                .filter(|&c| c <= 1u64 << 40)
-                .ok_or_else(|| bad("header: grid too large".into()))?;
-        }
-        let data_start = align64(json_end);
-        let section = |name: &str, dtype: &str, want: u64| -> Result<Option<&[u8]>> {
-            let Some(v) = header.sections.get(name) else {
-                return Ok(None);
-            };
-            let s: SectionInfo = serde_json::from_value(v.clone())
-                .map_err(|e| bad(format!("header: section `{name}`: {e}")))?;
-            if s.dtype != dtype {
-                return Err(bad(format!(
-                    "section `{name}`: dtype `{}`, expected `{dtype}`",
-                    s.dtype
-                )));
-            }
-            if s.bytes != want {
-                return Err(bad(format!(
-                    "section `{name}`: {} bytes, the axes need {want}",
-                    s.bytes
-                )));
-            }
-            let start = data_start.checked_add(s.offset);
-            let end = start.and_then(|a| a.checked_add(s.bytes));
-            match (start, end) {
-                (Some(a), Some(b)) if b <= bytes.len() as u64 => {
-                    let data = &bytes[a as usize..b as usize];
-                    let crc = crc32fast::hash(data);
-                    if crc != s.crc32 {
-                        return Err(bad(format!(
-                            "section `{name}`: CRC-32 mismatch (header {:#010x}, data {crc:#010x}): file is corrupted",
-                            s.crc32
-                        )));
-                    }
-                    Ok(Some(data))
-                }
-                _ => Err(bad(format!(
-                    "truncated: section `{name}` needs bytes up to {}, file has {}",
-                    end.map_or("overflow".to_string(), |e| e.to_string()),
-                    bytes.len()
-                ))),
-            }
-        };
-        let occ = section("occupancy", "bits-u64le", 8 * count.div_ceil(64))?
-            .ok_or_else(|| bad("header: no `occupancy` section".into()))?;
-        let words: Vec<u64> = occ
-            .chunks_exact(8)
-            .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
-            .collect();
-        let occupancy = Bitmap::from_words(words, count as usize)
-            .map_err(|e| bad(format!("section `occupancy`: {e}")))?;
-        let clearance = section("clearance", "f16le", 2 * count)?.map(|c| {
-            c.chunks_exact(2)
-                .map(|b| f16::from_le_bytes([b[0], b[1]]))
-                .collect::<Vec<_>>()
-        });
-        Ok(CSpaceFile {
+    /// Parse and verify bytes: magic, version, header (and its `header_crc32` when present),
+    /// section bounds, sizes, CRC-32, clearance values. Pure and never panicking: the entry
+    /// point for fuzzing.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
+        let n = prefix(&bytes[..bytes.len().min(16)], bytes.len() as u64)?;
+        let json = &bytes[16..16 + n as usize];
+        let (header, lay) = parse_header(json, 16 + n, bytes.len() as u64)?;
+        decode(
             header,
-            occupancy,
-            clearance,
-        })
+            &lay,
+            &bytes[lay.data_start as usize..lay.end as usize],
+        )
     }
+
+    /// Same as [`CSpaceFile::from_bytes`] (the older name).
+    pub fn parse(bytes: &[u8]) -> Result<Self> {
+        Self::from_bytes(bytes)
+    }
+}
+
+/// Key of the header checksum (contract §2), always the header's last key.
+pub const HEADER_CRC_KEY: &str = "header_crc32";
+
+/// Longest JSON header a reader accepts [bytes] (a real one is a few KiB).
+pub const MAX_HEADER: u64 = 64 << 20;
+
+/// Section names this reader knows; others are refused (contract §2).
+pub const SECTIONS: [&str; 2] = ["occupancy", "clearance"];
+
+/// The header's JSON bytes ending in `"header_crc32":"XXXXXXXX"}`, XXXXXXXX being the CRC-32
+/// of these bytes with the digits written as `00000000`.
+fn header_json_with_crc(h: &Header) -> Vec<u8> {
+    let mut json = serde_json::to_vec(h).expect("header serializes");
+    debug_assert_eq!(json.last(), Some(&b'}'));
+    json.pop();
+    json.extend_from_slice(format!(",\"{HEADER_CRC_KEY}\":\"00000000\"}}").as_bytes());
+    let crc = crc32fast::hash(&json);
+    let at = json.len() - 10;
+    json[at..at + 8].copy_from_slice(format!("{crc:08x}").as_bytes());
+    json
+}
+
+/// Check `header_crc32` when the header has one: it must be the last key, written exactly as
+/// the contract says, and match the CRC of the header with its digits zeroed.
+fn check_header_crc(json: &[u8], raw: &Value) -> Result<()> {
+    let Some(v) = raw.get(HEADER_CRC_KEY) else {
+        return Ok(()); // written before this revision: still readable
+    };
+    let bad = |m: &str| Err(Error::input(format!("header: `{HEADER_CRC_KEY}` {m}")));
+    let key = format!("\"{HEADER_CRC_KEY}\":\"");
+    let key = key.as_bytes();
+    let Some(pos) = json.windows(key.len()).rposition(|w| w == key) else {
+        return bad("is not written as \"header_crc32\":\"XXXXXXXX\" (no spaces)");
+    };
+    let d0 = pos + key.len();
+    let tail = &json[d0..];
+    let digits = match tail.get(..8) {
+        Some(d) if d.iter().all(|c| matches!(c, b'0'..=b'9' | b'a'..=b'f')) => d,
+        _ => return bad("must be 8 lowercase hex digits"),
+    };
+    let rest = std::str::from_utf8(&tail[8..]).unwrap_or("");
+    if !(rest.starts_with('"') && rest[1..].trim() == "}") {
+        return bad("must be the header's last key");
+    }
+    if v.as_str().map(str::as_bytes) != Some(digits) {
+        return bad("must be a string of 8 lowercase hex digits");
+    }
+    let mut z = json.to_vec();
+    z[d0..d0 + 8].copy_from_slice(b"00000000");
+    let crc = format!("{:08x}", crc32fast::hash(&z));
+    if crc.as_bytes() != digits {
+        return Err(Error::input(format!(
+            "header: CRC-32 mismatch (header_crc32 {}, header bytes give {crc}): the header is corrupted",
+            String::from_utf8_lossy(digits)
+        )));
+    }
+    Ok(())
+}
+
+/// Read into `buf` until it is full or the file ends; returns the bytes read.
+fn read_up_to(f: &mut impl std::io::Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut got = 0;
+    while got < buf.len() {
+        match f.read(&mut buf[got..])? {
+            0 => break,
+            k => got += k,
+        }
+    }
+    Ok(got)
+}
+
+/// Check the 16-byte prefix (magic, header length) of a file of `len` bytes; returns N.
+fn prefix(pre: &[u8], len: u64) -> Result<u64> {
+    let bad = |m: String| Error::input(m);
+    if pre.len() < 16 {
+        return Err(bad(format!(
+            "truncated: {} bytes, a .cspace file has at least 16",
+            pre.len()
+        )));
+    }
+    if &pre[0..8] != MAGIC {
+        return Err(bad(
+            "bad magic: not a .cspace file (expected CSPACE01)".into()
+        ));
+    }
+    let n = u64::from_le_bytes(pre[8..16].try_into().expect("8 bytes"));
+    if n > MAX_HEADER {
+        return Err(bad(format!(
+            "header length {n} bytes is more than the {MAX_HEADER} a reader accepts: file is corrupted"
+        )));
+    }
+    if 16 + n > len {
+        return Err(bad(format!(
+            "truncated: header of {n} bytes does not fit in {len} bytes"
+        )));
+    }
+    Ok(n)
+}
+
+/// Where the sections lie, validated against the axes and the file length.
+struct Layout {
+    count: u64,
+    data_start: u64,
+    /// End of the last section (absolute); the reader reads `data_start..end`.
+    end: u64,
+    occ: SectionInfo,
+    clr: Option<SectionInfo>,
+}
+
+/// Parse and validate the header: version, `header_crc32`, format, positive finite δ and
+/// steps, finite axis ends, unique axis names, known sections of the right sizes inside a file
+/// of `len` bytes.
+fn parse_header(json: &[u8], json_end: u64, len: u64) -> Result<(Header, Layout)> {
+    let bad = |m: String| Error::input(m);
+    let raw: Value =
+        serde_json::from_slice(json).map_err(|e| bad(format!("header is not valid JSON: {e}")))?;
+    let major = raw
+        .get("version")
+        .and_then(|v| v.as_f64())
+        .ok_or_else(|| bad("header: missing numeric `version`".into()))?;
+    if major.floor() as i64 != VERSION as i64 {
+        return Err(bad(format!(
+            "unknown version {major}: this reader understands version {VERSION}"
+        )));
+    }
+    check_header_crc(json, &raw)?;
+    let mut header: Header =
+        serde_json::from_value(raw).map_err(|e| bad(format!("header: {e}")))?;
+    header.extra.remove(HEADER_CRC_KEY);
+    if header.format != "cspace" {
+        return Err(bad(format!(
+            "header: format is `{}`, expected `cspace`",
+            esc(&header.format)
+        )));
+    }
+    let positive = |what: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(bad(format!(
+                "header: `{what}` = {v} must be finite and > 0"
+            )))
+        }
+    };
+    positive("safe_distance", header.safe_distance)?;
+    positive("clearance_cap", header.clearance_cap)?;
+    if let Some(d) = header.point_spacing {
+        positive("point_spacing", d)?;
+    }
+    if header.axes.is_empty() {
+        return Err(bad("header: no axes".into()));
+    }
+    let mut count: u64 = 1;
+    for (k, a) in header.axes.iter().enumerate() {
+        a.check().map_err(|e| bad(format!("header: {}", esc(&e))))?;
+        if header.axes[..k].iter().any(|b| b.name == a.name) {
+            return Err(bad(format!(
+                "header: axis name `{}` appears twice",
+                esc(&a.name)
+            )));
+        }
+        count = count
+            .checked_mul(a.count as u64)
+            .filter(|&c| c <= 1u64 << 40)
+            .ok_or_else(|| bad("header: grid too large (more than 2^40 configurations)".into()))?;
+    }
+    for k in header.sections.keys() {
+        if !SECTIONS.contains(&k.as_str()) {
+            return Err(bad(format!(
+                "header: unknown section `{}` (this reader knows {})",
+                esc(k),
+                SECTIONS.join(", ")
+            )));
+        }
+    }
+    let data_start = align64(json_end);
+    let section = |name: &str, dtype: &str, want: u64| -> Result<Option<SectionInfo>> {
+        let Some(v) = header.sections.get(name) else {
+            return Ok(None);
+        };
+        let s: SectionInfo = serde_json::from_value(v.clone())
+            .map_err(|e| bad(format!("header: section `{name}`: {e}")))?;
+        if s.dtype != dtype {
+            return Err(bad(format!(
+                "section `{name}`: dtype `{}`, expected `{dtype}`",
+                esc(&s.dtype)
+            )));
+        }
+        if s.bytes != want {
+            return Err(bad(format!(
+                "section `{name}`: {} bytes, the axes need {want}",
+                s.bytes
+            )));
+        }
+        let end = data_start
+            .checked_add(s.offset)
+            .and_then(|a| a.checked_add(s.bytes));
+        match end {
+            Some(e) if e <= len => Ok(Some(s)),
+            _ => Err(bad(format!(
+                "truncated: section `{name}` needs bytes up to {}, file has {len}",
+                end.map_or("overflow".to_string(), |e| e.to_string()),
+            ))),
+        }
+    };
+    let occ = section("occupancy", "bits-u64le", 8 * count.div_ceil(64))?
+        .ok_or_else(|| bad("header: no `occupancy` section".into()))?;
+    let clr = section("clearance", "f16le", 2 * count)?;
+    let end_of = |s: &SectionInfo| data_start + s.offset + s.bytes;
+    let end = end_of(&occ).max(clr.as_ref().map_or(0, end_of));
+    Ok((
+        header,
+        Layout {
+            count,
+            data_start,
+            end,
+            occ,
+            clr,
+        },
+    ))
+}
+
+/// Check the sections' CRCs and decode them; `data` holds bytes `data_start..end`.
+fn decode(header: Header, lay: &Layout, data: &[u8]) -> Result<CSpaceFile> {
+    let bad = |m: String| Error::input(m);
+    check_memory(
+        &format!("a grid of {} configurations", lay.count),
+        estimate(
+            lay.count,
+            0.125 + if lay.clr.is_some() { 2.0 } else { 0.0 },
+            0,
+        ),
+    )?;
+    let bytes_of = |name: &str, s: &SectionInfo| -> Result<&[u8]> {
+        let a = s.offset as usize;
+        let d = &data[a..a + s.bytes as usize];
+        let crc = crc32fast::hash(d);
+        if crc != s.crc32 {
+            return Err(bad(format!(
+                "section `{name}`: CRC-32 mismatch (header {:#010x}, data {crc:#010x}): file is corrupted",
+                s.crc32
+            )));
+        }
+        Ok(d)
+    };
+    let occ = bytes_of("occupancy", &lay.occ)?;
+    let words: Vec<u64> = occ
+        .chunks_exact(8)
+        .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect();
+    let occupancy = Bitmap::from_words(words, lay.count as usize)
+        .map_err(|e| bad(format!("section `occupancy`: {e}")))?;
+    let clearance = match &lay.clr {
+        None => None,
+        Some(s) => {
+            let c: Vec<f16> = bytes_of("clearance", s)?
+                .chunks_exact(2)
+                .map(|b| f16::from_le_bytes([b[0], b[1]]))
+                .collect();
+            // A writer stores distances saturated at the cap: never NaN, inf or negative.
+            if let Some(i) = c.iter().position(|v| !(v.is_finite() && v.to_f32() >= 0.0)) {
+                let g = Grid::new(header.axes.clone());
+                return Err(bad(format!(
+                    "section `clearance`: configuration {i} (grid {:?}) holds {}; clearances are finite and >= 0 mm: file is corrupted",
+                    g.unindex(i),
+                    c[i]
+                )));
+            }
+            Some(c)
+        }
+    };
+    Ok(CSpaceFile {
+        header,
+        occupancy,
+        clearance,
+    })
 }
 
 /// First multiple of 64 ≥ `x`.
