@@ -59,6 +59,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
+/// Test hook: milliseconds to wait after creating the temporary file (at most 60 s).
+pub const SLOW_WRITE_ENV: &str = "CONFMAP_TEST_SLOW_WRITE_MS";
+
 /// Like [`write_atomic`], with a writer callback for large or streamed outputs.
 ///
 /// The temporary file comes from `tempfile` (`O_CREAT|O_EXCL`, random name, never follows a
@@ -87,6 +90,14 @@ pub fn write_atomic_with(
     let tmp_path = tmp.path().to_path_buf();
     crate::output::register(&tmp_path);
     let result = (|| -> std::io::Result<()> {
+        // Test hook: hold the temporary file open a while, so a test can signal the process
+        // while the file exists (tests/hostile_output.rs).
+        if let Some(ms) = std::env::var(SLOW_WRITE_ENV)
+            .ok()
+            .and_then(|v| v.parse::<u64>().ok())
+        {
+            std::thread::sleep(std::time::Duration::from_millis(ms.min(60_000)));
+        }
         let mut w = std::io::BufWriter::new(tmp.as_file().try_clone()?);
         fill(&mut w)?;
         w.flush()?;

@@ -11,6 +11,11 @@ fn unsafe_char(c: char) -> bool {
         || matches!(c, '\u{2028}' | '\u{2029}')
 }
 
+/// True when `s` has no character that [`esc`] would escape.
+pub fn is_clean(s: &str) -> bool {
+    !s.chars().any(unsafe_char)
+}
+
 /// `s` with every unsafe character written as `\u{..}` (`\n`, `\t`, `\r` as such), and `\` as
 /// `\\` once anything was escaped, so the printed text is unambiguous. Borrowed when clean.
 pub fn esc(s: &str) -> Cow<'_, str> {

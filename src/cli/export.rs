@@ -119,8 +119,43 @@ impl Args {
     }
 }
 
+/// Every file the export may write (before anything is computed), for the output checks.
+fn planned_outputs(a: &Args) -> Vec<PathBuf> {
+    let pre = |d: &str| a.prefix.clone().unwrap_or_else(|| d.into());
+    match a.format {
+        Format::C => {
+            let p = pre("confmap");
+            vec![a.output.join(format!("{p}.h")), a.output.join(format!("{p}.c"))]
+        }
+        Format::Npy => ["occupancy.npy", "clearance.npy", "axes.json"]
+            .iter()
+            .map(|f| a.output.join(f))
+            .collect(),
+        Format::Png => vec![a.output.clone()],
+        Format::Rects => {
+            let p = pre("confmap_rects");
+            ["bin", "h", "c"]
+                .iter()
+                .map(|e| a.output.join(format!("{p}.{e}")))
+                .collect()
+        }
+    }
+}
+
 pub fn run(a: Args) -> Result<u8> {
     a.check_flags()?;
+    if let Some(p) = &a.prefix {
+        export::c::check_prefix(p)?;
+    }
+    // Outputs are checked before the input is even read: a refused -o costs nothing.
+    if a.format != Format::Png || !a.output.is_dir() {
+        check_output_dir(&a.output, a.format)?;
+        let mut inputs = vec![a.file.as_path()];
+        inputs.extend(a.path.as_deref());
+        for p in planned_outputs(&a) {
+            crate::output::check_output(&p, &inputs)?;
+        }
+    }
     let file = CSpaceFile::read(&a.file)?;
     let mut panels = Vec::new();
     // Everything is rendered into memory first: an error leaves nothing behind.

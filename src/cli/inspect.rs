@@ -6,6 +6,7 @@ use serde_json::Value;
 
 use crate::cspace::CSpaceFile;
 use crate::error::Result;
+use crate::term::esc;
 
 /// Show a `.cspace` file.
 #[derive(clap::Args, Debug)]
@@ -32,15 +33,15 @@ pub fn run(a: Args) -> Result<u8> {
         let h = &f.header;
         eprintln!(
             "{}: scene `{}`, δ = {} mm, certified = {}",
-            a.file.display(),
-            h.scene,
+            esc(&a.file.display().to_string()),
+            esc(&h.scene),
             h.safe_distance,
             h.certified
         );
         for ax in &h.axes {
             eprintln!(
                 "  axis {:>6}: {} … {} step {} ({} values{})",
-                ax.name,
+                esc(&ax.name),
                 ax.min,
                 ax.max(),
                 ax.step,

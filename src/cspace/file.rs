@@ -375,6 +375,18 @@ fn parse_header(json: &[u8], json_end: u64, len: u64) -> Result<(Header, Layout)
     if header.axes.is_empty() {
         return Err(bad("header: no axes".into()));
     }
+    // Names end up in messages, pictures and generated C: no control characters, so nothing
+    // read from a file can move the cursor or forge a line of output.
+    for (what, name) in std::iter::once(("scene", &header.scene))
+        .chain(header.axes.iter().map(|a| ("axis name", &a.name)))
+    {
+        if !crate::term::is_clean(name) || name.is_empty() {
+            return Err(bad(format!(
+                "header: {what} `{}` is empty or has control characters",
+                esc(name)
+            )));
+        }
+    }
     let mut count: u64 = 1;
     for (k, a) in header.axes.iter().enumerate() {
         a.check().map_err(|e| bad(format!("header: {}", esc(&e))))?;

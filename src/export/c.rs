@@ -20,6 +20,7 @@ use std::fmt::Write as _;
 use crate::cspace::axis::ANGLE_EPS;
 use crate::cspace::{Axis, CSpaceFile};
 use crate::error::{Error, Result};
+use crate::term::esc;
 
 /// Occupancy word width of the C arrays.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -62,18 +63,39 @@ pub fn lookup(file: &CSpaceFile, angles: &[f64]) -> Option<bool> {
 /// Check that `prefix` is a C identifier.
 pub fn check_prefix(prefix: &str) -> Result<()> {
     let mut ch = prefix.chars();
-    let ok = ch
-        .next()
-        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+    let ident = ch.next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
         && ch.all(|c| c.is_ascii_alphanumeric() || c == '_');
-    if ok {
-        Ok(())
+    let why = if !ident {
+        Some("is not a C identifier (letters, digits, `_`, not starting with a digit)")
+    } else if prefix.starts_with('_') {
+        Some("starts with `_`: such identifiers are reserved for the C implementation (C11 7.1.3)")
+    } else if prefix.contains("__") || prefix.ends_with('_') {
+        Some("would give identifiers with `__`, reserved in C++ (the header is C++-compatible)")
+    } else if C_KEYWORDS.contains(&prefix) {
+        Some("is a C keyword")
+    } else if prefix.len() > MAX_PREFIX {
+        Some("is longer than 20 characters (with the `_occupancy` suffix, C99 guarantees only 31 significant characters in external names)")
     } else {
-        Err(Error::input(format!(
-            "--prefix: `{prefix}` is not a C identifier (letters, digits, `_`, not starting with a digit)"
-        )))
+        None
+    };
+    match why {
+        None => Ok(()),
+        Some(w) => Err(Error::input(format!("--prefix: `{}` {w}", esc(prefix)))),
     }
 }
+
+/// Longest accepted `--prefix` (`NAME_occupancy` must stay within C99's 31 external characters
+/// for the usual short names; longer prefixes are refused rather than silently truncated).
+const MAX_PREFIX: usize = 20;
+
+/// C99/C11/C23 keywords (a prefix equal to one is refused: clearer than a later compile error).
+const C_KEYWORDS: &[&str] = &[
+    "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else",
+    "enum", "extern", "float", "for", "goto", "if", "inline", "int", "long", "register",
+    "restrict", "return", "short", "signed", "sizeof", "static", "struct", "switch", "typedef",
+    "union", "unsigned", "void", "volatile", "while", "alignas", "alignof", "bool", "constexpr",
+    "false", "nullptr", "static_assert", "thread_local", "true", "typeof", "typeof_unqual",
+];
 
 /// Header and source text for `file`: (`NAME.h`, `NAME.c`).
 pub fn c_sources(file: &CSpaceFile, prefix: &str, word: Word) -> Result<(String, String)> {
@@ -303,8 +325,23 @@ pub(crate) fn c_double(v: f64) -> String {
 }
 
 /// Text safe inside a C comment.
-fn c_comment(s: &str) -> String {
-    s.replace("*/", "* /").replace(['\n', '\r'], " ")
+/// `s` made safe inside a `/* … */` comment compiled with `-Wall -Wextra -Werror -pedantic`:
+/// no `*/` (ends the comment), no `/*` (`-Wcomment`), no `??` (trigraphs, `-Wtrigraphs`), no
+/// backslash or control character, ASCII only (no encoding surprises).
+pub(crate) fn c_comment(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        let prev = o.chars().last();
+        match c {
+            '*' if prev == Some('/') => o.push_str(" *"),
+            '/' if prev == Some('*') => o.push_str(" /"),
+            '?' if prev == Some('?') => o.push_str(" ?"),
+            '\\' => o.push('|'),
+            c if c.is_ascii_graphic() || c == ' ' => o.push(c),
+            _ => o.push('_'),
+        }
+    }
+    o
 }
 
 /// Upper-case identifier forms of the axis names, when all are distinct identifiers.
@@ -353,9 +390,11 @@ mod tests {
     }
     #[test]
     fn prefixes() {
-        assert!(check_prefix("confmap").is_ok() && check_prefix("_x9").is_ok());
-        for bad in ["", "9a", "a-b", "a b", "ä"] {
+        assert!(check_prefix("confmap").is_ok() && check_prefix("x_9").is_ok());
+        for bad in ["", "9a", "a-b", "a b", "ä", "_", "_x9", "_X", "a__b", "a_", "int", "while"] {
             assert!(check_prefix(bad).is_err(), "{bad}");
         }
+        assert_eq!(c_comment("a/*b*/c??/d\\e\u{1b}"), "a/ *b* /c? ?/d|e_");
+        assert_eq!(c_comment("//*"), "// *");
     }
 }

@@ -13,6 +13,7 @@
 
 use crate::cspace::{Axis, CSpaceFile, Grid};
 use crate::error::{Error, Result};
+use crate::term::esc;
 use crate::render::colormap::{self, viridis, BACKGROUND, COLLISION_DARK, FREE, INK, OCCUPIED};
 use crate::render::{
     angle_ticks, colorbar, font, legend, AxesStyle, Canvas, Frame, HAlign, Rgb, VAlign,
@@ -52,6 +53,10 @@ pub struct Picture {
 
 /// Most slices a montage shows by default.
 pub const DEFAULT_SLICES: usize = 12;
+/// Largest picture side [pixels] (a 16384² RGB picture is 768 MiB in memory).
+pub const MAX_SIDE: u32 = 16384;
+/// Most panels of one montage.
+pub const MAX_SLICES: usize = 256;
 const PATH_FAINT: Rgb = [150, 180, 240];
 
 struct Ctx<'a> {
@@ -100,6 +105,23 @@ pub fn render_section(file: &CSpaceFile, sec: &Section, opt: &PngOptions) -> Res
             }
         }
     }
+    // Every cell is at least one pixel: refuse before any i32 geometry could overflow.
+    let min_cell = opt.cell.unwrap_or(1).max(if opt.circular { 2 } else { 1 }) as u64;
+    for k in [sec.h, sec.v] {
+        if axes[k].count as u64 * min_cell > MAX_SIDE as u64 {
+            return Err(Error::input(format!(
+                "axis `{}` has {} grid values: at {min_cell} pixel(s) per cell the picture would be wider than {MAX_SIDE} pixels; export a smaller section or use --format npy",
+                esc(&axes[k].name),
+                axes[k].count
+            )));
+        }
+    }
+    if opt.slices.is_some_and(|n| n > MAX_SLICES) {
+        return Err(Error::input(format!(
+            "--slices: {}, at most {MAX_SLICES} panels in one montage",
+            opt.slices.unwrap_or(0)
+        )));
+    }
     let slices: Vec<usize> = match (sec.slice, opt.slices) {
         (None, Some(_)) => return Err(Error::input("--slices: only for a montage (3 --axes)")),
         (None, None) => vec![0],
@@ -135,7 +157,7 @@ pub fn render_section(file: &CSpaceFile, sec: &Section, opt: &PngOptions) -> Res
             axes[s].name
         ));
     }
-    let (canvas, panels) = ctx.draw(&slices);
+    let (canvas, panels) = ctx.draw(&slices)?;
     Ok(Picture {
         canvas,
         notes,
@@ -215,7 +237,7 @@ impl Ctx<'_> {
         out
     }
 
-    fn draw(&self, slices: &[usize]) -> (Canvas, Vec<serde_json::Value>) {
+    fn draw(&self, slices: &[usize]) -> Result<(Canvas, Vec<serde_json::Value>)> {
         let (h, v) = (&self.axes[self.sec.h], &self.axes[self.sec.v]);
         let montage = self.sec.slice.is_some();
         let n = slices.len();
@@ -286,9 +308,23 @@ impl Ctx<'_> {
                 100.0 * self.hit_fraction(0)
             );
         }
-        let width = (12 + cols as i32 * pw + legend_w + 12)
-            .max(24 + font::text_width(&what, self.s).max(font::text_width(&sub, self.s)));
-        let height = (title_h + rows as i32 * ph + 10).max(title_h + self.legend_height() + 20);
+        // In i64, then bounded: long names or many panels must not wrap or blow up memory.
+        let (cols64, rows64) = (cols as i64, rows as i64);
+        let width = (12 + cols64 * pw as i64 + legend_w as i64 + 12).max(
+            24 + font::text_width(&what, self.s).max(font::text_width(&sub, self.s)) as i64,
+        );
+        let height = (title_h as i64 + rows64 * ph as i64 + 10)
+            .max(title_h as i64 + self.legend_height() as i64 + 20);
+        if width > MAX_SIDE as i64 || height > MAX_SIDE as i64 {
+            return Err(Error::input(format!(
+                "the picture would be {width} × {height} pixels, more than {MAX_SIDE} on a side (fewer --slices, a smaller --cell, or --format npy)"
+            )));
+        }
+        crate::resources::check_memory(
+            &format!("a {width} × {height} picture"),
+            crate::resources::estimate((width * height) as u64, 3.0 * 2.0, 0),
+        )?;
+        let (width, height) = (width as i32, height as i32);
         let mut c = Canvas::new(width as u32, height as u32, BACKGROUND);
         c.text(12, 8, &what, self.s, INK);
         c.text(
@@ -326,7 +362,7 @@ impl Ctx<'_> {
             title_h + 8,
             (rows as i32 * ph - 40).clamp(120, 300),
         );
-        (c, panels)
+        Ok((c, panels))
     }
 
     fn rect_style(&self) -> AxesStyle {

@@ -241,7 +241,10 @@ impl Atlas {
         let _ = writeln!(
             h,
             "   turret ({}, {}), the obstacle rectangles of the master turret ({}, {}).",
-            st.name, se.name, mt.name, me.name
+            super::c::c_comment(&st.name),
+            super::c::c_comment(&se.name),
+            super::c::c_comment(&mt.name),
+            super::c::c_comment(&me.name)
         );
         let _ = writeln!(
             h,
@@ -268,7 +271,7 @@ impl Atlas {
             ("MASTER_T", mt),
             ("MASTER_E", me),
         ] {
-            let _ = writeln!(h, "/* {tag}: axis `{}` */", a.name);
+            let _ = writeln!(h, "/* {tag}: axis `{}` */", super::c::c_comment(&a.name));
             let _ = writeln!(h, "#define {n}_{tag}_MIN {}", c_double(a.min));
             let _ = writeln!(h, "#define {n}_{tag}_STEP {}", c_double(a.step));
             let _ = writeln!(h, "#define {n}_{tag}_COUNT {}u", a.count);

@@ -13,6 +13,10 @@ pub const FULL_MAX_WORK: u64 = 50_000_000_000;
 /// Most random pairs `stats --runs` accepts.
 pub const MAX_RUNS: u64 = 10_000_000;
 
+/// Largest grid `stats` accepts: it runs thousands of queries with every method, so its time
+/// grows with runs × grid; single queries on larger grids go through `plan`.
+pub const STATS_MAX_CONFIGS: u64 = 1 << 27;
+
 /// Bytes per run that `stats` keeps (two start/target cells, four methods' lengths and times).
 const PER_RUN: f64 = 320.0;
 
@@ -69,6 +73,11 @@ pub fn check_plan(what: &str, grid: &Grid, full: bool) -> Result<()> {
 /// Refuse `stats --runs` beyond [`MAX_RUNS`] or beyond memory (both planners are built).
 pub fn check_stats(what: &str, grid: &Grid, runs: u64) -> Result<()> {
     crate::resources::check_work("stats --runs", runs, MAX_RUNS)?;
+    crate::resources::check_work(
+        &format!("{what}: grid configurations for stats"),
+        grid.len() as u64,
+        STATS_MAX_CONFIGS,
+    )?;
     let need = full_bytes(grid)
         .saturating_add(rct_bytes(grid))
         .saturating_add(estimate(runs, PER_RUN, 0));
