@@ -260,9 +260,18 @@ fn refuses_nonsense_headers() {
             "appears twice",
         ),
         (Box::new(|h| h["axes"] = json!([])), "no axes"),
-        (Box::new(|h| h["axes"][0]["name"] = json!("t\n1")), "axis name `t\\n1`"),
-        (Box::new(|h| h["axes"][0]["name"] = json!("")), "axis name ``"),
-        (Box::new(|h| h["scene"] = json!("x\u{1b}[2J")), "scene `x\\u{1b}[2J`"),
+        (
+            Box::new(|h| h["axes"][0]["name"] = json!("t\n1")),
+            "axis name `t\\n1`",
+        ),
+        (
+            Box::new(|h| h["axes"][0]["name"] = json!("")),
+            "axis name ``",
+        ),
+        (
+            Box::new(|h| h["scene"] = json!("x\u{1b}[2J")),
+            "scene `x\\u{1b}[2J`",
+        ),
         (
             Box::new(|h| h["sections"]["clearance"]["bytes"] = json!(190)),
             "the axes need 192",

@@ -125,7 +125,10 @@ fn planned_outputs(a: &Args) -> Vec<PathBuf> {
     match a.format {
         Format::C => {
             let p = pre("confmap");
-            vec![a.output.join(format!("{p}.h")), a.output.join(format!("{p}.c"))]
+            vec![
+                a.output.join(format!("{p}.h")),
+                a.output.join(format!("{p}.c")),
+            ]
         }
         Format::Npy => ["occupancy.npy", "clearance.npy", "axes.json"]
             .iter()

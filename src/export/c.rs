@@ -63,7 +63,9 @@ pub fn lookup(file: &CSpaceFile, angles: &[f64]) -> Option<bool> {
 /// Check that `prefix` is a C identifier.
 pub fn check_prefix(prefix: &str) -> Result<()> {
     let mut ch = prefix.chars();
-    let ident = ch.next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+    let ident = ch
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
         && ch.all(|c| c.is_ascii_alphanumeric() || c == '_');
     let why = if !ident {
         Some("is not a C identifier (letters, digits, `_`, not starting with a digit)")
@@ -90,11 +92,51 @@ const MAX_PREFIX: usize = 20;
 
 /// C99/C11/C23 keywords (a prefix equal to one is refused: clearer than a later compile error).
 const C_KEYWORDS: &[&str] = &[
-    "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else",
-    "enum", "extern", "float", "for", "goto", "if", "inline", "int", "long", "register",
-    "restrict", "return", "short", "signed", "sizeof", "static", "struct", "switch", "typedef",
-    "union", "unsigned", "void", "volatile", "while", "alignas", "alignof", "bool", "constexpr",
-    "false", "nullptr", "static_assert", "thread_local", "true", "typeof", "typeof_unqual",
+    "auto",
+    "break",
+    "case",
+    "char",
+    "const",
+    "continue",
+    "default",
+    "do",
+    "double",
+    "else",
+    "enum",
+    "extern",
+    "float",
+    "for",
+    "goto",
+    "if",
+    "inline",
+    "int",
+    "long",
+    "register",
+    "restrict",
+    "return",
+    "short",
+    "signed",
+    "sizeof",
+    "static",
+    "struct",
+    "switch",
+    "typedef",
+    "union",
+    "unsigned",
+    "void",
+    "volatile",
+    "while",
+    "alignas",
+    "alignof",
+    "bool",
+    "constexpr",
+    "false",
+    "nullptr",
+    "static_assert",
+    "thread_local",
+    "true",
+    "typeof",
+    "typeof_unqual",
 ];
 
 /// Header and source text for `file`: (`NAME.h`, `NAME.c`).
@@ -391,7 +433,9 @@ mod tests {
     #[test]
     fn prefixes() {
         assert!(check_prefix("confmap").is_ok() && check_prefix("x_9").is_ok());
-        for bad in ["", "9a", "a-b", "a b", "ä", "_", "_x9", "_X", "a__b", "a_", "int", "while"] {
+        for bad in [
+            "", "9a", "a-b", "a b", "ä", "_", "_x9", "_X", "a__b", "a_", "int", "while",
+        ] {
             assert!(check_prefix(bad).is_err(), "{bad}");
         }
         assert_eq!(c_comment("a/*b*/c??/d\\e\u{1b}"), "a/ *b* /c? ?/d|e_");

@@ -13,11 +13,11 @@
 
 use crate::cspace::{Axis, CSpaceFile, Grid};
 use crate::error::{Error, Result};
-use crate::term::esc;
 use crate::render::colormap::{self, viridis, BACKGROUND, COLLISION_DARK, FREE, INK, OCCUPIED};
 use crate::render::{
     angle_ticks, colorbar, font, legend, AxesStyle, Canvas, Frame, HAlign, Rgb, VAlign,
 };
+use crate::term::esc;
 
 use super::path_csv::PathCsv;
 use super::section::Section;
@@ -310,9 +310,8 @@ impl Ctx<'_> {
         }
         // In i64, then bounded: long names or many panels must not wrap or blow up memory.
         let (cols64, rows64) = (cols as i64, rows as i64);
-        let width = (12 + cols64 * pw as i64 + legend_w as i64 + 12).max(
-            24 + font::text_width(&what, self.s).max(font::text_width(&sub, self.s)) as i64,
-        );
+        let width = (12 + cols64 * pw as i64 + legend_w as i64 + 12)
+            .max(24 + font::text_width(&what, self.s).max(font::text_width(&sub, self.s)) as i64);
         let height = (title_h as i64 + rows64 * ph as i64 + 10)
             .max(title_h as i64 + self.legend_height() as i64 + 20);
         if width > MAX_SIDE as i64 || height > MAX_SIDE as i64 {

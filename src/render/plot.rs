@@ -215,17 +215,27 @@ pub fn angle_ticks(lo: f64, hi: f64, max: usize) -> Vec<f64> {
     if span < 5.0 || max == 0 {
         return nice_ticks(lo, hi, max);
     }
-    let step = [1.0, 2.0, 5.0, 10.0, 15.0, 30.0, 45.0, 90.0, 180.0, 360.0]
+    match [1.0, 2.0, 5.0, 10.0, 15.0, 30.0, 45.0, 90.0, 180.0, 360.0]
         .into_iter()
         .find(|&st| ((span / st).floor() as usize) < max)
-        .unwrap_or(360.0);
-    ticks_with_step(lo.min(hi), lo.max(hi), step)
+    {
+        Some(step) => ticks_with_step(lo.min(hi), lo.max(hi), step),
+        // Spans of many turns (a hostile axis): powers of ten, still at most `max` ticks.
+        None => nice_ticks(lo, hi, max),
+    }
 }
 
+/// Multiples of `step` in [lo, hi]; at most 1000 of them, so no range (lo, hi up to ±1e308)
+/// can make a tick list without bound (`as i64` saturates; the count is checked first).
 fn ticks_with_step(lo: f64, hi: f64, step: f64) -> Vec<f64> {
-    let first = (lo / step - 1e-9).ceil() as i64;
-    let last = (hi / step + 1e-9).floor() as i64;
-    (first..=last).map(|k| k as f64 * step).collect()
+    let first = (lo / step - 1e-9).ceil();
+    let last = (hi / step + 1e-9).floor();
+    if !(first.is_finite() && last.is_finite()) || last - first > 1000.0 {
+        return vec![lo];
+    }
+    (first as i64..=last as i64)
+        .map(|k| k as f64 * step)
+        .collect()
 }
 
 /// Vertical colour bar at (x, y), `w`×`h`, `lo` at the bottom; ticks and `label` to its right.
