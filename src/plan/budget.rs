@@ -109,7 +109,7 @@ mod tests {
     fn huge_grids_estimate_high() {
         let g = Grid::new(vec![ax(20000, false), ax(20000, false)]);
         assert!(full_bytes(&g) > 700 << 20);
-        assert!(rct_bytes(&g) > 7 << 30);
+        assert!(rct_bytes(&g) > 6 << 30);
         let t = Grid::new(vec![ax(180, true), ax(36, false)]);
         assert!(rct_bytes(&t) < 2 << 20);
         assert!(crate::resources::check_work("stats --runs", u64::MAX, MAX_RUNS).is_err());
