@@ -614,3 +614,32 @@ fn signals_remove_the_temporary_file() {
         assert!(left.is_empty(), "SIG{sig} left {left:?}");
     }
 }
+
+#[test]
+fn failed_writes_leave_nothing_and_name_the_final_path() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("x.csv");
+    std::fs::write(&out, "old\n").unwrap();
+    let e = confmap::error::write_atomic_with(&out, |_| Err(std::io::Error::other("disk full")))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("x.csv: cannot write: disk full") && !e.contains(".x.csv."),
+        "{e}"
+    );
+    // The old file is untouched and no temporary file is left.
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "old\n");
+    assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
+    // A successful write replaces the file (a regular file is not refused).
+    confmap::error::write_atomic(&out, b"new\n").unwrap();
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "new\n");
+    assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
+    // The write-time check refuses a symlink planted after the command's own check.
+    let link = d.path().join("l.csv");
+    std::os::unix::fs::symlink(&out, &link).unwrap();
+    let e = confmap::error::write_atomic(&link, b"evil")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("symbolic link"), "{e}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "new\n");
+}

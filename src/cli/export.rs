@@ -160,6 +160,7 @@ pub fn run(a: Args) -> Result<u8> {
         }
     }
     let file = CSpaceFile::read(&a.file)?;
+    check_export_memory(&a, &file)?;
     let mut panels = Vec::new();
     // Everything is rendered into memory first: an error leaves nothing behind.
     let outputs: Vec<(PathBuf, Vec<u8>)> = match a.format {
@@ -269,6 +270,34 @@ pub fn run(a: Args) -> Result<u8> {
         }
     }
     Ok(0)
+}
+
+/// Refuse an export whose in-memory outputs would not fit (sized by the file's counts; the
+/// picture of `png` is bounded in [`export::png`]).
+fn check_export_memory(a: &Args, file: &CSpaceFile) -> Result<()> {
+    use crate::resources::{check_memory, estimate};
+    let n = file.configs() as u64;
+    let need = match a.format {
+        // Unpacked u8 occupancy and f16 clearance, each built then copied into its .npy.
+        Format::Npy => estimate(n, 2.0 + if file.clearance.is_some() { 4.0 } else { 0.0 }, 0),
+        // About 12 characters per 32-bit word of C text (20 per 64-bit word).
+        Format::C => estimate(n, 0.75, 1 << 20),
+        Format::Png => 0,
+        // Per slave pose: its rectangles; per thread: one master section.
+        Format::Rects => {
+            let ax = &file.header.axes;
+            let sec = ax.iter().map(|x| x.count as u64).fold(1u64, u64::max);
+            estimate(n, 1.0, sec.saturating_mul(sec))
+        }
+    };
+    check_memory(
+        &format!(
+            "{}: --format {} of {n} configurations",
+            a.file.display(),
+            format!("{:?}", a.format).to_lowercase()
+        ),
+        need,
+    )
 }
 
 /// For folder outputs: `-o` must not be an existing non-folder.

@@ -205,7 +205,7 @@ fn full_bounded(
         Ok((p, _)) => Ok(p),
         Err(w) => Err(Error::input(format!(
             "{file}: --method full gave up after {w} word operations (its bound is \
-             {FULL_MAX_WORK}, about a minute): the grid of {} configurations is too large for \
+             {FULL_MAX_WORK}, one to two minutes): the grid of {} configurations is too large for \
              an exact search between these ends; try --method rct",
             grid.len()
         ))),
