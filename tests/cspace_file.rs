@@ -213,7 +213,8 @@ fn old_files_without_header_crc32_still_read() {
 #[test]
 fn refuses_nonsense_headers() {
     use serde_json::json;
-    let cases: Vec<(Box<dyn FnOnce(&mut serde_json::Value)>, &str)> = vec![
+    type Edit = Box<dyn FnOnce(&mut serde_json::Value)>;
+    let cases: Vec<(Edit, &str)> = vec![
         (
             Box::new(|h| h["sections"]["clearancf"] = h["sections"]["clearance"].take()),
             "unknown section `clearancf`",
@@ -363,6 +364,7 @@ fn old_style_files_never_panic_either() {
             let i = rng.random_range(0..b.len());
             b[i] = rng.random();
         }
-        std::panic::catch_unwind(|| CSpaceFile::from_bytes(&b).map(|_| ())).expect("no panic");
+        let r = std::panic::catch_unwind(|| CSpaceFile::from_bytes(&b).map(|_| ()));
+        let _ = r.expect("no panic");
     }
 }
