@@ -7,9 +7,9 @@ use crate::resources::{check_memory, estimate};
 
 /// Most word operations one `--method full` query may spend (a word is 64 cells of one bit
 /// plane; one BFS layer costs about `dims + 1` passes over the words its wavefront reaches).
-/// 5·10¹⁰ took 961 s on the loaded 2-core dev machine (20000×20000 grid, corner to corner), so
-/// 4·10⁹ is about 80 s there: ~1200 layers of the full 180×36×180×36 W1 grid, far beyond its
-/// longest paths. A query beyond it stops with exit 2 instead of running for hours.
+/// It stops a corner-to-corner query on an empty 20000×20000 grid after 93 s on the loaded
+/// 2-core dev machine (5·10¹⁰ took 961 s), and allows ~1200 layers on the whole
+/// 180×36×180×36 W1 grid, far beyond its longest paths. A query beyond it stops with exit 2 instead of running for hours.
 pub const FULL_MAX_WORK: u64 = 4_000_000_000;
 
 /// Most random pairs `stats --runs` accepts.
