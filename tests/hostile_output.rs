@@ -569,7 +569,7 @@ fn generated_c_compiles_for_hostile_names_and_reserved_prefixes_are_refused() {
 #[test]
 fn signals_remove_the_temporary_file() {
     let s = Sandbox::new();
-    for (sig, code) in [("TERM", 143), ("INT", 130)] {
+    for (sig, signo, code) in [("TERM", libc::SIGTERM, 143), ("INT", libc::SIGINT, 130)] {
         let mut child = Command::new(env!("CARGO_BIN_EXE_confmap"))
             .args([
                 "build",
@@ -599,11 +599,9 @@ fn signals_remove_the_temporary_file() {
         };
         // The name is unpredictable: more than the old `.NAME.tmp-PID`.
         assert!(!tmp.contains(&format!("tmp-{}", child.id())), "{tmp}");
-        let k = Command::new("kill")
-            .args([&format!("-{sig}"), &child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(k.success());
+        // SAFETY: kill(2) on our own child's pid; no memory is involved.
+        let k = unsafe { libc::kill(child.id() as libc::pid_t, signo) };
+        assert_eq!(k, 0, "kill -{sig}");
         let st = child.wait().unwrap();
         assert_eq!(st.code(), Some(code), "SIG{sig}");
         let left: Vec<_> = std::fs::read_dir(s.w())
