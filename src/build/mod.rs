@@ -84,16 +84,69 @@ pub struct BuildOutput {
     pub adapter: Option<serde_json::Value>,
 }
 
-/// Bytes a build holds at its peak: the full code table and the largest pair table (1 byte a
-/// configuration each), the packed bits, and with clearance two f32 tables and the f16 output.
+/// Bytes a build holds at its peak: an upper bound for the `cpu` and `gpu` backends (the larger
+/// of the two), walking the stages in order:
+/// - pair tables (1 code byte per configuration, + 4 B clearance) are all held until the fold;
+///   while one `cpu` job runs it also holds its chains' poses, centres, capsules and offsets
+///   (120 B per chain-A configuration, 184 B per chain-B one) and a result list (8 B); the
+///   `gpu` backend builds every pair plan (144 / 272 B per chain configuration) up front;
+/// - the fold adds a full-grid table when no pair lives on the full grid;
+/// - packing adds the word list (16 B per 64) and the bits (1/8 B), with clearance the f16
+///   copy (2 B) beside the f32 table;
+/// - writing holds the result, its copy in the file object and the serialized bytes (4 × the
+///   packed size);
+///
+/// plus the sample points and sphere trees ([`crate::scene::bounds::BYTES_PER_SAMPLE`] per
+/// point) and 64 MiB of fixed overhead. Calibrated against peak RSS (`/usr/bin/time -v`, README
+/// *Limits and refusals*). Saturates instead of overflowing.
 pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
-    let n: u64 = scene.axes().iter().map(|a| a.count as u64).product();
-    let per = if opts.clearance {
-        2.0 + 0.125 + 10.0
-    } else {
-        2.125
+    let n: f64 = scene.axes().iter().map(|a| a.count as f64).product();
+    let c = if opts.clearance { 1.0 } else { 0.0 };
+    let table = 1.0 + 4.0 * c;
+    let chain_len = |b: usize| -> f64 {
+        scene
+            .chain(b)
+            .iter()
+            .map(|&j| scene.joints[j].axis.count as f64)
+            .product()
     };
-    (n as f64 * per) as u64 + (64 << 20)
+    // cpu: tables held until the fold, one job's transients at a time.
+    let (mut held, mut peak) = (0.0f64, 0.0f64);
+    // gpu: every pair plan (poses, GPU copies, offsets) is built before the first tile runs.
+    let (mut held_gpu, mut plans_gpu) = (0.0f64, 0.0f64);
+    for job in jobs_for(scene, opts) {
+        let m = job.grid(scene).len() as f64;
+        let (na, nb) = (chain_len(job.a), chain_len(job.b));
+        // pose 64 + root centre 16 + capsule ends 32 + offset 8 per chain configuration, B's
+        // inverse 64 more; the result list (8 B) or the scattered row copies (5 B).
+        let cpu_transient = 120.0 * na + 184.0 * nb + 8.0 * m;
+        peak = peak.max(held + table * m + cpu_transient);
+        held += table * m;
+        // f32 poses and GPU poses for A, B and B's inverse (128 B each), offsets 16 B.
+        plans_gpu += 144.0 * na + 272.0 * nb;
+        held_gpu += table * m;
+    }
+    peak = peak.max(plans_gpu + held_gpu);
+    peak = peak.max(held + table * n);
+    let packed = n / 8.0 + 2.0 * c * n;
+    peak = peak.max(table * n + n * (16.0 / 64.0 + 1.0 / 8.0) + 2.0 * c * n);
+    peak = peak.max(4.0 * packed);
+    let points = scene.point_count() as f64 * crate::scene::bounds::BYTES_PER_SAMPLE;
+    crate::resources::estimate(1, peak + points, 64 << 20)
+}
+
+/// Refuse (exit 2, through [`crate::resources::check_memory`]) a build whose
+/// [`memory_needed`] exceeds the available memory; `scene_path` names the input.
+pub fn check_memory(scene_path: &std::path::Path, scene: &Scene, opts: &BuildOptions) -> Result<()> {
+    let n: f64 = scene.axes().iter().map(|a| a.count as f64).product();
+    crate::resources::check_memory(
+        &format!(
+            "{}: building the grid of {n:.4e} configurations{}",
+            scene_path.display(),
+            if opts.clearance { " with clearance" } else { "" }
+        ),
+        memory_needed(scene, opts),
+    )
 }
 
 /// Available memory [bytes] (see [`crate::resources::available_bytes`]).

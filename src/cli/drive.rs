@@ -29,41 +29,90 @@ pub struct Args {
     pub thesis_only: bool,
 }
 
+/// Memory per control step kept for `--plot`: the `Row` (72 B) and the plot's per-curve
+/// copies (time and one quantity per axis at a time, 8 B each), rounded up.
+pub const PLOT_BYTES_PER_STEP: f64 = 128.0;
+
+fn write_row(w: &mut dyn Write, r: &Row) -> std::io::Result<()> {
+    writeln!(
+        w,
+        "{},{},{},{},{},{},{},{},{}",
+        r.t, r.cmd[0], r.cmd[1], r.vel[0], r.vel[1], r.acc[0], r.acc[1], r.pos[0], r.pos[1]
+    )
+}
+
 pub fn run(a: Args) -> Result<u8> {
     let sc = Scenario::load(&a.scenario)?;
     let opts = RunOptions {
         guard: !a.thesis_only,
     };
-    let mut rows: Vec<Row> = Vec::new();
-    let keep = a.output.is_some() || a.plot.is_some();
-    let t0 = std::time::Instant::now();
-    let s = sim::run(&sc, opts, |r| {
-        if keep {
-            rows.push(*r)
-        }
-    })?;
-    let seconds = t0.elapsed().as_secs_f64();
-    if let Some(out) = &a.output {
-        write_atomic_with(out, |w| {
-            writeln!(w, "{CSV_HEADER}")?;
-            for r in &rows {
-                writeln!(
-                    w,
-                    "{},{},{},{},{},{},{},{},{}",
-                    r.t,
-                    r.cmd[0],
-                    r.cmd[1],
-                    r.vel[0],
-                    r.vel[1],
-                    r.acc[0],
-                    r.acc[1],
-                    r.pos[0],
-                    r.pos[1]
-                )?;
-            }
-            Ok(())
-        })?;
+    // The CSV streams row by row; only `--plot` keeps the rows, so only it needs memory per
+    // step (a `Row` and the plot's per-curve copies): estimated and refused up front.
+    let n_steps = sim::step_count(&sc);
+    if a.plot.is_some() {
+        crate::resources::check_memory(
+            &format!(
+                "{}: --plot of {n_steps} control steps",
+                a.scenario.display()
+            ),
+            crate::resources::estimate(n_steps as u64, PLOT_BYTES_PER_STEP, 0),
+        )?;
     }
+    let mut rows: Vec<Row> = Vec::new();
+    if a.plot.is_some() {
+        rows.reserve_exact(n_steps);
+    }
+    let t0 = std::time::Instant::now();
+    let mut run_err = None;
+    let mut simulate = |w: Option<&mut dyn Write>| -> std::io::Result<Option<sim::Summary>> {
+        let mut w = w;
+        let mut io_err: Option<std::io::Error> = None;
+        if let Some(w) = w.as_deref_mut() {
+            writeln!(w, "{CSV_HEADER}")?;
+        }
+        let res = sim::run(&sc, opts, |r| {
+            if let Some(w) = w.as_deref_mut() {
+                if io_err.is_none() {
+                    if let Err(e) = write_row(w, r) {
+                        io_err = Some(e);
+                    }
+                }
+            }
+            if a.plot.is_some() {
+                rows.push(*r)
+            }
+        });
+        if let Some(e) = io_err {
+            return Err(e);
+        }
+        match res {
+            Ok(s) => Ok(Some(s)),
+            Err(e) => {
+                run_err = Some(e);
+                Err(std::io::Error::other("the run was refused"))
+            }
+        }
+    };
+    let s = match &a.output {
+        Some(out) => {
+            let mut s = None;
+            let r = write_atomic_with(out, |w| {
+                s = simulate(Some(w))?;
+                Ok(())
+            });
+            if let Some(e) = run_err.take() {
+                return Err(e);
+            }
+            r?;
+            s
+        }
+        None => match simulate(None) {
+            Ok(s) => s,
+            Err(_) => return Err(run_err.take().expect("the run's error")),
+        },
+    }
+    .expect("a finished run");
+    let seconds = t0.elapsed().as_secs_f64();
     if let Some(png) = &a.plot {
         crate::damp::plot::plot(&sc, &s.rects, &rows, png)?;
     }

@@ -18,9 +18,9 @@ pub const TOUCH_EPS: f64 = 1e-9;
 struct RawScenario {
     dt: f64,
     duration: f64,
-    start: [f64; 2],
-    elevation_range: [f64; 2],
-    barrier: [f64; 2],
+    start: Vec<f64>,
+    elevation_range: Vec<f64>,
+    barrier: Vec<f64>,
     plant_lag: Option<f64>,
     limits: RawLimits,
     #[serde(default)]
@@ -32,16 +32,16 @@ struct RawScenario {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawLimits {
-    velocity: [f64; 2],
-    acceleration: [f64; 2],
-    jerk: [f64; 2],
+    velocity: Vec<f64>,
+    acceleration: Vec<f64>,
+    jerk: Vec<f64>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawObstacle {
-    traverse: [f64; 2],
-    elevation: [f64; 2],
+    traverse: Vec<f64>,
+    elevation: Vec<f64>,
     active_from: Option<f64>,
 }
 
@@ -49,8 +49,8 @@ struct RawObstacle {
 #[serde(deny_unknown_fields)]
 struct RawCommand {
     kind: String,
-    steps: Option<Vec<[f64; 3]>>,
-    targets: Option<Vec<[f64; 3]>>,
+    steps: Option<Vec<Vec<f64>>>,
+    targets: Option<Vec<Vec<f64>>>,
     noise: Option<RawNoise>,
 }
 
@@ -67,10 +67,10 @@ struct RawNoise {
 #[serde(deny_unknown_fields)]
 struct RawMaster {
     cspace: PathBuf,
-    axes: [String; 2],
-    slave_at: [f64; 2],
+    axes: Vec<String>,
+    slave_at: Vec<f64>,
     max_obstacles: Option<usize>,
-    slave_steps: Option<Vec<[f64; 3]>>,
+    slave_steps: Option<Vec<Vec<f64>>>,
 }
 
 /// What drives the turret.
@@ -137,11 +137,73 @@ fn positive(field: &str, v: f64) -> Result<f64> {
     }
 }
 
-fn timed_rows(field: &str, rows: &[[f64; 3]]) -> Result<()> {
+/// Accepted ranges (contract §5): what keeps the thesis quantities (StopDis Eq. 4.10–4.20,
+/// n_c Eq. 4.7, ω_a Eq. 4.6) finite and every loop bounded.
+pub mod ranges {
+    /// Angles [deg] (start, limits, obstacles, targets, slave position): ±100 turns.
+    pub const ANGLE: f64 = 36_000.0;
+    /// Speeds [deg/s] (limits.velocity, step commands).
+    pub const VELOCITY: (f64, f64) = (1e-6, 1e6);
+    /// limits.acceleration [deg/s²].
+    pub const ACCELERATION: (f64, f64) = (1e-6, 1e8);
+    /// limits.jerk [deg/s³].
+    pub const JERK: (f64, f64) = (1e-6, 1e10);
+    /// dt [s].
+    pub const DT: (f64, f64) = (1e-6, 1.0);
+    /// duration [s] (10⁹ steps at most, and the memory budget).
+    pub const DURATION: f64 = 1e7;
+    /// Control steps per run.
+    pub const MAX_STEPS: f64 = 1e9;
+    /// n_c of Eq. 4.7: a step visits O(n_o), but n_c itself must be a count.
+    pub const MAX_NC: usize = 1 << 40;
+}
+
+/// A vector field with exactly `N` values.
+fn fixed<const N: usize>(field: &str, v: &[f64]) -> Result<[f64; N]> {
+    <[f64; N]>::try_from(v).map_err(|_| {
+        bad(
+            field,
+            format!("has {} values, expected exactly {N}", v.len()),
+        )
+    })
+}
+
+/// A finite value within `[-max, max]`.
+fn bounded(field: &str, v: f64, max: f64) -> Result<f64> {
+    finite(field, v)?;
+    if v.abs() > max {
+        return Err(bad(field, format!("{v} is beyond the accepted ±{max}")));
+    }
+    Ok(v)
+}
+
+/// A value within `[lo, hi]` (a positive physical limit).
+fn within(field: &str, v: f64, (lo, hi): (f64, f64)) -> Result<f64> {
+    positive(field, v)?;
+    if !(lo..=hi).contains(&v) {
+        return Err(bad(
+            field,
+            format!("{v} is outside the accepted range [{lo:e}, {hi:e}]"),
+        ));
+    }
+    Ok(v)
+}
+
+/// Rows `[t, a, b]` with exactly three values each, times finite and non-decreasing, values
+/// within `max`.
+fn timed_rows(field: &str, raw: &[Vec<f64>], max: f64) -> Result<Vec<[f64; 3]>> {
+    let rows: Vec<[f64; 3]> = raw
+        .iter()
+        .enumerate()
+        .map(|(k, r)| fixed::<3>(&format!("{field}[{k}]"), r))
+        .collect::<Result<_>>()?;
     if rows.is_empty() {
         return Err(bad(field, "needs at least one row [t, a, b]"));
     }
     for (k, r) in rows.iter().enumerate() {
+        bounded(&format!("{field}[{k}][0]"), r[0], ranges::DURATION)?;
+        bounded(&format!("{field}[{k}][1]"), r[1], max)?;
+        bounded(&format!("{field}[{k}][2]"), r[2], max)?;
         for (c, v) in r.iter().enumerate() {
             finite(&format!("{field}[{k}][{c}]"), *v)?;
         }
@@ -156,13 +218,13 @@ fn timed_rows(field: &str, rows: &[[f64; 3]]) -> Result<()> {
             ));
         }
     }
-    Ok(())
+    Ok(rows)
 }
 
 impl Scenario {
     /// Read and validate a scenario file; errors are prefixed with the path.
     pub fn load(path: &Path) -> Result<Scenario> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
+        let text = crate::scene::input::read_text(path, 16 << 20)?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Scenario::parse(&text, &base).map_err(|e| e.context(path.display()))
     }
@@ -171,31 +233,46 @@ impl Scenario {
     pub fn parse(text: &str, base: &Path) -> Result<Scenario> {
         let raw: RawScenario =
             toml::from_str(text).map_err(|e| Error::input(e.to_string().trim_end().to_string()))?;
-        let dt = positive("dt", raw.dt)?;
+        let dt = within("dt", raw.dt, ranges::DT)?;
         let duration = positive("duration", raw.duration)?;
-        if duration / dt > 1e9 {
+        if duration > ranges::DURATION {
+            return Err(bad("duration", format!("{duration} s is beyond the accepted {:e} s", ranges::DURATION)));
+        }
+        let steps = (duration / dt).round();
+        if steps < 1.0 {
             return Err(bad(
                 "duration",
-                format!("{duration} s at dt = {dt} s is more than 1e9 steps"),
+                format!("{duration} s at dt = {dt} s is no control step at all (duration must be ≥ dt)"),
+            ));
+        }
+        if steps > ranges::MAX_STEPS {
+            return Err(bad(
+                "duration",
+                format!("{duration} s at dt = {dt} s is {steps:e} steps, more than {:e}", ranges::MAX_STEPS),
             ));
         }
         let limits = {
             let l = &raw.limits;
+            let vel = fixed::<2>("limits.velocity", &l.velocity)?;
+            let acc = fixed::<2>("limits.acceleration", &l.acceleration)?;
+            let jerk = fixed::<2>("limits.jerk", &l.jerk)?;
             let mut out = [AxisLimits {
                 velocity: 0.0,
                 acceleration: 0.0,
                 jerk: 0.0,
             }; 2];
             for (k, o) in out.iter_mut().enumerate() {
-                o.velocity = positive(&format!("limits.velocity[{k}]"), l.velocity[k])?;
-                o.acceleration = positive(&format!("limits.acceleration[{k}]"), l.acceleration[k])?;
-                o.jerk = positive(&format!("limits.jerk[{k}]"), l.jerk[k])?;
+                o.velocity = within(&format!("limits.velocity[{k}]"), vel[k], ranges::VELOCITY)?;
+                o.acceleration =
+                    within(&format!("limits.acceleration[{k}]"), acc[k], ranges::ACCELERATION)?;
+                o.jerk = within(&format!("limits.jerk[{k}]"), jerk[k], ranges::JERK)?;
             }
             out
         };
+        let er_raw = fixed::<2>("elevation_range", &raw.elevation_range)?;
         let er = [
-            finite("elevation_range[0]", raw.elevation_range[0])?,
-            finite("elevation_range[1]", raw.elevation_range[1])?,
+            bounded("elevation_range[0]", er_raw[0], ranges::ANGLE)?,
+            bounded("elevation_range[1]", er_raw[1], ranges::ANGLE)?,
         ];
         if er[0] >= er[1] {
             return Err(bad(
@@ -206,9 +283,10 @@ impl Scenario {
                 ),
             ));
         }
+        let barrier_raw = fixed::<2>("barrier", &raw.barrier)?;
         let mut barrier = [0.0; 2];
         for (k, b) in barrier.iter_mut().enumerate() {
-            *b = finite(&format!("barrier[{k}]"), raw.barrier[k])?;
+            *b = bounded(&format!("barrier[{k}]"), barrier_raw[k], 360.0)?;
             if *b < 0.0 {
                 return Err(bad(
                     &format!("barrier[{k}]"),
@@ -216,12 +294,13 @@ impl Scenario {
                 ));
             }
         }
-        let plant_lag = finite("plant_lag", raw.plant_lag.unwrap_or(0.0))?;
+        let plant_lag = bounded("plant_lag", raw.plant_lag.unwrap_or(0.0), ranges::DURATION)?;
         if plant_lag < 0.0 {
             return Err(bad("plant_lag", format!("must be ≥ 0, got {plant_lag}")));
         }
-        let start_t = finite("start[0]", raw.start[0])?;
-        let start_e = finite("start[1]", raw.start[1])?;
+        let start = fixed::<2>("start", &raw.start)?;
+        let start_t = bounded("start[0]", start[0], ranges::ANGLE)?;
+        let start_e = bounded("start[1]", start[1], ranges::ANGLE)?;
         if start_e <= er[0] || start_e >= er[1] {
             return Err(bad(
                 "start[1]",
@@ -233,7 +312,18 @@ impl Scenario {
         }
         let mut obstacles = Vec::with_capacity(raw.obstacle.len());
         for (i, o) in raw.obstacle.iter().enumerate() {
-            obstacles.push(validate_obstacle(i, o, er)?);
+            let ob = validate_obstacle(i, o, er)?;
+            let p = [super::obstacle::wrap180(start_t), start_e];
+            if ob.active(0.0) && super::collision_det::collision_det(p, &ob.rect) {
+                return Err(bad(
+                    &format!("obstacle[{i}]"),
+                    format!(
+                        "the start [{}, {}] lies inside this obstacle, active from t = 0: the run would begin in collision (contract §5)",
+                        p[0], p[1]
+                    ),
+                ));
+            }
+            obstacles.push(ob);
         }
         let command = match raw.command.kind.as_str() {
             "steps" => {
@@ -244,13 +334,13 @@ impl Scenario {
                     .command
                     .steps
                     .ok_or_else(|| bad("command.steps", "required for kind = \"steps\""))?;
-                timed_rows("command.steps", &steps)?;
+                let steps = timed_rows("command.steps", &steps, ranges::VELOCITY.1)?;
                 let noise = match raw.command.noise {
                     None => None,
                     Some(n) => Some(NoiseSpec {
                         seed: n.seed,
                         power: {
-                            let p = finite("command.noise.power", n.power)?;
+                            let p = bounded("command.noise.power", n.power, 1e12)?;
                             if p < 0.0 {
                                 return Err(bad(
                                     "command.noise.power",
@@ -259,8 +349,13 @@ impl Scenario {
                             }
                             p
                         },
-                        sample_time: positive("command.noise.sample_time", n.sample_time)?,
-                        clip: positive("command.noise.clip", n.clip)?,
+                        // ≥ dt/1000: at most 1000 noise draws per control step.
+                        sample_time: within(
+                            "command.noise.sample_time",
+                            n.sample_time,
+                            (dt * 1e-3, ranges::DURATION),
+                        )?,
+                        clip: within("command.noise.clip", n.clip, (f64::MIN_POSITIVE, ranges::VELOCITY.1))?,
                     }),
                 };
                 Command::Steps { steps, noise }
@@ -276,7 +371,7 @@ impl Scenario {
                     .command
                     .targets
                     .ok_or_else(|| bad("command.targets", "required for kind = \"position\""))?;
-                timed_rows("command.targets", &targets)?;
+                let targets = timed_rows("command.targets", &targets, ranges::ANGLE)?;
                 for (k, r) in targets.iter().enumerate() {
                     if r[2] <= er[0] || r[2] >= er[1] {
                         return Err(bad(
@@ -306,9 +401,13 @@ impl Scenario {
                         "give either [master] or [[obstacle]], not both",
                     ));
                 }
-                for k in 0..2 {
-                    finite(&format!("master.slave_at[{k}]"), m.slave_at[k])?;
+                let slave_at = fixed::<2>("master.slave_at", &m.slave_at)?;
+                for (k, v) in slave_at.iter().enumerate() {
+                    bounded(&format!("master.slave_at[{k}]"), *v, ranges::ANGLE)?;
                 }
+                let axes: [String; 2] = m.axes.clone().try_into().map_err(|_| {
+                    bad("master.axes", format!("has {} names, expected exactly 2", m.axes.len()))
+                })?;
                 let n_o = m.max_obstacles.unwrap_or(6);
                 if n_o < 3 {
                     return Err(bad(
@@ -316,14 +415,16 @@ impl Scenario {
                         format!("n_o must be ≥ 3 (two are the elevation limits), got {n_o}"),
                     ));
                 }
-                let slave_steps = m.slave_steps.unwrap_or_default();
-                if !slave_steps.is_empty() {
-                    timed_rows("master.slave_steps", &slave_steps)?;
-                }
+                let slave_steps = match m.slave_steps {
+                    Some(r) if !r.is_empty() => {
+                        timed_rows("master.slave_steps", &r, ranges::VELOCITY.1)?
+                    }
+                    _ => vec![],
+                };
                 Some(MasterSpec {
                     cspace: base.join(&m.cspace),
-                    axes: m.axes,
-                    slave_at: m.slave_at,
+                    axes,
+                    slave_at,
                     max_obstacles: n_o,
                     slave_steps,
                 })
@@ -346,13 +447,15 @@ impl Scenario {
 
 fn validate_obstacle(i: usize, o: &RawObstacle, er: [f64; 2]) -> Result<Obstacle> {
     let f = |name: &str| format!("obstacle[{i}].{name}");
+    let tr = fixed::<2>(&f("traverse"), &o.traverse)?;
+    let el = fixed::<2>(&f("elevation"), &o.elevation)?;
     let t = [
-        finite(&f("traverse[0]"), o.traverse[0])?,
-        finite(&f("traverse[1]"), o.traverse[1])?,
+        finite(&f("traverse[0]"), tr[0])?,
+        finite(&f("traverse[1]"), tr[1])?,
     ];
     let e = [
-        finite(&f("elevation[0]"), o.elevation[0])?,
-        finite(&f("elevation[1]"), o.elevation[1])?,
+        finite(&f("elevation[0]"), el[0])?,
+        finite(&f("elevation[1]"), el[1])?,
     ];
     if t[0] >= t[1] {
         return Err(bad(
@@ -394,10 +497,11 @@ fn validate_obstacle(i: usize, o: &RawObstacle, er: [f64; 2]) -> Result<Obstacle
             format!("[{}, {}] must touch the lower limit {} or the upper limit {} (thesis §4.1: every obstacle is lower- or upper-hang)", e[0], e[1], er[0], er[1]),
         ));
     };
-    let active_from = finite(
-        &f("active_from"),
-        o.active_from.unwrap_or(f64::NEG_INFINITY).max(-1e300),
-    )?;
+    // Checked raw: `NaN.max(x)` is `x`, so a clamp first would accept `nan`.
+    let active_from = match o.active_from {
+        Some(v) => bounded(&f("active_from"), v, ranges::DURATION)?,
+        None => f64::NEG_INFINITY,
+    };
     Ok(Obstacle::new(
         Rect { t, e },
         hang,

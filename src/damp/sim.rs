@@ -102,6 +102,18 @@ pub fn run(sc: &Scenario, opts: RunOptions, mut on_row: impl FnMut(&Row)) -> Res
         None => sc.obstacles.clone(),
     };
     let mut ed = EndDamping::new(cfg, &initial);
+    check_nc(ed.n_c())?;
+    // contract §5: a run may not begin inside an obstacle that is already there (the master's
+    // obstacles come from its C-space, so this is checked here, not only in the scenario).
+    if let Some(o) = initial
+        .iter()
+        .find(|o| !o.elv_limit && o.active(0.0) && collision_det(sc.start, &o.rect))
+    {
+        return Err(crate::error::Error::input(format!(
+            "start [{}, {}] lies inside the obstacle traverse [{}, {}], elevation [{}, {}] active at t = 0: the run would begin in collision",
+            sc.start[0], sc.start[1], o.rect.t[0], o.rect.t[1], o.rect.e[0], o.rect.e[1]
+        )));
+    }
     let mut summary = Summary {
         n_c: ed.n_c(),
         regroups: master.is_some() as usize,
@@ -118,7 +130,7 @@ pub fn run(sc: &Scenario, opts: RunOptions, mut on_row: impl FnMut(&Row)) -> Res
         pos: sc.start,
         vel: [0.0; 2],
     };
-    let n_steps = (sc.duration / sc.dt).round() as usize;
+    let n_steps = step_count(sc);
     let mut prev_acc = [0.0; 2];
     // per obstacle: was it active, and is the turret inside since it appeared around it
     let mut was_active: Vec<bool> = vec![false; ed.obstacles().len()];
@@ -135,6 +147,7 @@ pub fn run(sc: &Scenario, opts: RunOptions, mut on_row: impl FnMut(&Row)) -> Res
                 ];
                 if let Some(obs) = ms.regroup(slave)? {
                     ed.set_obstacles(&obs);
+                    check_nc(ed.n_c())?;
                     summary.n_c = summary.n_c.max(ed.n_c());
                     summary.regroups += 1;
                     was_active = vec![false; ed.obstacles().len()];
@@ -199,6 +212,24 @@ pub fn run(sc: &Scenario, opts: RunOptions, mut on_row: impl FnMut(&Row)) -> Res
     summary.steps = n_steps;
     summary.final_pos = p.pos;
     Ok(summary)
+}
+
+/// Refuse an n_c (Eq. 4.7) that saturated: the limits make the look-ahead distance too large
+/// against the narrowest obstacle for the count to mean anything.
+fn check_nc(n_c: usize) -> Result<()> {
+    if n_c > super::scenario::ranges::MAX_NC {
+        return Err(crate::error::Error::input(format!(
+            "n_c of Eq. 4.7 = ⌈max look-ahead / narrowest obstacle width⌉ is {n_c}, more than {}: \
+             raise limits.acceleration or limits.jerk, lower limits.velocity, or widen the obstacles",
+            super::scenario::ranges::MAX_NC
+        )));
+    }
+    Ok(())
+}
+
+/// Steps a run takes (contract §5: `duration / dt`, rounded).
+pub fn step_count(sc: &Scenario) -> usize {
+    (sc.duration / sc.dt).round() as usize
 }
 
 /// Record which obstacles are active at `t` and mark those that appeared around `pos`.

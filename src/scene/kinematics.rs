@@ -21,14 +21,18 @@ pub struct Joint {
 
 impl Joint {
     pub(super) fn from_toml(j: &JointToml, parent: Option<usize>) -> Result<Joint, String> {
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        if !finite(&j.axis) || !finite(&j.pivot) || !finite(&[j.min, j.max, j.step]) {
-            return Err("NaN or infinite value in axis, pivot, min, max or step".into());
+        use super::bounds::{unit_direction, vec3, MAX_ANGLE, MAX_AXIS_COUNT};
+        let axis = vec3("axis", &j.axis)?;
+        let pivot = vec3("pivot", &j.pivot)?;
+        for (f, v) in [("min", j.min), ("max", j.max), ("step", j.step)] {
+            if !v.is_finite() {
+                return Err(format!("`{f}` = {v} must be a finite number"));
+            }
+            if v.abs() > MAX_ANGLE {
+                return Err(format!("`{f}` = {v} deg is beyond ±{MAX_ANGLE} deg"));
+            }
         }
-        let dir = DVec3::from_array(j.axis);
-        if dir.length() < 1e-12 {
-            return Err("`axis` is the zero vector".into());
-        }
+        let dir = unit_direction(axis).ok_or("`axis` is the zero vector")?;
         if j.step <= 0.0 {
             return Err(format!("`step` = {} must be > 0", j.step));
         }
@@ -36,6 +40,12 @@ impl Joint {
             return Err(format!("`max` = {} is below `min` = {}", j.max, j.min));
         }
         let n = (j.max - j.min) / j.step;
+        if n + 1.0 > MAX_AXIS_COUNT {
+            return Err(format!(
+                "(max − min) / step + 1 = {:.4e} grid values, more than {MAX_AXIS_COUNT:e} on one axis",
+                n + 1.0
+            ));
+        }
         if (n - n.round()).abs() > 1e-6 {
             return Err(format!(
                 "(max − min) / step = ({} − {}) / {} = {n} is not a whole number",
@@ -52,8 +62,8 @@ impl Joint {
         Ok(Joint {
             name: j.name.clone(),
             parent,
-            dir: dir.normalize(),
-            pivot: DVec3::from_array(j.pivot),
+            dir,
+            pivot: DVec3::from_array(pivot),
             axis: Axis {
                 name: j.name.clone(),
                 min: j.min,

@@ -1,5 +1,8 @@
-//! Mesh and point-cloud loaders: STL (binary and ASCII, `stl_io`), OBJ (`tobj`), PLY
-//! (`ply-rs`), XYZ (one `x y z` per line). Errors name the file and what is wrong.
+//! Mesh and point-cloud loaders: STL (binary read here, ASCII through `stl_io`), OBJ (`tobj`),
+//! PLY (`ply-rs`), XYZ (one `x y z` per line). Errors name the file and what is wrong in plain
+//! words. Every input is checked to be a regular file of bounded size (from its metadata, so a
+//! FIFO or device is refused without opening it) before a byte is read, and counts inside a
+//! file are checked against its size before anything is allocated from them.
 
 use std::path::Path;
 
@@ -29,22 +32,107 @@ fn check_finite(path: &Path, v: &[Vec3]) -> Result<()> {
     Ok(())
 }
 
+/// Largest mesh or point-cloud file accepted [bytes] (also bounded by the memory budget).
+pub const MAX_FILE_BYTES: u64 = 4 << 30;
+
+/// Read a mesh or point cloud through [`super::input::read_bounded`].
+fn read_input(path: &Path) -> Result<Vec<u8>> {
+    super::input::read_bounded(path, MAX_FILE_BYTES, super::bounds::BYTES_PER_FILE_BYTE)
+}
+
+/// STL: binary when the header's triangle count matches the file size exactly, else ASCII
+/// (`solid …`); anything else is named for what it is.
+fn read_stl(path: &Path, bytes: &[u8]) -> Result<(Vec<Vec3>, Vec<[usize; 3]>)> {
+    let count = (bytes.len() >= 84).then(|| u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64);
+    if let Some(n) = count {
+        let want = 84 + 50 * n;
+        if want == bytes.len() as u64 {
+            let mut verts = Vec::with_capacity(3 * n as usize);
+            for t in bytes[84..].chunks_exact(50) {
+                let f = |o: usize| f32::from_le_bytes([t[o], t[o + 1], t[o + 2], t[o + 3]]);
+                for v in 0..3 {
+                    let o = 12 + 12 * v;
+                    verts.push(Vec3::new(f(o), f(o + 4), f(o + 8)));
+                }
+            }
+            let faces = (0..n as usize).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect();
+            return Ok((verts, faces));
+        }
+    }
+    let head = &bytes[..bytes.len().min(512)];
+    let ascii = String::from_utf8_lossy(head);
+    if !ascii.trim_start().starts_with("solid") || bytes.contains(&0) {
+        return Err(bad(
+            path,
+            match count {
+                Some(n) => format!(
+                    "not a valid STL: as binary STL its header declares {n} triangles, which need {} bytes, but the file has {} bytes; it is not ASCII STL (`solid …`) either",
+                    84 + 50 * n,
+                    bytes.len()
+                ),
+                None => format!(
+                    "not a valid STL: {} bytes is shorter than a binary STL header (84 bytes) and the file is not ASCII STL (`solid …`)",
+                    bytes.len()
+                ),
+            },
+        ));
+    }
+    let m = stl_io::read_stl(&mut std::io::Cursor::new(bytes)).map_err(|e| {
+        bad(
+            path,
+            format!("not a valid ASCII STL (expected `solid`, then `facet normal x y z`, `outer loop`, three `vertex x y z`, `endloop`, `endfacet` per triangle, `endsolid`): {}", plain_io(&e)),
+        )
+    })?;
+    Ok((
+        m.vertices.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
+        m.faces.iter().map(|f| f.vertices).collect(),
+    ))
+}
+
+/// An I/O error from a parser in plain words: "failed to fill whole buffer" means the file
+/// ended early.
+fn plain_io(e: &std::io::Error) -> String {
+    match e.kind() {
+        std::io::ErrorKind::UnexpectedEof => "the file ends in the middle of a record".into(),
+        std::io::ErrorKind::InvalidData => {
+            let m = e.to_string();
+            if m.len() > 120 { "malformed data".into() } else { m }
+        }
+        _ => e.to_string(),
+    }
+}
+
+/// OBJ faces need ≥ 3 vertices: `tobj` would silently drop or degenerate shorter ones.
+fn check_obj_faces(path: &Path, bytes: &[u8]) -> Result<()> {
+    let text = std::str::from_utf8(bytes).map_err(|_| bad(path, "not a valid OBJ: not UTF-8 text"))?;
+    for (ln, line) in text.lines().enumerate() {
+        let mut tok = line.split_whitespace();
+        if tok.next() == Some("f") {
+            let n = tok.count();
+            if n < 3 {
+                return Err(bad(
+                    path,
+                    format!("line {}: a face needs at least 3 vertices, this one has {n}", ln + 1),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Load a mesh as triangles; refuses empty meshes and non-finite coordinates.
 pub fn load_mesh(path: &Path) -> Result<Triangles> {
-    let bytes = std::fs::read(path).map_err(|e| Error::read(path, e))?;
+    let bytes = read_input(path)?;
+    mesh_from_bytes(path, &bytes)
+}
+
+/// [`load_mesh`] on bytes already read (`path` names the format by extension and the file in
+/// messages); the entry point of the fuzz targets.
+pub fn mesh_from_bytes(path: &Path, bytes: &[u8]) -> Result<Triangles> {
     let (verts, faces): (Vec<Vec3>, Vec<[usize; 3]>) = match ext(path).as_str() {
-        "stl" => {
-            let m = stl_io::read_stl(&mut std::io::Cursor::new(&bytes))
-                .map_err(|e| bad(path, format!("not a valid STL: {e}")))?;
-            (
-                m.vertices
-                    .iter()
-                    .map(|v| Vec3::new(v[0], v[1], v[2]))
-                    .collect(),
-                m.faces.iter().map(|f| f.vertices).collect(),
-            )
-        }
+        "stl" => read_stl(path, &bytes)?,
         "obj" => {
+            check_obj_faces(path, &bytes)?;
             let opts = tobj::LoadOptions {
                 triangulate: true,
                 single_index: true,
@@ -53,7 +141,7 @@ pub fn load_mesh(path: &Path) -> Result<Triangles> {
             let (models, _) = tobj::load_obj_buf(&mut std::io::Cursor::new(&bytes), &opts, |_| {
                 Err(tobj::LoadError::OpenFileFailed)
             })
-            .map_err(|e| bad(path, format!("not a valid OBJ: {e}")))?;
+            .map_err(|e| bad(path, format!("not a valid OBJ: {}", obj_error(&e))))?;
             let mut verts = Vec::new();
             let mut faces = Vec::new();
             for m in models {
@@ -101,9 +189,33 @@ pub fn load_mesh(path: &Path) -> Result<Triangles> {
     Ok(tris)
 }
 
+/// `tobj`'s error in plain words.
+fn obj_error(e: &tobj::LoadError) -> &'static str {
+    use tobj::LoadError as L;
+    match e {
+        L::OpenFileFailed | L::ReadError => "the file could not be read",
+        L::UnrecognizedCharacter => "a line starts with an unknown keyword",
+        L::PositionParseError => "a `v` line does not have three numbers",
+        L::NormalParseError => "a `vn` line does not have three numbers",
+        L::TexcoordParseError => "a `vt` line has bad numbers",
+        L::FaceParseError => "an `f` line is malformed",
+        L::FaceVertexOutOfBounds | L::FaceTexCoordOutOfBounds | L::FaceNormalOutOfBounds => {
+            "a face refers to a vertex that does not exist"
+        }
+        L::FaceColorOutOfBounds => "a face refers to a color that does not exist",
+        L::MaterialParseError | L::InvalidLoadOptionConfig => "the file is malformed",
+        _ => "the file is malformed",
+    }
+}
+
 /// Load a ready point cloud (PLY vertices or XYZ text), used as is.
 pub fn load_points(path: &Path) -> Result<Vec<Vec3>> {
-    let bytes = std::fs::read(path).map_err(|e| Error::read(path, e))?;
+    let bytes = read_input(path)?;
+    points_from_bytes(path, &bytes)
+}
+
+/// [`load_points`] on bytes already read; the entry point of the fuzz targets.
+pub fn points_from_bytes(path: &Path, bytes: &[u8]) -> Result<Vec<Vec3>> {
     let pts = match ext(path).as_str() {
         "ply" => read_ply(path, &bytes)?.0,
         "xyz" | "txt" => {
@@ -142,12 +254,79 @@ pub fn load_points(path: &Path) -> Result<Vec<Vec3>> {
     Ok(pts)
 }
 
+/// Plain-words description of the PLY layout we read, for every PLY error.
+const PLY_HELP: &str = "expected a `ply` header with `format ascii 1.0` (or binary_little_endian / \
+binary_big_endian), `element vertex N` with float properties x, y, z, optionally `element face M` \
+with `property list uchar int vertex_indices`, then `end_header` and exactly that data";
+
+/// Checks the PLY header before `ply-rs` sees it: the magic, and element counts that the file's
+/// size can hold (each element takes at least one byte per property in binary and two in ASCII),
+/// so a 200-byte file cannot declare 4·10⁹ vertices and make the parser allocate for them.
+fn check_ply_header(path: &Path, bytes: &[u8]) -> Result<()> {
+    if !bytes.starts_with(b"ply") {
+        return Err(bad(path, format!("not a valid PLY: the file does not start with `ply` ({PLY_HELP})")));
+    }
+    let end = bytes
+        .windows(10)
+        .position(|w| w == b"end_header")
+        .ok_or_else(|| bad(path, format!("not a valid PLY: no `end_header` line ({PLY_HELP})")))?;
+    let header = std::str::from_utf8(&bytes[..end])
+        .map_err(|_| bad(path, format!("not a valid PLY: the header is not text ({PLY_HELP})")))?;
+    let body = (bytes.len() - end) as f64;
+    let ascii = header.contains("format ascii");
+    let mut elements: Vec<(String, f64, f64)> = Vec::new(); // name, count, properties
+    for (ln, line) in header.lines().enumerate() {
+        let t: Vec<&str> = line.split_whitespace().collect();
+        match t.first().copied() {
+            Some("element") => {
+                let n = t.get(2).and_then(|c| c.parse::<u64>().ok()).ok_or_else(|| {
+                    bad(path, format!("not a valid PLY: header line {}: `element NAME COUNT` needs a whole count", ln + 1))
+                })?;
+                elements.push((t.get(1).unwrap_or(&"").to_string(), n as f64, 0.0));
+            }
+            Some("property") => {
+                if let Some(e) = elements.last_mut() {
+                    e.2 += 1.0;
+                }
+            }
+            _ => {}
+        }
+    }
+    let need: f64 = elements
+        .iter()
+        .map(|(_, n, p)| n * p.max(1.0) * if ascii { 2.0 } else { 1.0 })
+        .sum();
+    if need > body {
+        let (name, n, _) = elements
+            .iter()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .cloned()
+            .unwrap_or_default();
+        return Err(bad(
+            path,
+            format!(
+                "not a valid PLY: the header declares {n} `{name}` elements, more than the {} bytes after the header can hold",
+                body as u64
+            ),
+        ));
+    }
+    Ok(())
+}
+
 fn read_ply(path: &Path, bytes: &[u8]) -> Result<(Vec<Vec3>, Vec<[usize; 3]>)> {
     use ply_rs::ply::Property as P;
+    check_ply_header(path, bytes)?;
     let parser = ply_rs::parser::Parser::<ply_rs::ply::DefaultElement>::new();
     let ply = parser
         .read_ply(&mut std::io::Cursor::new(bytes))
-        .map_err(|e| bad(path, format!("not a valid PLY: {e}")))?;
+        .map_err(|e| {
+            let what = if e.kind() == std::io::ErrorKind::UnexpectedEof {
+                "the data ends before the counts in the header are read"
+            } else {
+                "the header or the data is malformed"
+            };
+            bad(path, format!("not a valid PLY: {what} ({PLY_HELP})"))
+        })?;
     let num = |p: Option<&P>| -> Option<f32> {
         match p? {
             P::Float(v) => Some(*v),

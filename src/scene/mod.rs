@@ -3,8 +3,11 @@
 //! [`Scene::load`] parses and validates everything a build needs; errors name the file and
 //! the field or value that is wrong.
 
+pub mod bounds;
+pub mod input;
 pub mod kinematics;
 pub mod mesh;
+pub mod names;
 pub mod sample;
 mod toml_types;
 
@@ -16,6 +19,9 @@ use crate::cspace::Axis;
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 pub use kinematics::Joint;
+
+/// Largest scene file accepted [bytes].
+pub const MAX_SCENE_BYTES: u64 = 16 << 20;
 
 /// Largest grid a build accepts: the clearance array alone is 6 bytes a configuration in memory.
 pub const MAX_CONFIGS: u64 = 1 << 32;
@@ -59,12 +65,18 @@ pub struct Scene {
 impl Scene {
     /// Load and validate a scene file and every mesh it names.
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
+        let text = input::read_text(path, MAX_SCENE_BYTES)?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Scene::parse(&text, path, dir)
+    }
+
+    /// Parse and validate scene text; `path` names it in messages and `dir` resolves mesh
+    /// paths (the entry point of the scene fuzz target).
+    pub fn parse(text: &str, path: &Path, dir: &Path) -> Result<Scene> {
         let sha256 = hex(&Sha256::digest(text.as_bytes()));
-        let raw: toml_types::SceneToml = toml::from_str(&text).map_err(|e| {
+        let raw: toml_types::SceneToml = toml::from_str(text).map_err(|e| {
             Error::input(format!("{}: {}", path.display(), e.to_string().trim_end()))
         })?;
-        let dir = path.parent().unwrap_or(Path::new("."));
         build_scene(raw, path, dir, sha256)
     }
 
@@ -153,15 +165,9 @@ fn build_scene(
 ) -> Result<Scene> {
     let f = path.display().to_string();
     let err = |m: String| Error::input(format!("{f}: {m}"));
-    if raw.name.trim().is_empty() {
-        return Err(err("`name` is empty".into()));
-    }
-    if !(raw.safe_distance.is_finite() && raw.safe_distance > 0.0) {
-        return Err(err(format!(
-            "`safe_distance` = {} must be finite and > 0",
-            raw.safe_distance
-        )));
-    }
+    use names::{check_name, NameKind};
+    check_name(&raw.name, NameKind::File).map_err(|m| err(format!("`name`: {m}")))?;
+    let safe_distance = bounds::length("safe_distance", raw.safe_distance).map_err(&err)?;
     let cap = raw.clearance_cap.unwrap_or(100.0);
     if !(cap.is_finite() && cap > 0.0) {
         return Err(err(format!(
@@ -173,12 +179,22 @@ fn build_scene(
             "`clearance_cap` = {cap} exceeds the f16 range (65504)"
         )));
     }
+    // Checked before any mesh is read: sampling at 0 or NaN spacing would never end.
+    if let Some(dm) = raw.point_spacing {
+        bounds::length("point_spacing", dm).map_err(&err)?;
+    }
+    if raw.joint.is_empty() {
+        return Err(err(
+            "the scene has no [[joint]]: a C-space needs at least one axis".into(),
+        ));
+    }
     // Joints.
     let mut joints: Vec<Joint> = Vec::new();
     for (k, j) in raw.joint.iter().enumerate() {
         let at = format!("[[joint]] #{} `{}`", k + 1, j.name);
-        if j.name.is_empty() || j.name == "world" {
-            return Err(err(format!("{at}: invalid joint name")));
+        check_name(&j.name, NameKind::Part).map_err(|m| err(format!("[[joint]] #{}: {m}", k + 1)))?;
+        if j.name == "world" {
+            return Err(err(format!("{at}: `world` is reserved for the fixed frame")));
         }
         if joints.iter().any(|o| o.name == j.name) {
             return Err(err(format!("{at}: duplicate joint name")));
@@ -193,10 +209,10 @@ fn build_scene(
                     return Err(err(if later || j.parent == j.name {
                         format!(
                             "{at}: parent `{}` is not declared before it (cycle or wrong order)",
-                            j.parent
+                            j.parent.escape_debug()
                         )
                     } else {
-                        format!("{at}: unknown parent `{}`", j.parent)
+                        format!("{at}: unknown parent `{}`", j.parent.escape_debug())
                     }));
                 }
             }
@@ -212,12 +228,17 @@ fn build_scene(
             "the grid has {total} configurations, more than the {MAX_CONFIGS} a build can hold in memory"
         )));
     }
-    // Bodies.
-    let mut bodies: Vec<Body> = Vec::new();
+    // Bodies: read every mesh and cloud first, estimate the sampling, then sample.
+    enum Geometry {
+        Mesh(Vec<[Vec3; 3]>),
+        Cloud(Vec<Vec3>),
+    }
+    let mut loaded: Vec<(String, Option<usize>, Geometry, PathBuf)> = Vec::new();
     for (k, b) in raw.body.iter().enumerate() {
+        check_name(&b.name, NameKind::Part).map_err(|m| err(format!("[[body]] #{}: {m}", k + 1)))?;
         let at = format!("[[body]] #{} `{}`", k + 1, b.name);
-        if b.name.is_empty() || bodies.iter().any(|o| o.name == b.name) {
-            return Err(err(format!("{at}: empty or duplicate body name")));
+        if loaded.iter().any(|o| o.0 == b.name) {
+            return Err(err(format!("{at}: duplicate body name")));
         }
         let joint = if b.joint == "world" {
             None
@@ -226,33 +247,41 @@ fn build_scene(
                 joints
                     .iter()
                     .position(|j| j.name == b.joint)
-                    .ok_or_else(|| err(format!("{at}: unknown joint `{}`", b.joint)))?,
+                    .ok_or_else(|| err(format!("{at}: unknown joint `{}`", b.joint.escape_debug())))?,
             )
         };
-        let t = b.translate.unwrap_or([0.0; 3]);
-        if t.iter().any(|v| !v.is_finite()) {
-            return Err(err(format!(
-                "{at}: `translate` has a NaN or infinite value"
-            )));
-        }
+        let t = match &b.translate {
+            None => [0.0; 3],
+            Some(v) => bounds::vec3("translate", v).map_err(|m| err(format!("{at}: {m}")))?,
+        };
         let t = Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32);
-        let (points, source) = match (&b.mesh, &b.points) {
+        let range_err = |p: &Path, (i, v): (usize, Vec3)| {
+            err(format!(
+                "{at}: {} point {i} is at {v} after `translate`: coordinates must be finite and within ±{:e} mm",
+                p.display(),
+                bounds::MAX_COORD
+            ))
+        };
+        let (geom, source) = match (&b.mesh, &b.points) {
             (Some(m), None) => {
-                let spacing = raw.point_spacing.ok_or_else(|| {
-                    err(format!("{at}: has a mesh, so `point_spacing` is required"))
-                })?;
+                if raw.point_spacing.is_none() {
+                    return Err(err(format!("{at}: has a mesh, so `point_spacing` is required")));
+                }
                 let p = dir.join(m);
                 let tris = mesh::load_mesh(&p)?;
                 let tris: Vec<[Vec3; 3]> = tris.into_iter().map(|t3| t3.map(|v| v + t)).collect();
-                (
-                    sample::sample_surface(&tris, sample::covering_radius(spacing)),
-                    p,
-                )
+                if let Some(bad) = bounds::first_out_of_range(tris.iter().flatten().copied()) {
+                    return Err(range_err(&p, bad));
+                }
+                (Geometry::Mesh(tris), p)
             }
             (None, Some(pc)) => {
                 let p = dir.join(pc);
-                let pts = mesh::load_points(&p)?;
-                (pts.into_iter().map(|v| v + t).collect(), p)
+                let pts: Vec<Vec3> = mesh::load_points(&p)?.into_iter().map(|v| v + t).collect();
+                if let Some(bad) = bounds::first_out_of_range(pts.iter().copied()) {
+                    return Err(range_err(&p, bad));
+                }
+                (Geometry::Cloud(pts), p)
             }
             (Some(_), Some(_)) => {
                 return Err(err(format!(
@@ -261,11 +290,47 @@ fn build_scene(
             }
             (None, None) => return Err(err(format!("{at}: needs `mesh` or `points`"))),
         };
+        loaded.push((b.name.clone(), joint, geom, source));
+    }
+    // Sampling estimated from the triangles before anything is sampled (contract §1).
+    let radius = raw.point_spacing.map(sample::covering_radius);
+    let max_points = crate::resources::available_bytes()
+        .map_or(f64::INFINITY, |a| a as f64 / bounds::BYTES_PER_SAMPLE);
+    let mut points_est = 0.0;
+    for (_, _, g, _) in &loaded {
+        points_est += match (g, radius) {
+            (Geometry::Mesh(tris), Some(r)) => sample::sample_count(tris, r, max_points - points_est),
+            (Geometry::Cloud(p), _) => p.len() as f64,
+            (Geometry::Mesh(_), None) => 0.0,
+        };
+    }
+    let est_bytes = if points_est.is_finite() {
+        crate::resources::estimate(points_est as u64, bounds::BYTES_PER_SAMPLE, 0)
+    } else {
+        u64::MAX
+    };
+    crate::resources::check_memory(
+        &format!(
+            "{f}: sampling the meshes at `point_spacing` = {} mm ({} points)",
+            raw.point_spacing.unwrap_or(0.0),
+            if points_est.is_finite() { format!("about {points_est:.3e}") } else { "more than memory holds".into() }
+        ),
+        est_bytes,
+    )?;
+    let mut bodies: Vec<Body> = Vec::new();
+    for (name, joint, g, source) in loaded {
+        let points = match (g, radius) {
+            (Geometry::Mesh(tris), Some(r)) => sample::sample_surface(&tris, r),
+            (Geometry::Cloud(p), _) => p,
+            (Geometry::Mesh(_), None) => {
+                return Err(err(format!("[[body]] `{name}`: has a mesh, so `point_spacing` is required")))
+            }
+        };
         if points.is_empty() {
-            return Err(err(format!("{at}: {} has no points", source.display())));
+            return Err(err(format!("[[body]] `{name}`: {} has no points", source.display())));
         }
         bodies.push(Body {
-            name: b.name.clone(),
+            name,
             joint,
             points,
             source,
@@ -273,11 +338,6 @@ fn build_scene(
     }
     // Safe distance vs spacing: thesis Eq. 2.17.
     if let Some(dm) = raw.point_spacing {
-        if !(dm.is_finite() && dm > 0.0) {
-            return Err(err(format!(
-                "`point_spacing` = {dm} must be finite and > 0"
-            )));
-        }
         let need = 3f64.sqrt() / 2.0 * dm;
         if raw.body.iter().any(|b| b.mesh.is_some()) && raw.safe_distance < need - 1e-12 {
             return Err(err(format!(
@@ -293,7 +353,7 @@ fn build_scene(
             bodies
                 .iter()
                 .position(|b| b.name == n)
-                .ok_or_else(|| err(format!("[[ignore]] #{}: unknown body `{n}`", k + 1)))
+                .ok_or_else(|| err(format!("[[ignore]] #{}: unknown body `{}`", k + 1, n.escape_debug())))
         };
         let (a, b) = (find(&ig.a)?, find(&ig.b)?);
         ignored.push((a.min(b), a.max(b)));
@@ -319,15 +379,19 @@ fn build_scene(
     let mut groups = Vec::new();
     for (k, g) in raw.cspace.iter().enumerate() {
         let at = format!("[[cspace]] #{} `{}`", k + 1, g.name);
-        if g.name.is_empty() || groups.iter().any(|o: &Group| o.name == g.name) {
-            return Err(err(format!("{at}: empty or duplicate group name")));
+        check_name(&g.name, NameKind::File).map_err(|m| err(format!("[[cspace]] #{}: {m}", k + 1)))?;
+        if groups.iter().any(|o: &Group| o.name == g.name) {
+            return Err(err(format!("{at}: duplicate group name")));
+        }
+        if g.joints.is_empty() {
+            return Err(err(format!("{at}: `joints` is empty: a group needs at least one joint")));
         }
         let mut js = Vec::new();
         for n in &g.joints {
             let j = joints
                 .iter()
                 .position(|j| &j.name == n)
-                .ok_or_else(|| err(format!("{at}: unknown joint `{n}`")))?;
+                .ok_or_else(|| err(format!("{at}: unknown joint `{}`", n.escape_debug())))?;
             if js.contains(&j) {
                 return Err(err(format!("{at}: joint `{n}` listed twice")));
             }
@@ -353,7 +417,7 @@ fn build_scene(
         name: raw.name,
         path: path.to_path_buf(),
         sha256,
-        safe_distance: raw.safe_distance,
+        safe_distance,
         point_spacing: raw.point_spacing,
         clearance_cap: cap,
         joints,

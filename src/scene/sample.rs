@@ -41,6 +41,62 @@ pub fn sample_surface(tris: &[[Vec3; 3]], radius: f32) -> Vec<Vec3> {
     out
 }
 
+/// Upper bound of the points [`sample_surface`] emits for `tris` at `radius` (before the
+/// de-duplication, which only removes points), computed without sampling so a huge sampling is
+/// refused before it allocates. Mirrors [`sample_triangle`] branch for branch; stops counting
+/// once the total exceeds `stop` (so hostile slivers cannot make the count itself slow) and
+/// returns a value `> stop` then.
+pub fn sample_count(tris: &[[Vec3; 3]], radius: f32, stop: f64) -> f64 {
+    let r = radius * (1.0 - MERGE_SHARE) * 0.999;
+    let mut total = 0.0;
+    for t in tris {
+        total += count_triangle(*t, r, 0, stop - total);
+        if !(total <= stop) {
+            return f64::INFINITY;
+        }
+    }
+    total
+}
+
+fn count_triangle(t: [Vec3; 3], r: f32, depth: u32, stop: f64) -> f64 {
+    let [a, b, c] = t;
+    let rho = vertex_covering_radius(a, b, c);
+    if rho <= r || depth > 48 {
+        return 3.0;
+    }
+    let edges = [(b - a).length(), (c - b).length(), (a - c).length()];
+    let shortest = edges.iter().copied().fold(f32::INFINITY, f32::min);
+    let longest = edges.iter().copied().fold(0.0f32, f32::max);
+    if longest > 2.0 * shortest.max(r) {
+        let (v, x, y) = match edges.iter().position(|&e| e == shortest) {
+            Some(0) => (c, a, b),
+            Some(1) => (a, b, c),
+            _ => (b, c, a),
+        };
+        let k = (longest / shortest.max(r)).ceil().min(4096.0) as u32;
+        let at = |e: Vec3, i: u32| v + (e - v) * (i as f32 / k as f32);
+        let mut n = 0.0;
+        for i in 0..k {
+            let (p0, q0, p1, q1) = (at(x, i), at(y, i), at(x, i + 1), at(y, i + 1));
+            n += count_triangle([p0, q0, p1], r, depth + 1, stop - n);
+            n += count_triangle([q0, q1, p1], r, depth + 1, stop - n);
+            if !(n <= stop) {
+                return f64::INFINITY;
+            }
+        }
+        return n;
+    }
+    // The lattice of `sample_triangle`: (n + 1)(n + 2)/2 points; NaN/inf (overflowing
+    // coordinates, zero radius) count as infinitely many, so they are refused, not looped over.
+    let n = (rho as f64 / r as f64).ceil();
+    let count = (n + 1.0) * (n + 2.0) / 2.0;
+    if count.is_finite() {
+        count
+    } else {
+        f64::INFINITY
+    }
+}
+
 fn sample_triangle(t: [Vec3; 3], r: f32, depth: u32, emit: &mut impl FnMut(Vec3)) {
     let [a, b, c] = t;
     let rho = vertex_covering_radius(a, b, c);
@@ -57,9 +113,9 @@ fn sample_triangle(t: [Vec3; 3], r: f32, depth: u32, emit: &mut impl FnMut(Vec3)
     let longest = edges.iter().copied().fold(0.0f32, f32::max);
     if longest > 2.0 * shortest.max(r) {
         // V is opposite the shortest edge XY; P_i on VX and Q_i on VY.
-        let (v, x, y) = match edges.iter().position(|&e| e == shortest).unwrap() {
-            0 => (c, a, b),
-            1 => (a, b, c),
+        let (v, x, y) = match edges.iter().position(|&e| e == shortest) {
+            Some(0) => (c, a, b),
+            Some(1) => (a, b, c),
             _ => (b, c, a),
         };
         let k = (longest / shortest.max(r)).ceil().min(4096.0) as u32;

@@ -24,8 +24,9 @@ pub struct SceneToml {
 pub struct JointToml {
     pub name: String,
     pub parent: String,
-    pub axis: [f64; 3],
-    pub pivot: [f64; 3],
+    /// Exactly 3 values (checked in `bounds::vec3`, so a wrong length is named, not truncated).
+    pub axis: Vec<f64>,
+    pub pivot: Vec<f64>,
     pub min: f64,
     pub max: f64,
     pub step: f64,
@@ -40,7 +41,7 @@ pub struct BodyToml {
     pub joint: String,
     pub mesh: Option<String>,
     pub points: Option<String>,
-    pub translate: Option<[f64; 3]>,
+    pub translate: Option<Vec<f64>>,
 }
 
 #[derive(Deserialize, Debug)]
