@@ -12,6 +12,7 @@ pub mod cspace;
 pub mod damp;
 pub mod error;
 pub mod export;
+pub mod fuzzing;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 pub mod math;

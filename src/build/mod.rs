@@ -88,7 +88,8 @@ pub struct BuildOutput {
 /// of the two), walking the stages in order:
 /// - pair tables (1 code byte per configuration, + 4 B clearance) are all held until the fold;
 ///   while one `cpu` job runs it also holds its chains' poses, centres, capsules and offsets
-///   (120 B per chain-A configuration, 184 B per chain-B one) and a result list (8 B); the
+///   (120 B per chain-A configuration, 184 B per chain-B one) and row copies (5 B), or for
+///   chains sharing joints a result list (8 B); the
 ///   `gpu` backend builds every pair plan (144 / 272 B per chain configuration) up front;
 /// - the fold adds a full-grid table when no pair lives on the full grid;
 /// - packing adds the word list (16 B per 64) and the bits (1/8 B), with clearance the f16
@@ -117,9 +118,18 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
     for job in jobs_for(scene, opts) {
         let m = job.grid(scene).len() as f64;
         let (na, nb) = (chain_len(job.a), chain_len(job.b));
-        // pose 64 + root centre 16 + capsule ends 32 + offset 8 per chain configuration, B's
-        // inverse 64 more; the result list (8 B) or the scattered row copies (5 B).
-        let cpu_transient = 120.0 * na + 184.0 * nb + 8.0 * m;
+        // Shared chains: a (u8, f32) result list (8 B); disjoint chains: pose 64 + root centre
+        // 16 + capsule ends 32 + offset 8 per chain configuration (B's inverse 64 more), and
+        // row copies (5 B) unless A's joints all precede B's (the table is then written in place).
+        let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
+        let disjoint = ca.iter().all(|j| !cb.contains(j));
+        let in_place = disjoint
+            && (ca.is_empty() || cb.is_empty() || ca.iter().max() < cb.iter().min());
+        let cpu_transient = if disjoint {
+            120.0 * na + 184.0 * nb + if in_place { 0.0 } else { 5.0 * m }
+        } else {
+            8.0 * m
+        };
         peak = peak.max(held + table * m + cpu_transient);
         held += table * m;
         // f32 poses and GPU poses for A, B and B's inverse (128 B each), offsets 16 B.

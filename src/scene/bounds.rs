@@ -24,8 +24,19 @@ pub const BYTES_PER_SAMPLE: f64 = 128.0;
 /// copies, our triangle soup): at most ≈ 6 B per byte for OBJ `f 1 1 1` lines, rounded up.
 pub const BYTES_PER_FILE_BYTE: f64 = 16.0;
 
-/// A vector field with exactly three finite values within ±[`MAX_COORD`].
+/// A position field (pivot, translate): exactly three finite values within ±[`MAX_COORD`].
 pub fn vec3(field: &str, v: &[f64]) -> Result<[f64; 3], String> {
+    let d = direction3(field, v)?;
+    if let Some(x) = d.iter().find(|x| x.abs() > MAX_COORD) {
+        return Err(format!(
+            "`{field}` value {x:e} is beyond ±{MAX_COORD:e} mm (transforms would overflow f32)"
+        ));
+    }
+    Ok(d)
+}
+
+/// A direction field (axis): exactly three finite values, any magnitude (see [`unit_direction`]).
+pub fn direction3(field: &str, v: &[f64]) -> Result<[f64; 3], String> {
     if v.len() != 3 {
         return Err(format!(
             "`{field}` has {} values, expected exactly 3 ([x, y, z])",
@@ -34,11 +45,6 @@ pub fn vec3(field: &str, v: &[f64]) -> Result<[f64; 3], String> {
     }
     if let Some(x) = v.iter().find(|x| !x.is_finite()) {
         return Err(format!("`{field}` has a NaN or infinite value ({x})"));
-    }
-    if let Some(x) = v.iter().find(|x| x.abs() > MAX_COORD) {
-        return Err(format!(
-            "`{field}` value {x:e} is beyond ±{MAX_COORD:e} mm (transforms would overflow f32)"
-        ));
     }
     Ok([v[0], v[1], v[2]])
 }

@@ -21,8 +21,8 @@ pub struct Joint {
 
 impl Joint {
     pub(super) fn from_toml(j: &JointToml, parent: Option<usize>) -> Result<Joint, String> {
-        use super::bounds::{unit_direction, vec3, MAX_ANGLE, MAX_AXIS_COUNT};
-        let axis = vec3("axis", &j.axis)?;
+        use super::bounds::{direction3, unit_direction, vec3, MAX_ANGLE, MAX_AXIS_COUNT};
+        let axis = direction3("axis", &j.axis)?;
         let pivot = vec3("pivot", &j.pivot)?;
         for (f, v) in [("min", j.min), ("max", j.max), ("step", j.step)] {
             if !v.is_finite() {
