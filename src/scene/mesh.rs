@@ -102,19 +102,53 @@ fn plain_io(e: &std::io::Error) -> String {
     }
 }
 
-/// OBJ faces need ≥ 3 vertices: `tobj` would silently drop or degenerate shorter ones.
+/// OBJ faces need ≥ 3 vertices (`tobj` would silently drop or degenerate shorter ones), and
+/// every `v/vt/vn` index of a face must name an element declared before it (1…n, or −n…−1
+/// counted back): `tobj` overflows on wild indices (found by fuzzing).
 fn check_obj_faces(path: &Path, bytes: &[u8]) -> Result<()> {
     let text = std::str::from_utf8(bytes).map_err(|_| bad(path, "not a valid OBJ: not UTF-8 text"))?;
+    let mut counts = [0i64; 3]; // v, vt, vn declared so far
     for (ln, line) in text.lines().enumerate() {
         let mut tok = line.split_whitespace();
-        if tok.next() == Some("f") {
-            let n = tok.count();
-            if n < 3 {
-                return Err(bad(
-                    path,
-                    format!("line {}: a face needs at least 3 vertices, this one has {n}", ln + 1),
-                ));
+        match tok.next() {
+            Some("v") => counts[0] += 1,
+            Some("vt") => counts[1] += 1,
+            Some("vn") => counts[2] += 1,
+            Some("f") => {
+                let verts: Vec<&str> = tok.collect();
+                if verts.len() < 3 {
+                    return Err(bad(
+                        path,
+                        format!(
+                            "line {}: a face needs at least 3 vertices, this one has {}",
+                            ln + 1,
+                            verts.len()
+                        ),
+                    ));
+                }
+                for v in verts {
+                    for (k, part) in v.split('/').enumerate().take(3) {
+                        if part.is_empty() && k > 0 {
+                            continue; // `1//3`: no texture coordinate
+                        }
+                        let ok = part
+                            .parse::<i64>()
+                            .is_ok_and(|i| i != 0 && i.abs() <= counts[k]);
+                        if !ok {
+                            return Err(bad(
+                                path,
+                                format!(
+                                    "line {}: face vertex `{}` refers to a {} that is not declared before it",
+                                    ln + 1,
+                                    v.escape_debug(),
+                                    ["vertex", "texture coordinate", "normal"][k]
+                                ),
+                            ));
+                        }
+                    }
+                }
             }
+            _ => {}
         }
     }
     Ok(())
@@ -272,6 +306,15 @@ fn check_ply_header(path: &Path, bytes: &[u8]) -> Result<()> {
         .ok_or_else(|| bad(path, format!("not a valid PLY: no `end_header` line ({PLY_HELP})")))?;
     let header = std::str::from_utf8(&bytes[..end])
         .map_err(|_| bad(path, format!("not a valid PLY: the header is not text ({PLY_HELP})")))?;
+    // `ply-rs` unwraps every number of the header into a u64 (found by fuzzing): no digit run
+    // may be longer than 19 digits.
+    let mut run = 0;
+    for c in header.chars() {
+        run = if c.is_ascii_digit() { run + 1 } else { 0 };
+        if run > 19 {
+            return Err(bad(path, format!("not a valid PLY: a number in the header is too long ({PLY_HELP})")));
+        }
+    }
     let body = (bytes.len() - end) as f64;
     let ascii = header.contains("format ascii");
     let mut elements: Vec<(String, f64, f64)> = Vec::new(); // name, count, properties
