@@ -37,7 +37,10 @@ fn scene_dir() -> &'static Path {
         let d = std::env::temp_dir().join(format!("confmap-fuzz-{}", std::process::id()));
         let _ = std::fs::create_dir_all(&d);
         let _ = std::fs::write(d.join("plate.stl"), PLATE_STL);
-        let _ = std::fs::write(d.join("plate.obj"), "v 0 0 0\nv 20 0 0\nv 0 20 0\nf 1 2 3\n");
+        let _ = std::fs::write(
+            d.join("plate.obj"),
+            "v 0 0 0\nv 20 0 0\nv 0 20 0\nf 1 2 3\n",
+        );
         let _ = std::fs::write(d.join("cloud.xyz"), "0 0 0\n1 0 0\n0 1 0\n");
         d
     })

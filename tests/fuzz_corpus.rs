@@ -27,7 +27,12 @@ fn fuzz_seeds_and_regressions_replay_without_panic() {
                     // Seeds are valid inputs (scene seeds may name meshes the fuzz folder lacks).
                     assert!(r.is_ok(), "{}: {:?}", f.display(), r.err());
                 }
-                assert!(t0.elapsed().as_secs() < 30, "{} took {:?}", f.display(), t0.elapsed());
+                assert!(
+                    t0.elapsed().as_secs() < 30,
+                    "{} took {:?}",
+                    f.display(),
+                    t0.elapsed()
+                );
                 n += 1;
             }
         }

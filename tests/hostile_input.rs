@@ -93,11 +93,18 @@ impl Sandbox {
     fn refused(&self, args: &[&str], env: &[(&str, &str)], needles: &[&str]) -> String {
         let before = listing(&self.root);
         let (code, out, err) = run_env(&self.dir, args, env);
-        assert_eq!(code, 2, "{args:?}: expected exit 2, got {code}\nstdout {out}\nstderr {err}");
+        assert_eq!(
+            code, 2,
+            "{args:?}: expected exit 2, got {code}\nstdout {out}\nstderr {err}"
+        );
         for n in needles {
             assert!(err.contains(n), "{args:?}: message lacks {n:?}: {err}");
         }
-        assert_eq!(listing(&self.root), before, "{args:?} wrote something: {err}");
+        assert_eq!(
+            listing(&self.root),
+            before,
+            "{args:?} wrote something: {err}"
+        );
         assert!(!err.contains("panicked"), "{err}");
         err
     }
@@ -182,9 +189,17 @@ fn names_that_leave_out_are_refused() {
     let grouped = format!("{SCENE}\n[[cspace]]\nname = \"../g\"\njoints = [\"j1\"]\n");
     build_refused(&s, &grouped, &["[[cspace]] #1", "../g"]);
     // Control characters reach the message escaped, never raw.
-    let err = build_refused(&s, &patched(r#"name = "link""#, r#"name = "a\u001b[31mred""#), &["[[body]] #1"]);
+    let err = build_refused(
+        &s,
+        &patched(r#"name = "link""#, r#"name = "a\u001b[31mred""#),
+        &["[[body]] #1"],
+    );
     assert!(!err.contains('\u{1b}'), "raw escape in {err:?}");
-    build_refused(&s, &patched(r#"name = "j1""#, r#"name = "/etc/j1""#), &["[[joint]] #1"]);
+    build_refused(
+        &s,
+        &patched(r#"name = "j1""#, r#"name = "/etc/j1""#),
+        &["[[joint]] #1"],
+    );
 }
 
 // --- silently accepted nonsense --------------------------------------------------------------
@@ -233,19 +248,28 @@ fn samplings_beyond_memory_are_refused_before_allocating() {
     // 0.01 mm spacing on a 20 mm plate: ≈ 10⁷ points, over a 256 MiB budget.
     s.write(
         "scene.toml",
-        patched("point_spacing = 2.0", "point_spacing = 0.01").replace("safe_distance = 2.0", "safe_distance = 0.01"),
+        patched("point_spacing = 2.0", "point_spacing = 0.01")
+            .replace("safe_distance = 2.0", "safe_distance = 0.01"),
     );
     s.refused(
         &["build", "scene.toml", "--backend", "cpu"],
         &[("CONFMAP_MEMORY_LIMIT", "256M")],
-        &["scene.toml", "sampling", "point_spacing", "refused before allocating"],
+        &[
+            "scene.toml",
+            "sampling",
+            "point_spacing",
+            "refused before allocating",
+        ],
     );
     // One 200 m triangle at d_m = 5: ≈ 4·10⁹ points, over any machine's memory.
     s.write("big.stl", "solid b\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 200000 0 0\nvertex 0 200000 0\nendloop\nendfacet\nendsolid b\n");
-    let scene = patched(r#"mesh = "plate.stl"
-translate = [0.0, 0.0, 25.0]"#, r#"mesh = "big.stl""#)
-        .replace("point_spacing = 2.0", "point_spacing = 5.0")
-        .replace("safe_distance = 2.0", "safe_distance = 5.0");
+    let scene = patched(
+        r#"mesh = "plate.stl"
+translate = [0.0, 0.0, 25.0]"#,
+        r#"mesh = "big.stl""#,
+    )
+    .replace("point_spacing = 2.0", "point_spacing = 5.0")
+    .replace("safe_distance = 2.0", "safe_distance = 5.0");
     build_refused(&s, &scene, &["sampling", "GiB"]);
 }
 
@@ -254,7 +278,10 @@ fn coordinates_whose_transforms_overflow_are_refused() {
     let s = Sandbox::new();
     build_refused(
         &s,
-        &patched("translate = [5.0, 0.0, 10.0]", "translate = [0.0, 0.0, 1e39]"),
+        &patched(
+            "translate = [5.0, 0.0, 10.0]",
+            "translate = [0.0, 0.0, 1e39]",
+        ),
         &["[[body]] #1", "`translate`", "1e39"],
     );
     build_refused(
@@ -262,21 +289,35 @@ fn coordinates_whose_transforms_overflow_are_refused() {
         &patched("pivot = [0.0, 0.0, 0.0]", "pivot = [0.0, 0.0, 1e300]"),
         &["[[joint]] #1", "`pivot`"],
     );
-    s.write("far.stl", PLATE_STL.replace("vertex 20 0 0", "vertex 3e38 0 0"));
+    s.write(
+        "far.stl",
+        PLATE_STL.replace("vertex 20 0 0", "vertex 3e38 0 0"),
+    );
     build_refused(
         &s,
         &patched(r#"mesh = "plate.stl""#, r#"mesh = "far.stl""#),
         &["far.stl", "within ±"],
     );
-    s.write("nan.stl", PLATE_STL.replace("vertex 20 0 0", "vertex nan 0 0"));
+    s.write(
+        "nan.stl",
+        PLATE_STL.replace("vertex 20 0 0", "vertex nan 0 0"),
+    );
     build_refused(
         &s,
         &patched(r#"mesh = "plate.stl""#, r#"mesh = "nan.stl""#),
         &["nan.stl"],
     );
     for (field, v) in [("min", "-1e300"), ("step", "1e-300")] {
-        let from = if field == "min" { "min = 0.0" } else { "step = 30.0" };
-        build_refused(&s, &patched(from, &format!("{field} = {v}")), &["[[joint]] #1"]);
+        let from = if field == "min" {
+            "min = 0.0"
+        } else {
+            "step = 30.0"
+        };
+        build_refused(
+            &s,
+            &patched(from, &format!("{field} = {v}")),
+            &["[[joint]] #1"],
+        );
     }
 }
 
@@ -287,14 +328,20 @@ fn huge_axis_vectors_normalise_to_the_same_grid() {
     let s = Sandbox::new();
     let build = |axis: &str, out: &str| {
         s.write("scene.toml", patched("axis = [1.0, 0.0, 0.0]", axis));
-        let (code, _, err) = run(&s.dir, &["build", "scene.toml", "--backend", "cpu", "-o", out]);
+        let (code, _, err) = run(
+            &s.dir,
+            &["build", "scene.toml", "--backend", "cpu", "-o", out],
+        );
         assert_eq!(code, 0, "{err}");
         confmap::cspace::CSpaceFile::read(&s.dir.join(out)).unwrap()
     };
     let a = build("axis = [1.0, 1.0, 0.0]", "a.cspace");
     let b = build("axis = [1e200, 1e200, 0.0]", "b.cspace");
     assert_eq!(a.occupancy, b.occupancy);
-    assert!(a.occupancy.count_ones() > 0, "the test scene must collide somewhere");
+    assert!(
+        a.occupancy.count_ones() > 0,
+        "the test scene must collide somewhere"
+    );
 }
 
 // --- input paths that are not regular files --------------------------------------------------
@@ -323,7 +370,11 @@ fn mesh_paths_that_are_not_regular_files_are_refused_without_reading() {
         &["dir.stl", "directory"],
     );
     // The scene itself, too.
-    s.refused(&["build", "/dev/zero"], &[], &["/dev/zero", "not a regular file"]);
+    s.refused(
+        &["build", "/dev/zero"],
+        &[],
+        &["/dev/zero", "not a regular file"],
+    );
 }
 
 // --- meshes: nonsense and unclear messages ---------------------------------------------------
@@ -339,18 +390,34 @@ fn malformed_meshes_get_plain_messages() {
     stl.extend(1000u32.to_le_bytes());
     stl.extend([0u8; 50]);
     s.write("short.stl", &stl);
-    let err = build_refused(&s, &with_mesh("short.stl"), &["short.stl", "declares 1000 triangles", "134 bytes"]);
+    let err = build_refused(
+        &s,
+        &with_mesh("short.stl"),
+        &["short.stl", "declares 1000 triangles", "134 bytes"],
+    );
     assert!(!err.contains("fill whole buffer"), "{err}");
     s.write("two.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n");
-    build_refused(&s, &with_mesh("two.obj"), &["two.obj", "line 4", "at least 3 vertices"]);
+    build_refused(
+        &s,
+        &with_mesh("two.obj"),
+        &["two.obj", "line 4", "at least 3 vertices"],
+    );
     // PLY claiming 4·10⁹ vertices in a few bytes: refused from the header, no parser internals.
     s.write(
         "huge.ply",
         "ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n",
     );
-    build_refused(&s, &with_mesh("huge.ply"), &["huge.ply", "4000000000", "`vertex`"]);
+    build_refused(
+        &s,
+        &with_mesh("huge.ply"),
+        &["huge.ply", "4000000000", "`vertex`"],
+    );
     s.write("bad.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 zero\n3 0 0 0\n");
-    build_refused(&s, &with_mesh("bad.ply"), &["bad.ply", "not a valid PLY", "expected a `ply` header"]);
+    build_refused(
+        &s,
+        &with_mesh("bad.ply"),
+        &["bad.ply", "not a valid PLY", "expected a `ply` header"],
+    );
 }
 
 // --- grids beyond memory ---------------------------------------------------------------------
@@ -359,8 +426,10 @@ fn malformed_meshes_get_plain_messages() {
 fn grids_beyond_memory_are_refused_with_the_estimate() {
     let s = Sandbox::new();
     // 4.04·10⁹ configurations (below 2³²): 72 000 × 56 112 ≈ 4.04e9.
-    let huge = patched("max = 330.0\nstep = 30.0", "max = 359.995\nstep = 0.005")
-        .replace("min = -30.0\nmax = 30.0\nstep = 15.0", "min = -28.0555\nmax = 28.0555\nstep = 0.001");
+    let huge = patched("max = 330.0\nstep = 30.0", "max = 359.995\nstep = 0.005").replace(
+        "min = -30.0\nmax = 30.0\nstep = 15.0",
+        "min = -28.0555\nmax = 28.0555\nstep = 0.001",
+    );
     s.write("scene.toml", &huge);
     let sc = confmap::scene::Scene::load(&s.dir.join("scene.toml")).unwrap();
     let n: f64 = sc.axes().iter().map(|a| a.count as f64).product();
@@ -428,10 +497,19 @@ fn drive_refused(s: &Sandbox, text: &str, extra: &[&str], env: &[(&str, &str)], 
 #[test]
 fn drive_refuses_a_start_inside_a_permanent_obstacle() {
     let s = Sandbox::new();
-    drive_refused(&s, &scenario("start = [0.0, 10.0]", "start = [22.0, 10.0]"), &[], &[], &["obstacle[0]", "inside"]);
+    drive_refused(
+        &s,
+        &scenario("start = [0.0, 10.0]", "start = [22.0, 10.0]"),
+        &[],
+        &[],
+        &["obstacle[0]", "inside"],
+    );
     // Active before t = 0 counts as permanent.
-    let before = scenario("elevation = [-10.0, 30.0]", "elevation = [-10.0, 30.0]\nactive_from = -1.0")
-        .replace("start = [0.0, 10.0]", "start = [22.0, 10.0]");
+    let before = scenario(
+        "elevation = [-10.0, 30.0]",
+        "elevation = [-10.0, 30.0]\nactive_from = -1.0",
+    )
+    .replace("start = [0.0, 10.0]", "start = [22.0, 10.0]");
     drive_refused(&s, &before, &[], &[], &["obstacle[0]", "inside"]);
 }
 
@@ -440,8 +518,11 @@ fn drive_counts_a_hatch_opening_around_the_turret_as_emergency_not_collision() {
     let s = Sandbox::new();
     s.write(
         "run.toml",
-        scenario("elevation = [-10.0, 30.0]", "elevation = [-10.0, 30.0]\nactive_from = 0.5")
-            .replace("start = [0.0, 10.0]", "start = [22.0, 10.0]"),
+        scenario(
+            "elevation = [-10.0, 30.0]",
+            "elevation = [-10.0, 30.0]\nactive_from = 0.5",
+        )
+        .replace("start = [0.0, 10.0]", "start = [22.0, 10.0]"),
     );
     let (code, out, err) = run(&s.dir, &["drive", "run.toml", "--json"]);
     assert_eq!(code, 0, "{err}");
@@ -453,25 +534,52 @@ fn drive_counts_a_hatch_opening_around_the_turret_as_emergency_not_collision() {
 #[test]
 fn drive_refuses_non_finite_and_degenerate_scenarios() {
     let s = Sandbox::new();
-    let nan = scenario("elevation = [-10.0, 30.0]", "elevation = [-10.0, 30.0]\nactive_from = nan");
+    let nan = scenario(
+        "elevation = [-10.0, 30.0]",
+        "elevation = [-10.0, 30.0]\nactive_from = nan",
+    );
     drive_refused(&s, &nan, &[], &[], &["obstacle[0].active_from", "NaN"]);
-    drive_refused(&s, &scenario("duration = 2.0", "duration = 0.0004"), &[], &[], &["duration", "no control step"]);
-    drive_refused(&s, &scenario("start = [0.0, 10.0]", "start = [0.0, 10.0, 3.0]"), &[], &[], &["start", "3 values"]);
     drive_refused(
         &s,
-        &scenario("steps = [[0.0, 0.0, 0.0]]", "steps = [[0.0, 0.0, 0.0, 1.0]]"),
+        &scenario("duration = 2.0", "duration = 0.0004"),
+        &[],
+        &[],
+        &["duration", "no control step"],
+    );
+    drive_refused(
+        &s,
+        &scenario("start = [0.0, 10.0]", "start = [0.0, 10.0, 3.0]"),
+        &[],
+        &[],
+        &["start", "3 values"],
+    );
+    drive_refused(
+        &s,
+        &scenario(
+            "steps = [[0.0, 0.0, 0.0]]",
+            "steps = [[0.0, 0.0, 0.0, 1.0]]",
+        ),
         &[],
         &[],
         &["command.steps[0]", "4 values"],
     );
     drive_refused(
         &s,
-        &scenario("acceleration = [114.6, 114.6]", "acceleration = [1e-300, 114.6]"),
+        &scenario(
+            "acceleration = [114.6, 114.6]",
+            "acceleration = [1e-300, 114.6]",
+        ),
         &[],
         &[],
         &["limits.acceleration[0]", "accepted range"],
     );
-    drive_refused(&s, &scenario("dt = 0.001", "dt = 1e-320"), &[], &[], &["dt"]);
+    drive_refused(
+        &s,
+        &scenario("dt = 0.001", "dt = 1e-320"),
+        &[],
+        &[],
+        &["dt"],
+    );
 }
 
 #[test]
@@ -484,6 +592,9 @@ fn drive_plot_of_too_many_steps_is_refused_up_front() {
         &long,
         &["--plot", "run.png"],
         &[("CONFMAP_MEMORY_LIMIT", "1G")],
-        &["--plot of 100000000 control steps", "refused before allocating"],
+        &[
+            "--plot of 100000000 control steps",
+            "refused before allocating",
+        ],
     );
 }

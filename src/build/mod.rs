@@ -123,8 +123,8 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
         // row copies (5 B) unless A's joints all precede B's (the table is then written in place).
         let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
         let disjoint = ca.iter().all(|j| !cb.contains(j));
-        let in_place = disjoint
-            && (ca.is_empty() || cb.is_empty() || ca.iter().max() < cb.iter().min());
+        let in_place =
+            disjoint && (ca.is_empty() || cb.is_empty() || ca.iter().max() < cb.iter().min());
         let cpu_transient = if disjoint {
             120.0 * na + 184.0 * nb + if in_place { 0.0 } else { 5.0 * m }
         } else {
@@ -147,13 +147,21 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
 
 /// Refuse (exit 2, through [`crate::resources::check_memory`]) a build whose
 /// [`memory_needed`] exceeds the available memory; `scene_path` names the input.
-pub fn check_memory(scene_path: &std::path::Path, scene: &Scene, opts: &BuildOptions) -> Result<()> {
+pub fn check_memory(
+    scene_path: &std::path::Path,
+    scene: &Scene,
+    opts: &BuildOptions,
+) -> Result<()> {
     let n: f64 = scene.axes().iter().map(|a| a.count as f64).product();
     crate::resources::check_memory(
         &format!(
             "{}: building the grid of {n:.4e} configurations{}",
             scene_path.display(),
-            if opts.clearance { " with clearance" } else { "" }
+            if opts.clearance {
+                " with clearance"
+            } else {
+                ""
+            }
         ),
         memory_needed(scene, opts),
     )

@@ -236,19 +236,30 @@ impl Scenario {
         let dt = within("dt", raw.dt, ranges::DT)?;
         let duration = positive("duration", raw.duration)?;
         if duration > ranges::DURATION {
-            return Err(bad("duration", format!("{duration} s is beyond the accepted {:e} s", ranges::DURATION)));
+            return Err(bad(
+                "duration",
+                format!(
+                    "{duration} s is beyond the accepted {:e} s",
+                    ranges::DURATION
+                ),
+            ));
         }
         let steps = (duration / dt).round();
         if steps < 1.0 {
             return Err(bad(
                 "duration",
-                format!("{duration} s at dt = {dt} s is no control step at all (duration must be ≥ dt)"),
+                format!(
+                    "{duration} s at dt = {dt} s is no control step at all (duration must be ≥ dt)"
+                ),
             ));
         }
         if steps > ranges::MAX_STEPS {
             return Err(bad(
                 "duration",
-                format!("{duration} s at dt = {dt} s is {steps:e} steps, more than {:e}", ranges::MAX_STEPS),
+                format!(
+                    "{duration} s at dt = {dt} s is {steps:e} steps, more than {:e}",
+                    ranges::MAX_STEPS
+                ),
             ));
         }
         let limits = {
@@ -263,8 +274,11 @@ impl Scenario {
             }; 2];
             for (k, o) in out.iter_mut().enumerate() {
                 o.velocity = within(&format!("limits.velocity[{k}]"), vel[k], ranges::VELOCITY)?;
-                o.acceleration =
-                    within(&format!("limits.acceleration[{k}]"), acc[k], ranges::ACCELERATION)?;
+                o.acceleration = within(
+                    &format!("limits.acceleration[{k}]"),
+                    acc[k],
+                    ranges::ACCELERATION,
+                )?;
                 o.jerk = within(&format!("limits.jerk[{k}]"), jerk[k], ranges::JERK)?;
             }
             out
@@ -355,7 +369,11 @@ impl Scenario {
                             n.sample_time,
                             (dt * 1e-3, ranges::DURATION),
                         )?,
-                        clip: within("command.noise.clip", n.clip, (f64::MIN_POSITIVE, ranges::VELOCITY.1))?,
+                        clip: within(
+                            "command.noise.clip",
+                            n.clip,
+                            (f64::MIN_POSITIVE, ranges::VELOCITY.1),
+                        )?,
                     }),
                 };
                 Command::Steps { steps, noise }
@@ -406,7 +424,10 @@ impl Scenario {
                     bounded(&format!("master.slave_at[{k}]"), *v, ranges::ANGLE)?;
                 }
                 let axes: [String; 2] = m.axes.clone().try_into().map_err(|_| {
-                    bad("master.axes", format!("has {} names, expected exactly 2", m.axes.len()))
+                    bad(
+                        "master.axes",
+                        format!("has {} names, expected exactly 2", m.axes.len()),
+                    )
                 })?;
                 let n_o = m.max_obstacles.unwrap_or(6);
                 if n_o < 3 {

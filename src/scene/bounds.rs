@@ -94,7 +94,9 @@ mod tests {
 
     #[test]
     fn vectors_have_exactly_three_values() {
-        assert!(vec3("axis", &[1.0, 0.0, 0.0, 0.0]).unwrap_err().contains("4 values"));
+        assert!(vec3("axis", &[1.0, 0.0, 0.0, 0.0])
+            .unwrap_err()
+            .contains("4 values"));
         assert!(vec3("axis", &[1.0, 0.0]).is_err());
         assert!(vec3("pivot", &[0.0, 0.0, 1e300]).is_err());
         assert!(vec3("pivot", &[0.0, 0.0, f64::NAN]).is_err());

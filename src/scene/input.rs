@@ -49,6 +49,11 @@ pub fn read_bounded(path: &Path, max_bytes: u64, per_byte: f64) -> Result<Vec<u8
 /// [`read_bounded`] for TOML text (scene, scenario): at most `max_bytes`, UTF-8.
 pub fn read_text(path: &Path, max_bytes: u64) -> Result<String> {
     let bytes = read_bounded(path, max_bytes, 64.0)?;
-    String::from_utf8(bytes)
-        .map_err(|e| Error::input(format!("{}: not UTF-8 text (byte {})", path.display(), e.utf8_error().valid_up_to())))
+    String::from_utf8(bytes).map_err(|e| {
+        Error::input(format!(
+            "{}: not UTF-8 text (byte {})",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        ))
+    })
 }

@@ -43,7 +43,8 @@ fn read_input(path: &Path) -> Result<Vec<u8>> {
 /// STL: binary when the header's triangle count matches the file size exactly, else ASCII
 /// (`solid …`); anything else is named for what it is.
 fn read_stl(path: &Path, bytes: &[u8]) -> Result<(Vec<Vec3>, Vec<[usize; 3]>)> {
-    let count = (bytes.len() >= 84).then(|| u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64);
+    let count = (bytes.len() >= 84)
+        .then(|| u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64);
     if let Some(n) = count {
         let want = 84 + 50 * n;
         if want == bytes.len() as u64 {
@@ -55,7 +56,9 @@ fn read_stl(path: &Path, bytes: &[u8]) -> Result<(Vec<Vec3>, Vec<[usize; 3]>)> {
                     verts.push(Vec3::new(f(o), f(o + 4), f(o + 8)));
                 }
             }
-            let faces = (0..n as usize).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect();
+            let faces = (0..n as usize)
+                .map(|k| [3 * k, 3 * k + 1, 3 * k + 2])
+                .collect();
             return Ok((verts, faces));
         }
     }
@@ -84,7 +87,10 @@ fn read_stl(path: &Path, bytes: &[u8]) -> Result<(Vec<Vec3>, Vec<[usize; 3]>)> {
         )
     })?;
     Ok((
-        m.vertices.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
+        m.vertices
+            .iter()
+            .map(|v| Vec3::new(v[0], v[1], v[2]))
+            .collect(),
         m.faces.iter().map(|f| f.vertices).collect(),
     ))
 }
@@ -96,7 +102,11 @@ fn plain_io(e: &std::io::Error) -> String {
         std::io::ErrorKind::UnexpectedEof => "the file ends in the middle of a record".into(),
         std::io::ErrorKind::InvalidData => {
             let m = e.to_string();
-            if m.len() > 120 { "malformed data".into() } else { m }
+            if m.len() > 120 {
+                "malformed data".into()
+            } else {
+                m
+            }
         }
         _ => e.to_string(),
     }
@@ -106,7 +116,8 @@ fn plain_io(e: &std::io::Error) -> String {
 /// every `v/vt/vn` index of a face must name an element declared before it (1…n, or −n…−1
 /// counted back): `tobj` overflows on wild indices (found by fuzzing).
 fn check_obj_faces(path: &Path, bytes: &[u8]) -> Result<()> {
-    let text = std::str::from_utf8(bytes).map_err(|_| bad(path, "not a valid OBJ: not UTF-8 text"))?;
+    let text =
+        std::str::from_utf8(bytes).map_err(|_| bad(path, "not a valid OBJ: not UTF-8 text"))?;
     let mut counts = [0i64; 3]; // v, vt, vn declared so far
     for (ln, line) in text.lines().enumerate() {
         let mut tok = line.split_whitespace();
@@ -289,7 +300,8 @@ pub fn points_from_bytes(path: &Path, bytes: &[u8]) -> Result<Vec<Vec3>> {
 }
 
 /// Plain-words description of the PLY layout we read, for every PLY error.
-const PLY_HELP: &str = "expected a `ply` header with `format ascii 1.0` (or binary_little_endian / \
+const PLY_HELP: &str =
+    "expected a `ply` header with `format ascii 1.0` (or binary_little_endian / \
 binary_big_endian), `element vertex N` with float properties x, y, z, optionally `element face M` \
 with `property list uchar int vertex_indices`, then `end_header` and exactly that data";
 
@@ -298,21 +310,36 @@ with `property list uchar int vertex_indices`, then `end_header` and exactly tha
 /// so a 200-byte file cannot declare 4·10⁹ vertices and make the parser allocate for them.
 fn check_ply_header(path: &Path, bytes: &[u8]) -> Result<()> {
     if !bytes.starts_with(b"ply") {
-        return Err(bad(path, format!("not a valid PLY: the file does not start with `ply` ({PLY_HELP})")));
+        return Err(bad(
+            path,
+            format!("not a valid PLY: the file does not start with `ply` ({PLY_HELP})"),
+        ));
     }
     let end = bytes
         .windows(10)
         .position(|w| w == b"end_header")
-        .ok_or_else(|| bad(path, format!("not a valid PLY: no `end_header` line ({PLY_HELP})")))?;
-    let header = std::str::from_utf8(&bytes[..end])
-        .map_err(|_| bad(path, format!("not a valid PLY: the header is not text ({PLY_HELP})")))?;
+        .ok_or_else(|| {
+            bad(
+                path,
+                format!("not a valid PLY: no `end_header` line ({PLY_HELP})"),
+            )
+        })?;
+    let header = std::str::from_utf8(&bytes[..end]).map_err(|_| {
+        bad(
+            path,
+            format!("not a valid PLY: the header is not text ({PLY_HELP})"),
+        )
+    })?;
     // `ply-rs` unwraps every number of the header into a u64 (found by fuzzing): no digit run
     // may be longer than 19 digits.
     let mut run = 0;
     for c in header.chars() {
         run = if c.is_ascii_digit() { run + 1 } else { 0 };
         if run > 19 {
-            return Err(bad(path, format!("not a valid PLY: a number in the header is too long ({PLY_HELP})")));
+            return Err(bad(
+                path,
+                format!("not a valid PLY: a number in the header is too long ({PLY_HELP})"),
+            ));
         }
     }
     let body = (bytes.len() - end) as f64;

@@ -192,9 +192,12 @@ fn build_scene(
     let mut joints: Vec<Joint> = Vec::new();
     for (k, j) in raw.joint.iter().enumerate() {
         let at = format!("[[joint]] #{} `{}`", k + 1, j.name);
-        check_name(&j.name, NameKind::Part).map_err(|m| err(format!("[[joint]] #{}: {m}", k + 1)))?;
+        check_name(&j.name, NameKind::Part)
+            .map_err(|m| err(format!("[[joint]] #{}: {m}", k + 1)))?;
         if j.name == "world" {
-            return Err(err(format!("{at}: `world` is reserved for the fixed frame")));
+            return Err(err(format!(
+                "{at}: `world` is reserved for the fixed frame"
+            )));
         }
         if joints.iter().any(|o| o.name == j.name) {
             return Err(err(format!("{at}: duplicate joint name")));
@@ -235,7 +238,8 @@ fn build_scene(
     }
     let mut loaded: Vec<(String, Option<usize>, Geometry, PathBuf)> = Vec::new();
     for (k, b) in raw.body.iter().enumerate() {
-        check_name(&b.name, NameKind::Part).map_err(|m| err(format!("[[body]] #{}: {m}", k + 1)))?;
+        check_name(&b.name, NameKind::Part)
+            .map_err(|m| err(format!("[[body]] #{}: {m}", k + 1)))?;
         let at = format!("[[body]] #{} `{}`", k + 1, b.name);
         if loaded.iter().any(|o| o.0 == b.name) {
             return Err(err(format!("{at}: duplicate body name")));
@@ -247,7 +251,9 @@ fn build_scene(
                 joints
                     .iter()
                     .position(|j| j.name == b.joint)
-                    .ok_or_else(|| err(format!("{at}: unknown joint `{}`", b.joint.escape_debug())))?,
+                    .ok_or_else(|| {
+                        err(format!("{at}: unknown joint `{}`", b.joint.escape_debug()))
+                    })?,
             )
         };
         let t = match &b.translate {
@@ -265,7 +271,9 @@ fn build_scene(
         let (geom, source) = match (&b.mesh, &b.points) {
             (Some(m), None) => {
                 if raw.point_spacing.is_none() {
-                    return Err(err(format!("{at}: has a mesh, so `point_spacing` is required")));
+                    return Err(err(format!(
+                        "{at}: has a mesh, so `point_spacing` is required"
+                    )));
                 }
                 let p = dir.join(m);
                 let tris = mesh::load_mesh(&p)?;
@@ -299,7 +307,9 @@ fn build_scene(
     let mut points_est = 0.0;
     for (_, _, g, _) in &loaded {
         points_est += match (g, radius) {
-            (Geometry::Mesh(tris), Some(r)) => sample::sample_count(tris, r, max_points - points_est),
+            (Geometry::Mesh(tris), Some(r)) => {
+                sample::sample_count(tris, r, max_points - points_est)
+            }
             (Geometry::Cloud(p), _) => p.len() as f64,
             (Geometry::Mesh(_), None) => 0.0,
         };
@@ -313,7 +323,11 @@ fn build_scene(
         &format!(
             "{f}: sampling the meshes at `point_spacing` = {} mm ({} points)",
             raw.point_spacing.unwrap_or(0.0),
-            if points_est.is_finite() { format!("about {points_est:.3e}") } else { "more than memory holds".into() }
+            if points_est.is_finite() {
+                format!("about {points_est:.3e}")
+            } else {
+                "more than memory holds".into()
+            }
         ),
         est_bytes,
     )?;
@@ -323,11 +337,16 @@ fn build_scene(
             (Geometry::Mesh(tris), Some(r)) => sample::sample_surface(&tris, r),
             (Geometry::Cloud(p), _) => p,
             (Geometry::Mesh(_), None) => {
-                return Err(err(format!("[[body]] `{name}`: has a mesh, so `point_spacing` is required")))
+                return Err(err(format!(
+                    "[[body]] `{name}`: has a mesh, so `point_spacing` is required"
+                )))
             }
         };
         if points.is_empty() {
-            return Err(err(format!("[[body]] `{name}`: {} has no points", source.display())));
+            return Err(err(format!(
+                "[[body]] `{name}`: {} has no points",
+                source.display()
+            )));
         }
         bodies.push(Body {
             name,
@@ -350,10 +369,13 @@ fn build_scene(
     let mut ignored = Vec::new();
     for (k, ig) in raw.ignore.iter().enumerate() {
         let find = |n: &str| {
-            bodies
-                .iter()
-                .position(|b| b.name == n)
-                .ok_or_else(|| err(format!("[[ignore]] #{}: unknown body `{}`", k + 1, n.escape_debug())))
+            bodies.iter().position(|b| b.name == n).ok_or_else(|| {
+                err(format!(
+                    "[[ignore]] #{}: unknown body `{}`",
+                    k + 1,
+                    n.escape_debug()
+                ))
+            })
         };
         let (a, b) = (find(&ig.a)?, find(&ig.b)?);
         ignored.push((a.min(b), a.max(b)));
@@ -379,12 +401,15 @@ fn build_scene(
     let mut groups = Vec::new();
     for (k, g) in raw.cspace.iter().enumerate() {
         let at = format!("[[cspace]] #{} `{}`", k + 1, g.name);
-        check_name(&g.name, NameKind::File).map_err(|m| err(format!("[[cspace]] #{}: {m}", k + 1)))?;
+        check_name(&g.name, NameKind::File)
+            .map_err(|m| err(format!("[[cspace]] #{}: {m}", k + 1)))?;
         if groups.iter().any(|o: &Group| o.name == g.name) {
             return Err(err(format!("{at}: duplicate group name")));
         }
         if g.joints.is_empty() {
-            return Err(err(format!("{at}: `joints` is empty: a group needs at least one joint")));
+            return Err(err(format!(
+                "{at}: `joints` is empty: a group needs at least one joint"
+            )));
         }
         let mut js = Vec::new();
         for n in &g.joints {

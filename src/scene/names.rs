@@ -27,15 +27,22 @@ impl NameKind {
 /// `Err` with a message (the name escaped with `{:?}`, so control characters never reach the
 /// terminal raw) when `name` breaks the rule for `kind`.
 pub fn check_name(name: &str, kind: NameKind) -> Result<(), String> {
-    let ok_first = name.chars().next().is_some_and(|c| c.is_ascii_alphanumeric());
+    let ok_first = name
+        .chars()
+        .next()
+        .is_some_and(|c| c.is_ascii_alphanumeric());
     let ok_rest = name.chars().all(|c| {
-        c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-') || (c == '/' && kind == NameKind::Part)
+        c.is_ascii_alphanumeric()
+            || matches!(c, '.' | '_' | '-')
+            || (c == '/' && kind == NameKind::Part)
     });
     // `a//b`, `a/` or `a/../b` would make a robot prefix that is not one.
     let ok_slashes = kind == NameKind::File
-        || name
-            .split('/')
-            .all(|seg| seg.chars().next().is_some_and(|c| c.is_ascii_alphanumeric()));
+        || name.split('/').all(|seg| {
+            seg.chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_alphanumeric())
+        });
     if name.len() > MAX_NAME {
         return Err(format!(
             "name {:?}… is {} bytes long, more than {MAX_NAME}",
@@ -63,8 +70,18 @@ mod tests {
             assert!(check_name(ok, NameKind::File).is_ok(), "{ok}");
         }
         for bad in [
-            "", "../../x/evil", "/etc/passwd", ".hidden", "a/b", "a\nb", "a\u{1b}[31m", "-x",
-            "a b", "é", "..", "a\\b",
+            "",
+            "../../x/evil",
+            "/etc/passwd",
+            ".hidden",
+            "a/b",
+            "a\nb",
+            "a\u{1b}[31m",
+            "-x",
+            "a b",
+            "é",
+            "..",
+            "a\\b",
         ] {
             assert!(check_name(bad, NameKind::File).is_err(), "{bad:?}");
         }
