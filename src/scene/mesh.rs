@@ -175,9 +175,9 @@ pub fn load_mesh(path: &Path) -> Result<Triangles> {
 /// messages); the entry point of the fuzz targets.
 pub fn mesh_from_bytes(path: &Path, bytes: &[u8]) -> Result<Triangles> {
     let (verts, faces): (Vec<Vec3>, Vec<[usize; 3]>) = match ext(path).as_str() {
-        "stl" => read_stl(path, &bytes)?,
+        "stl" => read_stl(path, bytes)?,
         "obj" => {
-            check_obj_faces(path, &bytes)?;
+            check_obj_faces(path, bytes)?;
             let opts = tobj::LoadOptions {
                 triangulate: true,
                 single_index: true,
@@ -204,7 +204,7 @@ pub fn mesh_from_bytes(path: &Path, bytes: &[u8]) -> Result<Triangles> {
             (verts, faces)
         }
         "ply" => {
-            let (v, f) = read_ply(path, &bytes)?;
+            let (v, f) = read_ply(path, bytes)?;
             if f.is_empty() {
                 return Err(bad(
                     path,
@@ -262,9 +262,9 @@ pub fn load_points(path: &Path) -> Result<Vec<Vec3>> {
 /// [`load_points`] on bytes already read; the entry point of the fuzz targets.
 pub fn points_from_bytes(path: &Path, bytes: &[u8]) -> Result<Vec<Vec3>> {
     let pts = match ext(path).as_str() {
-        "ply" => read_ply(path, &bytes)?.0,
+        "ply" => read_ply(path, bytes)?.0,
         "xyz" | "txt" => {
-            let text = std::str::from_utf8(&bytes).map_err(|_| bad(path, "not UTF-8 text"))?;
+            let text = std::str::from_utf8(bytes).map_err(|_| bad(path, "not UTF-8 text"))?;
             let mut pts = Vec::new();
             for (ln, line) in text.lines().enumerate() {
                 let line = line.trim();

@@ -51,7 +51,7 @@ pub fn sample_count(tris: &[[Vec3; 3]], radius: f32, stop: f64) -> f64 {
     let mut total = 0.0;
     for t in tris {
         total += count_triangle(*t, r, 0, stop - total);
-        if !(total <= stop) {
+        if total.is_nan() || total > stop {
             return f64::INFINITY;
         }
     }
@@ -80,7 +80,7 @@ fn count_triangle(t: [Vec3; 3], r: f32, depth: u32, stop: f64) -> f64 {
             let (p0, q0, p1, q1) = (at(x, i), at(y, i), at(x, i + 1), at(y, i + 1));
             n += count_triangle([p0, q0, p1], r, depth + 1, stop - n);
             n += count_triangle([q0, q1, p1], r, depth + 1, stop - n);
-            if !(n <= stop) {
+            if n.is_nan() || n > stop {
                 return f64::INFINITY;
             }
         }
