@@ -7,9 +7,11 @@ pub mod capsule;
 pub mod certify;
 pub mod combine;
 pub mod cpu;
+pub mod merge;
 pub mod pairs;
 pub mod query;
 pub mod reference;
+pub mod shard;
 pub mod sphere_tree;
 
 use std::time::Instant;

@@ -33,6 +33,10 @@ pub struct Args {
     /// One JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Build only shard I of N: first-axis indices [⌊I·n₀/N⌋, ⌊(I+1)·n₀/N⌋) (contract §9);
+    /// `confmap merge` joins the shards.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
 }
 
 impl Default for Args {
@@ -44,12 +48,14 @@ impl Default for Args {
             clearance: false,
             certified: false,
             json: false,
+            shard: None,
         }
     }
 }
 
 pub fn run(a: Args) -> Result<u8> {
     let backend: Backend = a.backend.parse()?;
+    let shard: Option<build::shard::Shard> = a.shard.as_deref().map(str::parse).transpose()?;
     let scene_path = a
         .scene
         .clone()
@@ -61,10 +67,13 @@ pub fn run(a: Args) -> Result<u8> {
         progress: true,
     };
     let targets: Vec<(Scene, PathBuf)> = if scene.groups.is_empty() {
-        let out = a
-            .output
-            .clone()
-            .unwrap_or_else(|| PathBuf::from(format!("out/{}.cspace", scene.name)));
+        let out = a.output.clone().unwrap_or_else(|| match shard {
+            Some(s) => PathBuf::from(format!(
+                "out/{}.part-{}-of-{}.cspace",
+                scene.name, s.index, s.count
+            )),
+            None => PathBuf::from(format!("out/{}.cspace", scene.name)),
+        });
         vec![(scene.clone(), out)]
     } else {
         scene
@@ -77,8 +86,16 @@ pub fn run(a: Args) -> Result<u8> {
             })
             .collect()
     };
+    // Each target (a group too) is restricted to the shard's range of its own first axis.
+    let targets: Vec<(Scene, PathBuf, Option<build::shard::ShardOf>)> = targets
+        .into_iter()
+        .map(|(sc, out)| match shard {
+            None => Ok((sc, out, None)),
+            Some(s) => Ok((s.scene(&sc)?, out, Some(s.of(&sc)))),
+        })
+        .collect::<Result<_>>()?;
     let mut reports = Vec::new();
-    for (sc, out) in &targets {
+    for (sc, out, shard_of) in &targets {
         eprintln!(
             "build: scene `{}` ({} bodies, {} points, {} checked pairs), {} configurations → {}",
             sc.name,
@@ -102,7 +119,7 @@ pub fn run(a: Args) -> Result<u8> {
         }
         let res = run_backend(sc, backend, &opts)?;
         let disp = build::certify::displacement_per_step(sc);
-        write_file(sc, &res, &opts, &disp, out)?;
+        write_file_shard(sc, &res, &opts, &disp, out, shard_of.as_ref())?;
         eprintln!(
             "build: {} backend, {:.3} s, {} of {} colliding, band {}; worst displacement per step: {}",
             res.backend,
@@ -123,6 +140,7 @@ pub fn run(a: Args) -> Result<u8> {
             "certified": opts.certified,
             "clearance": opts.clearance,
             "displacement_per_step_mm": disp_json(&disp),
+            "shard": shard_of.as_ref().map_or(Value::Null, |s| s.header_value()),
         }));
     }
     if a.json {
@@ -243,6 +261,18 @@ pub fn write_file(
     disp: &[(String, f64)],
     out: &Path,
 ) -> Result<()> {
+    write_file_shard(scene, res, opts, disp, out, None)
+}
+
+/// [`write_file`] for a shard: adds the `shard` header keys (contract §9).
+pub fn write_file_shard(
+    scene: &Scene,
+    res: &BuildOutput,
+    opts: &BuildOptions,
+    disp: &[(String, f64)],
+    out: &Path,
+    shard: Option<&build::shard::ShardOf>,
+) -> Result<()> {
     let mut f = CSpaceFile::new(
         &scene.name,
         &scene.sha256,
@@ -267,5 +297,14 @@ pub fn write_file(
             .map(|b| json!({"name": b.name, "points": b.points.len()}))
             .collect::<Vec<_>>()),
     );
+    if let Some(s) = shard {
+        f.header
+            .extra
+            .insert(build::shard::KEY.into(), s.header_value());
+        f.header.extra.insert(
+            build::shard::KEY_AXIS0.into(),
+            serde_json::to_value(&s.axis0).expect("axis"),
+        );
+    }
     f.write(out)
 }

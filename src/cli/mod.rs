@@ -13,6 +13,7 @@ pub mod build;
 pub mod drive;
 pub mod export;
 pub mod inspect;
+pub mod merge;
 pub mod plan;
 pub mod query;
 pub mod stats;
@@ -30,6 +31,8 @@ pub struct Cli {
 pub enum Command {
     /// Build the C-space of a scene into a `.cspace` file.
     Build(build::Args),
+    /// Join shard files of `build --shard I/N` into one `.cspace` file (contract §9).
+    Merge(merge::Args),
     /// Show a `.cspace` file's header and occupancy summary.
     Inspect(inspect::Args),
     /// Look up one configuration in a `.cspace` file.
@@ -72,6 +75,7 @@ pub fn main() -> ExitCode {
 pub fn dispatch(cmd: Command) -> Result<u8> {
     match cmd {
         Command::Build(a) => build::run(a),
+        Command::Merge(a) => merge::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Query(a) => query::run(a),
         Command::Plan(a) => plan::run(a),

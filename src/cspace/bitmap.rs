@@ -72,6 +72,19 @@ impl Bitmap {
         }
     }
 
+    /// OR the bits of `src` into bits `at .. at + src.len()` (used by shard merge, where the
+    /// shards' bit runs start anywhere inside a word).
+    pub fn or_bits_at(&mut self, at: usize, src: &Bitmap) {
+        assert!(at + src.len <= self.len, "bit range past the end");
+        let (w0, sh) = (at / 64, at % 64);
+        for (k, &w) in src.words.iter().enumerate() {
+            self.words[w0 + k] |= w << sh;
+            if sh != 0 && w0 + k + 1 < self.words.len() {
+                self.words[w0 + k + 1] |= w >> (64 - sh);
+            }
+        }
+    }
+
     /// Little-endian bytes, as stored in the file.
     pub fn to_le_bytes(&self) -> Vec<u8> {
         let mut out = Vec::with_capacity(self.words.len() * 8);
@@ -116,5 +129,26 @@ mod tests {
         assert_eq!(b.count_ones(), 2);
         b.check().unwrap();
         assert!(Bitmap::from_words(vec![0, 0, 1 << 5], 130).is_err());
+    }
+
+    #[test]
+    fn or_bits_at_matches_bit_by_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        for _ in 0..200 {
+            let n = rng.random_range(1..400);
+            let at = rng.random_range(0..200);
+            let mut src = Bitmap::new(n);
+            for i in 0..n {
+                src.set(i, rng.random_bool(0.5));
+            }
+            let mut dst = Bitmap::new(at + n + rng.random_range(0..70));
+            dst.or_bits_at(at, &src);
+            dst.check().unwrap();
+            for i in 0..dst.len() {
+                let want = i >= at && i < at + n && src.get(i - at);
+                assert_eq!(dst.get(i), want);
+            }
+        }
     }
 }

@@ -1,0 +1,62 @@
+//! `confmap merge PART… -o FILE [--json]` (contract §9): shards of a `build --shard I/N` back
+//! into the file an unsharded build writes.
+
+use std::path::PathBuf;
+
+use serde_json::json;
+
+use crate::error::{Error, Result};
+
+/// Merge shard files.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The shard files, in any order.
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
+    /// The merged `.cspace` file.
+    #[arg(short = 'o', long = "output")]
+    pub output: PathBuf,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: Args) -> Result<u8> {
+    let t0 = std::time::Instant::now();
+    for p in &a.parts {
+        let same = p == &a.output
+            || matches!(
+                (p.canonicalize(), a.output.canonicalize()),
+                (Ok(x), Ok(y)) if x == y
+            );
+        if same {
+            return Err(Error::input(format!(
+                "-o {}: the output is also an input shard",
+                a.output.display()
+            )));
+        }
+    }
+    let pb = crate::cli::progress(a.parts.len() as u64, "merge");
+    let mut f = crate::build::merge::merge(&a.parts, &pb)?;
+    pb.finish_and_clear();
+    f.write(&a.output)?;
+    let colliding = f.occupancy.count_ones();
+    eprintln!(
+        "merge: {} shards → {} ({} configurations, {} colliding), {:.3} s",
+        a.parts.len(),
+        a.output.display(),
+        f.configs(),
+        colliding,
+        t0.elapsed().as_secs_f64()
+    );
+    if a.json {
+        crate::cli::emit_json(&json!({
+            "shards": a.parts.len(),
+            "configs": f.configs(),
+            "colliding": colliding,
+            "output": a.output.display().to_string(),
+            "seconds": t0.elapsed().as_secs_f64(),
+        }));
+    }
+    Ok(0)
+}
