@@ -192,11 +192,20 @@ fn double_turret(step: f32, name: &str) -> String {
     s
 }
 
-fn triple_turret() -> String {
-    let mut s = header(
-        "triple-turret",
-        "Aligned triple turret after thesis §3.4: three turrets, eight obstacles, 5° grid.",
-    );
+/// The triple turret; `groups`: the two aligned pair groups (thesis §3.4), else one joint 6-D
+/// C-space (issue 13, W5).
+fn triple_turret(groups: bool) -> String {
+    let mut s = if groups {
+        header(
+            "triple-turret",
+            "Aligned triple turret after thesis §3.4: three turrets, eight obstacles, 5° grid.",
+        )
+    } else {
+        header(
+            "triple-turret-6d",
+            "Triple turret of thesis §3.4 as one joint 6-D C-space (the pair scene without groups), 5° grid.",
+        )
+    };
     for (k, x) in [(1, -600.0), (2, 0.0), (3, 600.0)] {
         turret_toml(&mut s, k, x, 5.0);
     }
@@ -211,6 +220,9 @@ fn triple_turret() -> String {
         ("O8", "pole350.obj", 300.0, -350.0),
     ] {
         obstacle_toml(&mut s, n, m, x, z);
+    }
+    if !groups {
+        return s;
     }
     s.push_str("[[cspace]]\nname = \"pair12\"\njoints = [\"t1\", \"e1\", \"t2\", \"e2\"]\n\n");
     s.push_str("[[cspace]]\nname = \"pair23\"\njoints = [\"t2\", \"e2\", \"t3\", \"e3\"]\n");
@@ -258,7 +270,8 @@ fn main() {
             "scene_5deg.toml",
             double_turret(5.0, "double-turret-5deg"),
         ),
-        ("triple_turret", "scene.toml", triple_turret()),
+        ("triple_turret", "scene.toml", triple_turret(true)),
+        ("triple_turret", "scene_6d.toml", triple_turret(false)),
         ("dual_arm_scara", "scene.toml", scara()),
     ] {
         std::fs::create_dir_all(root.join(dir)).unwrap();

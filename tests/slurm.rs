@@ -35,7 +35,11 @@ fn slurm_array_and_merge_job_match_unsharded_build() {
         .args(["--backend", "cpu", "--clearance"])
         .status()
         .unwrap();
-    assert!(st.success(), "slurm_build.sh failed; logs in {}", t.path().display());
+    assert!(
+        st.success(),
+        "slurm_build.sh failed; logs in {}",
+        t.path().display()
+    );
     let full = t.path().join("full.cspace");
     let st = Command::new(env!("CARGO_BIN_EXE_confmap"))
         .current_dir(&root)

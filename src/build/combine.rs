@@ -87,14 +87,31 @@ pub fn broadcast_into(scene: &Scene, src: &PairTable, dst: &mut PairTable) {
     }
 }
 
-/// Fold all pair tables into one table over `all` joints (sorted, the full grid).
-pub fn fold(
-    scene: &Scene,
-    mut tables: Vec<PairTable>,
-    all: &[usize],
-    cap: Option<f32>,
-) -> PairTable {
-    // Merge tables on identical joint sets.
+/// Fold all pair tables into one table over `all` joints (sorted, the full grid), one code
+/// byte a configuration (the builds use [`super::fold_bits`], which never holds that table).
+pub fn fold(scene: &Scene, tables: Vec<PairTable>, all: &[usize], cap: Option<f32>) -> PairTable {
+    let mut merged = reduce(scene, tables);
+    let full_idx = merged.iter().position(|t| t.joints.as_slice() == all);
+    let mut full = match full_idx {
+        Some(k) => merged.remove(k),
+        None => {
+            let n = all.iter().map(|&j| scene.joints[j].axis.count).product();
+            PairTable {
+                joints: all.to_vec(),
+                codes: vec![0; n],
+                clearance: cap.map(|c| vec![c; n]),
+            }
+        }
+    };
+    for t in &merged {
+        broadcast_into(scene, t, &mut full);
+    }
+    full
+}
+
+/// Merge tables on identical joint sets, then fold each into its smallest proper superset:
+/// what is left are the tables on maximal joint sets, the only ones the full-grid pass reads.
+pub fn reduce(scene: &Scene, mut tables: Vec<PairTable>) -> Vec<PairTable> {
     tables.sort_by(|a, b| a.joints.cmp(&b.joints));
     let mut merged: Vec<PairTable> = Vec::new();
     for t in tables {
@@ -132,20 +149,5 @@ pub fn fold(
             _ => i += 1,
         }
     }
-    let full_idx = merged.iter().position(|t| t.joints.as_slice() == all);
-    let mut full = match full_idx {
-        Some(k) => merged.remove(k),
-        None => {
-            let n = all.iter().map(|&j| scene.joints[j].axis.count).product();
-            PairTable {
-                joints: all.to_vec(),
-                codes: vec![0; n],
-                clearance: cap.map(|c| vec![c; n]),
-            }
-        }
-    };
-    for t in &merged {
-        broadcast_into(scene, t, &mut full);
-    }
-    full
+    merged
 }

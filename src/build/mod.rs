@@ -7,6 +7,7 @@ pub mod capsule;
 pub mod certify;
 pub mod combine;
 pub mod cpu;
+pub mod fold_bits;
 pub mod merge;
 pub mod pairs;
 pub mod query;
@@ -86,16 +87,27 @@ pub struct BuildOutput {
     pub adapter: Option<serde_json::Value>,
 }
 
-/// Bytes a build holds at its peak: the full code table and the largest pair table (1 byte a
-/// configuration each), the packed bits, and with clearance two f32 tables and the f16 output.
+/// Bytes a build holds at its peak: every pair table (1 code byte, with clearance 4 more, per
+/// configuration of its sub-grid; all are held until the fold), the packed bits, with clearance
+/// the f16 output, and per-thread fold chunks.
 pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
     let n: u64 = scene.axes().iter().map(|a| a.count as u64).product();
-    let per = if opts.clearance {
-        2.0 + 0.125 + 10.0
-    } else {
-        2.125
-    };
-    (n as f64 * per) as u64 + (64 << 20)
+    let per_table = if opts.clearance { 5.0 } else { 1.0 };
+    let tables: u64 = jobs_for(scene, opts)
+        .iter()
+        .map(|j| {
+            j.joints
+                .iter()
+                .map(|&k| scene.joints[k].axis.count as u64)
+                .product::<u64>()
+        })
+        .sum();
+    let per_config = if opts.clearance { 0.125 + 2.0 } else { 0.125 };
+    crate::resources::estimate(tables, per_table, 0).saturating_add(crate::resources::estimate(
+        n,
+        per_config,
+        64 << 20,
+    ))
 }
 
 /// Available memory [bytes] (see [`crate::resources::available_bytes`]).
@@ -150,7 +162,7 @@ pub fn trace() -> bool {
     std::env::var_os("CONFMAP_TRACE").is_some_and(|v| v != "0")
 }
 
-/// Fold pair tables and pack the result.
+/// Fold pair tables straight into bits ([`fold_bits`]).
 pub fn finish(
     scene: &Scene,
     tables: Vec<PairTable>,
@@ -159,26 +171,31 @@ pub fn finish(
     backend: &'static str,
     adapter: Option<serde_json::Value>,
 ) -> BuildOutput {
-    let all: Vec<usize> = (0..scene.joints.len()).collect();
     let t1 = Instant::now();
-    let full = combine::fold(scene, tables, &all, cap);
+    let n: u64 = scene.axes().iter().map(|a| a.count as u64).product();
+    // A bar only where the fold takes long (the 6-D grid), not on every bench run.
+    let pb = if n >= FOLD_BAR_MIN {
+        crate::cli::progress(n, "fold")
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let full = fold_bits::fold_bits(scene, tables, cap, &pb);
+    pb.finish_and_clear();
     if trace() {
         eprintln!("trace: fold {:.3} s", t1.elapsed().as_secs_f64());
     }
-    let (occupancy, band) = pack_codes(&full.codes);
-    let clearance = full.clearance.map(|c| {
-        let cap = cap.unwrap_or(f32::INFINITY);
-        c.par_iter().map(|&d| f16::from_f32(d.min(cap))).collect()
-    });
     BuildOutput {
-        occupancy,
-        clearance,
-        band,
+        occupancy: full.occupancy,
+        clearance: full.clearance,
+        band: full.band,
         seconds: t0.elapsed().as_secs_f64(),
         backend,
         adapter,
     }
 }
+
+/// Grids from this many configurations show a progress bar while folding.
+const FOLD_BAR_MIN: u64 = 1 << 26;
 
 /// Occupancy bits from codes, and the band count.
 pub fn pack_codes(codes: &[u8]) -> (Bitmap, usize) {

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use serde_json::{json, Value};
 
 use crate::build::{self, Backend, BuildOptions, BuildOutput};
-use crate::cspace::CSpaceFile;
+use crate::cspace::{Bitmap, CSpaceFile};
 use crate::error::{Error, Result};
 use crate::scene::Scene;
 
@@ -117,9 +117,9 @@ pub fn run(a: Args) -> Result<u8> {
                 )));
             }
         }
-        let res = run_backend(sc, backend, &opts)?;
+        let mut res = run_backend(sc, backend, &opts)?;
         let disp = build::certify::displacement_per_step(sc);
-        write_file_shard(sc, &res, &opts, &disp, out, shard_of.as_ref())?;
+        res = write_file_shard(sc, res, &opts, &disp, out, shard_of.as_ref())?;
         eprintln!(
             "build: {} backend, {:.3} s, {} of {} colliding, band {}; worst displacement per step: {}",
             res.backend,
@@ -261,18 +261,19 @@ pub fn write_file(
     disp: &[(String, f64)],
     out: &Path,
 ) -> Result<()> {
-    write_file_shard(scene, res, opts, disp, out, None)
+    write_file_shard(scene, res.clone(), opts, disp, out, None).map(|_| ())
 }
 
-/// [`write_file`] for a shard: adds the `shard` header keys (contract §9).
+/// [`write_file`] for a shard: adds the `shard` header keys (contract §9). Takes the build
+/// and hands it back, so the bits are not copied (157 MB for the 6-D grid).
 pub fn write_file_shard(
     scene: &Scene,
-    res: &BuildOutput,
+    mut res: BuildOutput,
     opts: &BuildOptions,
     disp: &[(String, f64)],
     out: &Path,
     shard: Option<&build::shard::ShardOf>,
-) -> Result<()> {
+) -> Result<BuildOutput> {
     let mut f = CSpaceFile::new(
         &scene.name,
         &scene.sha256,
@@ -280,8 +281,8 @@ pub fn write_file_shard(
         scene.point_spacing,
         scene.clearance_cap,
         scene.axes(),
-        res.occupancy.clone(),
-        res.clearance.clone(),
+        std::mem::replace(&mut res.occupancy, Bitmap::new(0)),
+        res.clearance.take(),
     );
     f.header.certified = opts.certified;
     f.header.extra.insert("backend".into(), json!(res.backend));
@@ -306,5 +307,8 @@ pub fn write_file_shard(
             serde_json::to_value(&s.axis0).expect("axis"),
         );
     }
-    f.write(out)
+    f.write(out)?;
+    res.occupancy = f.occupancy;
+    res.clearance = f.clearance;
+    Ok(res)
 }
