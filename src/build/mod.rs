@@ -89,25 +89,40 @@ pub struct BuildOutput {
 
 /// Bytes a build holds at its peak: every pair table (1 code byte, with clearance 4 more, per
 /// configuration of its sub-grid; all are held until the fold), the packed bits, with clearance
-/// the f16 output, and per-thread fold chunks.
+/// the f16 output (each twice: the writer serializes a copy), and the largest transient of one pair evaluation (per configuration of each
+/// chain its pose, root centre and capsule, 128 bytes; per configuration of the pair 8 bytes of
+/// row results).
 pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
     let n: u64 = scene.axes().iter().map(|a| a.count as u64).product();
     let per_table = if opts.clearance { 5.0 } else { 1.0 };
-    let tables: u64 = jobs_for(scene, opts)
+    let size = |joints: &[usize]| -> u64 {
+        joints
+            .iter()
+            .map(|&k| scene.joints[k].axis.count as u64)
+            .fold(1u64, u64::saturating_mul)
+    };
+    let jobs = jobs_for(scene, opts);
+    let tables = jobs
         .iter()
-        .map(|j| {
-            j.joints
-                .iter()
-                .map(|&k| scene.joints[k].axis.count as u64)
-                .product::<u64>()
-        })
-        .sum();
-    let per_config = if opts.clearance { 0.125 + 2.0 } else { 0.125 };
-    crate::resources::estimate(tables, per_table, 0).saturating_add(crate::resources::estimate(
-        n,
-        per_config,
-        64 << 20,
-    ))
+        .fold(0u64, |s, j| s.saturating_add(size(&j.joints)));
+    let transient =
+        jobs.iter()
+            .map(|j| {
+                let chains = size(&scene.chain(j.a)).saturating_add(size(&scene.chain(j.b)));
+                crate::resources::estimate(chains, 128.0, 0)
+                    .saturating_add(crate::resources::estimate(size(&j.joints), 8.0, 0))
+            })
+            .max()
+            .unwrap_or(0);
+    // Bits and clearance twice: in memory and serialized for the writer.
+    let per_config = if opts.clearance {
+        2.0 * (0.125 + 2.0)
+    } else {
+        0.25
+    };
+    crate::resources::estimate(tables, per_table, 0)
+        .saturating_add(crate::resources::estimate(n, per_config, 64 << 20))
+        .saturating_add(transient)
 }
 
 /// Available memory [bytes] (see [`crate::resources::available_bytes`]).
