@@ -57,6 +57,51 @@ pub fn chebyshev(grid: &Grid, a: &[usize], b: &[usize]) -> usize {
 /// The free cell nearest to `idx` (wrap-aware Euclidean distance in grid steps, ties to the
 /// lowest index); `None` when every cell collides. Used in "start is in collision" errors.
 pub fn nearest_free(grid: &Grid, occ: &Bitmap, idx: &[usize]) -> Option<Vec<usize>> {
+    // Boxes of growing Chebyshev radius R first: a cell outside the box is at least R + 1 steps
+    // away on some axis, so a free cell in the box with d² < (R + 1)² is the nearest (ties by
+    // index, as the scan below). The 6-D grid has 1.3·10⁹ cells; the scan takes minutes there.
+    let dims = grid.dims();
+    let mut r = 1usize;
+    loop {
+        let side = (2 * r + 1) as f64;
+        let wraps_onto_itself = grid.axes.iter().any(|a| a.wrap && 2 * r + 1 > a.count);
+        if side.powi(dims as i32) > (1u64 << 22) as f64
+            || side.powi(dims as i32) > grid.len() as f64
+            || wraps_onto_itself
+        {
+            break;
+        }
+        let mut best: Option<(usize, usize)> = None;
+        let mut cell = vec![0usize; dims];
+        'boxes: for o in 0..(2 * r + 1).pow(dims as u32) {
+            let mut rem = o;
+            let mut d2 = 0;
+            for k in 0..dims {
+                let d = (rem % (2 * r + 1)) as isize - r as isize;
+                rem /= 2 * r + 1;
+                match grid.axes[k].offset(idx[k], d) {
+                    Some(v) => cell[k] = v,
+                    None => continue 'boxes,
+                }
+                d2 += d.unsigned_abs().pow(2);
+            }
+            let i = grid.index(&cell);
+            if !occ.get(i) && best.is_none_or(|b| (d2, i) < b) {
+                best = Some((d2, i));
+            }
+        }
+        if let Some((d2, i)) = best {
+            if d2 < (r + 1) * (r + 1) {
+                return Some(grid.unindex(i));
+            }
+        }
+        r += 1;
+    }
+    nearest_free_scan(grid, occ, idx)
+}
+
+/// [`nearest_free`] by scanning every free cell.
+pub fn nearest_free_scan(grid: &Grid, occ: &Bitmap, idx: &[usize]) -> Option<Vec<usize>> {
     let mut best: Option<(usize, usize)> = None;
     let mut cell = vec![0usize; grid.dims()];
     for (w, &word) in occ.words().iter().enumerate() {
@@ -124,6 +169,35 @@ mod tests {
         assert!(to_grid(&g, &[0.0, 61.0], "s").is_err());
         assert!(to_grid(&g, &[0.0], "s").is_err());
         assert_eq!(to_angles(&g, &[71, 14]), vec![355.0, 60.0]);
+    }
+
+    #[test]
+    fn nearest_free_boxes_match_the_scan() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..300 {
+            let dims = rng.random_range(1..=4);
+            let axes: Vec<_> = (0..dims)
+                .map(|k| {
+                    crate::plan::synth::axis(
+                        &format!("a{k}"),
+                        rng.random_range(1..12),
+                        rng.random_bool(0.5),
+                    )
+                })
+                .collect();
+            let g = Grid::new(axes);
+            let mut occ = Bitmap::new(g.len());
+            let p = rng.random_range(0.5..1.0);
+            for i in 0..g.len() {
+                occ.set(i, rng.random_bool(p));
+            }
+            let at = g.unindex(rng.random_range(0..g.len()));
+            assert_eq!(
+                nearest_free(&g, &occ, &at),
+                nearest_free_scan(&g, &occ, &at)
+            );
+        }
     }
 
     #[test]
