@@ -140,7 +140,22 @@ fn plan_single(a: &Args, path: &str, method: &str, converge: Converge) -> Result
     let p = if method == "full" {
         extra.insert("converge".into(), Value::Null);
         extra.insert("sequence".into(), Value::Null);
-        FullPlanner::new(&grid, &f.occupancy).plan(&s, &t).0
+        let fp = FullPlanner::new(&grid, &f.occupancy);
+        if crate::build::trace() {
+            eprintln!(
+                "trace: full planner setup {:.3} s",
+                t0.elapsed().as_secs_f64()
+            );
+        }
+        let (p, st) = fp.plan(&s, &t);
+        if crate::build::trace() {
+            eprintln!(
+                "trace: full search {} layers, {:.3} s in all",
+                st.layers,
+                t0.elapsed().as_secs_f64()
+            );
+        }
+        p
     } else {
         let o = rct_options(a, grid.dims(), converge)?;
         let r = rct::plan(&grid, &f.occupancy, &s, &t, &o)?;

@@ -142,10 +142,34 @@ fn or_shl<const INV: bool>(out: &mut [u64], x: &[u64], m: &[u64], s: usize, w0: 
     let len = w1 - start;
     let (xa, ma) = (&x[start - q - 1..][..len], &m[start - q - 1..][..len]); // word w − q − 1
     let (xb, mb) = (&x[start - q..][..len], &m[start - q..][..len]); // word w − q
-    let o = &mut out[start..w1];
-    for i in 0..len {
-        // `(a >> 1) >> (63 − r)` is `a >> (64 − r)` for r > 0 and 0 for r = 0.
-        o[i] |= (mask(xb[i], mb[i]) << r) | ((mask(xa[i], ma[i]) >> 1) >> (63 - r));
+    par_rows(&mut out[start..w1], |c0, o| {
+        let n = o.len();
+        let (xa, ma, xb, mb) = (
+            &xa[c0..][..n],
+            &ma[c0..][..n],
+            &xb[c0..][..n],
+            &mb[c0..][..n],
+        );
+        for i in 0..n {
+            // `(a >> 1) >> (63 − r)` is `a >> (64 − r)` for r > 0 and 0 for r = 0.
+            o[i] |= (mask(xb[i], mb[i]) << r) | ((mask(xa[i], ma[i]) >> 1) >> (63 - r));
+        }
+    });
+}
+
+/// Words per parallel task of a pass: small runs (the early layers) stay on one thread.
+const PAR_WORDS: usize = 1 << 15;
+
+/// `f(offset, chunk)` over chunks of `o`, in parallel when `o` is long (the 6-D grid's layers
+/// touch 20 M words per pass).
+fn par_rows(o: &mut [u64], f: impl Fn(usize, &mut [u64]) + Sync) {
+    use rayon::prelude::*;
+    if o.len() <= PAR_WORDS {
+        f(0, o);
+    } else {
+        o.par_chunks_mut(PAR_WORDS)
+            .enumerate()
+            .for_each(|(c, oc)| f(c * PAR_WORDS, oc));
     }
 }
 
@@ -169,10 +193,18 @@ fn or_shr<const INV: bool>(out: &mut [u64], x: &[u64], m: &[u64], s: usize, w0: 
     let len = end - w0;
     let (xa, ma) = (&x[w0 + q..][..len], &m[w0 + q..][..len]); // word w + q
     let (xb, mb) = (&x[w0 + q + 1..][..len], &m[w0 + q + 1..][..len]); // word w + q + 1
-    let o = &mut out[w0..end];
-    for i in 0..len {
-        o[i] |= (mask(xa[i], ma[i]) >> r) | ((mask(xb[i], mb[i]) << 1) << (63 - r));
-    }
+    par_rows(&mut out[w0..end], |c0, o| {
+        let n = o.len();
+        let (xa, ma, xb, mb) = (
+            &xa[c0..][..n],
+            &ma[c0..][..n],
+            &xb[c0..][..n],
+            &mb[c0..][..n],
+        );
+        for i in 0..n {
+            o[i] |= (mask(xa[i], ma[i]) >> r) | ((mask(xb[i], mb[i]) << 1) << (63 - r));
+        }
+    });
 }
 
 /// Mark the blocks holding words `lo..=hi` (clamped to the array) in `act`.
@@ -228,6 +260,62 @@ fn dilate_axis(
     }
 }
 
+/// The plane of `n` words over `len` cells with 0 at the cells whose index on an axis of stride
+/// `s` and `c` values is `at`: runs of `s` bits every `s·c` bits. The pattern repeats every
+/// `s·c / gcd(s·c, 64)` words, so one period is built bit by bit and then copied; long runs are
+/// cleared a word at a time (the 6-D grid: 12 planes of 20 M words).
+fn slice_mask(len: usize, n: usize, s: usize, c: usize, at: usize) -> Vec<u64> {
+    let period_bits = s * c;
+    let period_words = period_bits / gcd(period_bits, 64);
+    let mut m = vec![!0u64; n];
+    let clear = |m: &mut [u64], upto: usize| {
+        let mut start = at * s;
+        while start < upto {
+            let (a, b) = (start, (start + s).min(upto));
+            clear_bits(m, a, b);
+            start += period_bits;
+        }
+    };
+    if period_words * 2 >= n {
+        clear(&mut m, len);
+    } else {
+        // Build one period, then repeat it; the tail past `len` is cut below.
+        clear(&mut m[..period_words], period_words * 64);
+        let (head, rest) = m.split_at_mut(period_words);
+        for chunk in rest.chunks_mut(period_words) {
+            chunk.copy_from_slice(&head[..chunk.len()]);
+        }
+    }
+    if len % 64 != 0 {
+        m[n - 1] |= !((1u64 << (len % 64)) - 1); // bits past the grid stay 1, as they always were
+    }
+    m
+}
+
+/// Clear bits `a..b` of `m`, whole words at a time in the middle.
+fn clear_bits(m: &mut [u64], a: usize, b: usize) {
+    let (wa, wb) = (a / 64, b / 64);
+    if wa == wb {
+        if b > a {
+            m[wa] &= !(((1u64 << (b - a)) - 1) << (a % 64));
+        }
+        return;
+    }
+    m[wa] &= (1u64 << (a % 64)) - 1;
+    m[wa + 1..wb].fill(0);
+    if b % 64 != 0 {
+        m[wb] &= !((1u64 << (b % 64)) - 1);
+    }
+}
+
+fn gcd(a: usize, b: usize) -> usize {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
+    }
+}
+
 impl FullPlanner {
     /// Prepare the search on `grid` with occupancy `occ` (1 = collision).
     pub fn new(grid: &Grid, occ: &Bitmap) -> FullPlanner {
@@ -239,21 +327,18 @@ impl FullPlanner {
         }
         let mut not_hi = Vec::with_capacity(grid.dims());
         let mut not_lo = Vec::with_capacity(grid.dims());
-        for k in 0..grid.dims() {
-            let (s, c) = (grid.stride(k), grid.axes[k].count);
-            let mut hi = vec![!0u64; n];
-            let mut lo = vec![!0u64; n];
-            // Cells with index_k == 0 / count−1 form runs of `s` bits every `s·c` bits.
-            let block = s * c;
-            let mut start = 0;
-            while start < grid.len() {
-                for i in start..start + s {
-                    lo[i >> 6] &= !(1 << (i & 63));
-                    let j = i + (c - 1) * s;
-                    hi[j >> 6] &= !(1 << (j & 63));
-                }
-                start += block;
-            }
+        use rayon::prelude::*;
+        let planes: Vec<(Vec<u64>, Vec<u64>)> = (0..grid.dims())
+            .into_par_iter()
+            .map(|k| {
+                let (s, c) = (grid.stride(k), grid.axes[k].count);
+                (
+                    slice_mask(grid.len(), n, s, c, c - 1),
+                    slice_mask(grid.len(), n, s, c, 0),
+                )
+            })
+            .collect();
+        for (hi, lo) in planes {
             not_hi.push(hi);
             not_lo.push(lo);
         }
@@ -336,23 +421,45 @@ impl FullPlanner {
             let mut meet = None;
             sa.frontier.retire(&dil.act);
             for (w0, w1) in runs(&dil.act, n) {
-                for w in w0..w1 {
-                    let new = dil.w[w] & self.free[w] & !sa.visited[w];
-                    sa.frontier.w[w] = new;
-                    if new == 0 {
-                        continue;
-                    }
-                    count += new.count_ones() as usize;
-                    sa.visited[w] |= new;
-                    match depth % 3 {
-                        1 => sa.c0[w] |= new,
-                        2 => sa.c1[w] |= new,
-                        _ => {}
-                    }
-                    let m = new & sb.visited[w];
-                    if meet.is_none() && m != 0 {
-                        meet = Some(w * 64 + m.trailing_zeros() as usize);
-                    }
+                use rayon::prelude::*;
+                // In parallel over chunks of the run; the first meeting cell is the smallest.
+                let (c, m) = sa.frontier.w[w0..w1]
+                    .par_chunks_mut(PAR_WORDS)
+                    .zip(sa.visited[w0..w1].par_chunks_mut(PAR_WORDS))
+                    .zip(sa.c0[w0..w1].par_chunks_mut(PAR_WORDS))
+                    .zip(sa.c1[w0..w1].par_chunks_mut(PAR_WORDS))
+                    .enumerate()
+                    .map(|(ci, (((fr, vi), c0), c1))| {
+                        let base = w0 + ci * PAR_WORDS;
+                        let (mut count, mut meet) = (0usize, None);
+                        for j in 0..fr.len() {
+                            let w = base + j;
+                            let new = dil.w[w] & self.free[w] & !vi[j];
+                            fr[j] = new;
+                            if new == 0 {
+                                continue;
+                            }
+                            count += new.count_ones() as usize;
+                            vi[j] |= new;
+                            match depth % 3 {
+                                1 => c0[j] |= new,
+                                2 => c1[j] |= new,
+                                _ => {}
+                            }
+                            let m = new & sb.visited[w];
+                            if meet.is_none() && m != 0 {
+                                meet = Some(w * 64 + m.trailing_zeros() as usize);
+                            }
+                        }
+                        (count, meet)
+                    })
+                    .reduce(
+                        || (0, None),
+                        |a, b| (a.0 + b.0, a.1.into_iter().chain(b.1).min()),
+                    );
+                count += c;
+                if meet.is_none() {
+                    meet = m;
                 }
             }
             sa.depth = depth;
@@ -413,5 +520,36 @@ impl FullPlanner {
             out.push(cur.clone());
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slice_masks_match_bit_by_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..300 {
+            let counts: Vec<usize> = (0..rng.random_range(1..5))
+                .map(|_| rng.random_range(1..20))
+                .collect();
+            let len: usize = counts.iter().product();
+            let n = len.div_ceil(64);
+            let k = rng.random_range(0..counts.len());
+            let s: usize = counts[k + 1..].iter().product();
+            let c = counts[k];
+            let at = if rng.random_bool(0.5) { 0 } else { c - 1 };
+            let m = slice_mask(len, n, s, c, at);
+            for i in 0..n * 64 {
+                let want = i >= len || (i / s) % c != at;
+                assert_eq!(
+                    (m[i / 64] >> (i % 64)) & 1 == 1,
+                    want,
+                    "{counts:?} k {k} bit {i}"
+                );
+            }
+        }
     }
 }
