@@ -262,7 +262,7 @@ fn merge_refuses_mismatched_missing_duplicate() {
     );
     // Not a shard at all.
     let full = build_full(d, W1_5DEG, &[]);
-    refused(&[full.clone()], &["not a shard", &name(&full)]);
+    refused(std::slice::from_ref(&full), &["not a shard", &name(&full)]);
     // Output equal to an input.
     let (code, err) = merge(&parts, &parts[0]);
     assert_eq!(code, 2, "{err}");

@@ -286,7 +286,7 @@ fn slice_mask(len: usize, n: usize, s: usize, c: usize, at: usize) -> Vec<u64> {
             chunk.copy_from_slice(&head[..chunk.len()]);
         }
     }
-    if len % 64 != 0 {
+    if !len.is_multiple_of(64) {
         m[n - 1] |= !((1u64 << (len % 64)) - 1); // bits past the grid stay 1, as they always were
     }
     m
@@ -303,7 +303,7 @@ fn clear_bits(m: &mut [u64], a: usize, b: usize) {
     }
     m[wa] &= (1u64 << (a % 64)) - 1;
     m[wa + 1..wb].fill(0);
-    if b % 64 != 0 {
+    if !b.is_multiple_of(64) {
         m[wb] &= !((1u64 << (b % 64)) - 1);
     }
 }
