@@ -16,6 +16,7 @@ fi
 
 dir="${1:-$(mktemp -d /tmp/confmap-slurm.XXXXXX)}"
 mkdir -p "$dir/ctld" "$dir/d" "$dir/munge"
+chmod 755 "$dir" # munged runs as user munge and must reach its socket folder (mktemp -d is 700)
 host="$(hostname -s)"
 # The node's real CPUs and memory, as slurmd sees them.
 node="$(slurmd -C | head -1 | sed "s/^NodeName=[^ ]*/NodeName=$host/")"
