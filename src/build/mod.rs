@@ -7,9 +7,12 @@ pub mod capsule;
 pub mod certify;
 pub mod combine;
 pub mod cpu;
+pub mod fold_bits;
+pub mod merge;
 pub mod pairs;
 pub mod query;
 pub mod reference;
+pub mod shard;
 pub mod sphere_tree;
 
 use std::time::Instant;
@@ -219,7 +222,7 @@ pub fn trace() -> bool {
     std::env::var_os("CONFMAP_TRACE").is_some_and(|v| v != "0")
 }
 
-/// Fold pair tables and pack the result.
+/// Fold pair tables straight into bits ([`fold_bits`]).
 pub fn finish(
     scene: &Scene,
     tables: Vec<PairTable>,
@@ -228,26 +231,31 @@ pub fn finish(
     backend: &'static str,
     adapter: Option<serde_json::Value>,
 ) -> BuildOutput {
-    let all: Vec<usize> = (0..scene.joints.len()).collect();
     let t1 = Instant::now();
-    let full = combine::fold(scene, tables, &all, cap);
+    let n: u64 = scene.axes().iter().map(|a| a.count as u64).product();
+    // A bar only where the fold takes long (the 6-D grid), not on every bench run.
+    let pb = if n >= FOLD_BAR_MIN {
+        crate::cli::progress(n, "fold")
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let full = fold_bits::fold_bits(scene, tables, cap, &pb);
+    pb.finish_and_clear();
     if trace() {
         eprintln!("trace: fold {:.3} s", t1.elapsed().as_secs_f64());
     }
-    let (occupancy, band) = pack_codes(&full.codes);
-    let clearance = full.clearance.map(|c| {
-        let cap = cap.unwrap_or(f32::INFINITY);
-        c.par_iter().map(|&d| f16::from_f32(d.min(cap))).collect()
-    });
     BuildOutput {
-        occupancy,
-        clearance,
-        band,
+        occupancy: full.occupancy,
+        clearance: full.clearance,
+        band: full.band,
         seconds: t0.elapsed().as_secs_f64(),
         backend,
         adapter,
     }
 }
+
+/// Grids from this many configurations show a progress bar while folding.
+const FOLD_BAR_MIN: u64 = 1 << 26;
 
 /// Occupancy bits from codes, and the band count.
 pub fn pack_codes(codes: &[u8]) -> (Bitmap, usize) {

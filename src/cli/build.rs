@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use serde_json::{json, Value};
 
 use crate::build::{self, Backend, BuildOptions, BuildOutput};
-use crate::cspace::CSpaceFile;
+use crate::cspace::{Bitmap, CSpaceFile};
 use crate::error::{Error, Result};
 use crate::scene::Scene;
 
@@ -33,6 +33,10 @@ pub struct Args {
     /// One JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Build only shard I of N: first-axis indices [⌊I·n₀/N⌋, ⌊(I+1)·n₀/N⌋) (contract §9);
+    /// `confmap merge` joins the shards.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
 }
 
 impl Default for Args {
@@ -44,12 +48,14 @@ impl Default for Args {
             clearance: false,
             certified: false,
             json: false,
+            shard: None,
         }
     }
 }
 
 pub fn run(a: Args) -> Result<u8> {
     let backend: Backend = a.backend.parse()?;
+    let shard: Option<build::shard::Shard> = a.shard.as_deref().map(str::parse).transpose()?;
     let scene_path = a
         .scene
         .clone()
@@ -66,8 +72,13 @@ pub fn run(a: Args) -> Result<u8> {
         progress: true,
     };
     let targets: Vec<(Scene, PathBuf)> = if scene.groups.is_empty() {
-        let out = a.output.clone().unwrap_or_else(|| {
-            crate::output::default_path(Path::new("out"), &scene.name, "cspace")
+        let out = a.output.clone().unwrap_or_else(|| match shard {
+            Some(s) => crate::output::default_path(
+                Path::new("out"),
+                &format!("{}.part-{}-of-{}", scene.name, s.index, s.count),
+                "cspace",
+            ),
+            None => crate::output::default_path(Path::new("out"), &scene.name, "cspace"),
         });
         vec![(scene.clone(), out)]
     } else {
@@ -89,8 +100,16 @@ pub fn run(a: Args) -> Result<u8> {
         crate::output::check_output(out, &inputs)?;
     }
     crate::output::check_distinct(&targets.iter().map(|(_, o)| o.as_path()).collect::<Vec<_>>())?;
+    // Each target (a group too) is restricted to the shard's range of its own first axis.
+    let targets: Vec<(Scene, PathBuf, Option<build::shard::ShardOf>)> = targets
+        .into_iter()
+        .map(|(sc, out)| match shard {
+            None => Ok((sc, out, None)),
+            Some(s) => Ok((s.scene(&sc)?, out, Some(s.of(&sc)))),
+        })
+        .collect::<Result<_>>()?;
     let mut reports = Vec::new();
-    for (sc, out) in &targets {
+    for (sc, out, shard_of) in &targets {
         eprintln!(
             "build: scene `{}` ({} bodies, {} points, {} checked pairs), {} configurations → {}",
             crate::term::esc(&sc.name),
@@ -112,9 +131,9 @@ pub fn run(a: Args) -> Result<u8> {
                 )));
             }
         }
-        let res = run_backend(sc, backend, &opts)?;
+        let mut res = run_backend(sc, backend, &opts)?;
         let disp = build::certify::displacement_per_step(sc);
-        write_file(sc, &res, &opts, &disp, out)?;
+        res = write_file_shard(sc, res, &opts, &disp, out, shard_of.as_ref())?;
         eprintln!(
             "build: {} backend, {:.3} s, {} of {} colliding, band {}; worst displacement per step: {}",
             res.backend,
@@ -135,6 +154,7 @@ pub fn run(a: Args) -> Result<u8> {
             "certified": opts.certified,
             "clearance": opts.clearance,
             "displacement_per_step_mm": disp_json(&disp),
+            "shard": shard_of.as_ref().map_or(Value::Null, |s| s.header_value()),
         }));
     }
     if a.json {
@@ -259,6 +279,19 @@ pub fn write_file(
     disp: &[(String, f64)],
     out: &Path,
 ) -> Result<()> {
+    write_file_shard(scene, res.clone(), opts, disp, out, None).map(|_| ())
+}
+
+/// [`write_file`] for a shard: adds the `shard` header keys (contract §9). Takes the build
+/// and hands it back, so the bits are not copied (157 MB for the 6-D grid).
+pub fn write_file_shard(
+    scene: &Scene,
+    mut res: BuildOutput,
+    opts: &BuildOptions,
+    disp: &[(String, f64)],
+    out: &Path,
+    shard: Option<&build::shard::ShardOf>,
+) -> Result<BuildOutput> {
     let mut f = CSpaceFile::new(
         &scene.name,
         &scene.sha256,
@@ -266,8 +299,8 @@ pub fn write_file(
         scene.point_spacing,
         scene.clearance_cap,
         scene.axes(),
-        res.occupancy.clone(),
-        res.clearance.clone(),
+        std::mem::replace(&mut res.occupancy, Bitmap::new(0)),
+        res.clearance.take(),
     );
     f.header.certified = opts.certified;
     f.header.extra.insert("backend".into(), json!(res.backend));
@@ -283,5 +316,17 @@ pub fn write_file(
             .map(|b| json!({"name": b.name, "points": b.points.len()}))
             .collect::<Vec<_>>()),
     );
-    f.write(out)
+    if let Some(s) = shard {
+        f.header
+            .extra
+            .insert(build::shard::KEY.into(), s.header_value());
+        f.header.extra.insert(
+            build::shard::KEY_AXIS0.into(),
+            serde_json::to_value(&s.axis0).expect("axis"),
+        );
+    }
+    f.write(out)?;
+    res.occupancy = f.occupancy;
+    res.clearance = f.clearance;
+    Ok(res)
 }
