@@ -237,6 +237,67 @@ fn scara() -> String {
     s
 }
 
+/// The double turret as a URDF (contract §7), y up like the scene: the same meshes (in mm, so
+/// `scale` 0.001) and the same pivots, so it builds bit-identically to `scene.toml`. Mesh
+/// origins cancel the joint origins (`0 −0.27 0` under a trunnion at `0 0.27 0`): the
+/// placed vertices are then exactly the TOML scene's.
+fn double_turret_urdf() -> String {
+    let mm = "scale=\"0.001 0.001 0.001\"";
+    let mesh = |f: &str| format!("<mesh filename=\"{f}\" {mm}/>");
+    let mut s = String::from("<?xml version=\"1.0\"?>\n<!-- Double turret after thesis §2.2/§3.2 as a URDF; written by examples/gen_meshes.rs, edit that file. -->\n<robot name=\"double_turret\">\n  <link name=\"ground\"/>\n");
+    for k in 1..=2 {
+        writeln!(
+            s,
+            "  <link name=\"H{k}\">\n    <collision><geometry>{}</geometry></collision>\n  </link>",
+            mesh("package://confmap_parts/hull.stl")
+        )
+        .unwrap();
+        writeln!(s, "  <link name=\"G{k}\">\n    <collision><origin xyz=\"0 -0.27 0\"/><geometry>{}</geometry></collision>\n  </link>", mesh("package://confmap_parts/gun.stl")).unwrap();
+    }
+    let obstacles = [
+        ("O1", "package://confmap_parts/pole350.obj", "-0.3 0 0.3"),
+        ("O2", "package://confmap_parts/pole350.obj", "0.3 0 0.3"),
+        ("O3", "package://confmap_parts/pole350.obj", "-0.3 0 -0.3"),
+        ("O4", "../../parts/wall485.ply", "0 0 -0.36"),
+        ("O5", "package://confmap_parts/pole350.obj", "0.3 0 -0.3"),
+    ];
+    for (n, f, _) in obstacles {
+        writeln!(
+            s,
+            "  <link name=\"{n}\">\n    <collision><geometry>{}</geometry></collision>\n  </link>",
+            mesh(f)
+        )
+        .unwrap();
+    }
+    for (k, x) in [(1, "-0.3"), (2, "0.3")] {
+        writeln!(s, "  <joint name=\"t{k}\" type=\"continuous\">\n    <parent link=\"ground\"/><child link=\"H{k}\"/>\n    <origin xyz=\"{x} 0 0\"/><axis xyz=\"0 1 0\"/>\n  </joint>").unwrap();
+        writeln!(s, "  <joint name=\"e{k}\" type=\"revolute\">\n    <parent link=\"H{k}\"/><child link=\"G{k}\"/>\n    <origin xyz=\"0 0.27 0\"/><axis xyz=\"-1 0 0\"/>\n    <limit lower=\"-0.2\" upper=\"1.1\" effort=\"0\" velocity=\"1\"/>\n  </joint>").unwrap();
+    }
+    for (n, _, xyz) in obstacles {
+        writeln!(s, "  <joint name=\"fix_{n}\" type=\"fixed\">\n    <parent link=\"ground\"/><child link=\"{n}\"/><origin xyz=\"{xyz}\"/>\n  </joint>").unwrap();
+    }
+    s.push_str("</robot>\n");
+    s
+}
+
+/// A scene of the double turret URDF with the grid of `double_turret(step, …)`.
+fn double_turret_urdf_scene(step: f32, name: &str) -> String {
+    let mut s = header(
+        name,
+        &format!("Double turret from its URDF (urdf/double_turret.urdf), {step}° grid: builds bit-identically to the TOML scene."),
+    );
+    s.push_str("[packages]\nconfmap_parts = \"../parts\"\n\n[[robot]]\nname = \"dt\"\nurdf = \"urdf/double_turret.urdf\"\n\n");
+    for k in 1..=2 {
+        writeln!(s, "[[robot.axis]]\njoint = \"t{k}\"\nmin = 0.0\nmax = {:.1}\nstep = {step:.1}\nwrap = true\n", 360.0 - step).unwrap();
+        writeln!(
+            s,
+            "[[robot.axis]]\njoint = \"e{k}\"\nmin = -10.0\nmax = 60.0\nstep = {step:.1}\n"
+        )
+        .unwrap();
+    }
+    s
+}
+
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes");
     let parts = root.join("parts");
@@ -257,6 +318,21 @@ fn main() {
             "double_turret",
             "scene_5deg.toml",
             double_turret(5.0, "double-turret-5deg"),
+        ),
+        (
+            "double_turret",
+            "scene_urdf.toml",
+            double_turret_urdf_scene(2.0, "double-turret-urdf"),
+        ),
+        (
+            "double_turret",
+            "scene_urdf_5deg.toml",
+            double_turret_urdf_scene(5.0, "double-turret-urdf-5deg"),
+        ),
+        (
+            "double_turret/urdf",
+            "double_turret.urdf",
+            double_turret_urdf(),
         ),
         ("triple_turret", "scene.toml", triple_turret()),
         ("dual_arm_scara", "scene.toml", scara()),

@@ -15,6 +15,7 @@ pub mod export;
 pub mod inspect;
 pub mod plan;
 pub mod query;
+pub mod scene;
 pub mod stats;
 
 /// Robot configuration spaces from point clouds: build, plan, drive, export.
@@ -32,6 +33,8 @@ pub enum Command {
     Build(build::Args),
     /// Show a `.cspace` file's header and occupancy summary.
     Inspect(inspect::Args),
+    /// Show a scene as resolved: joints, bodies, checked pairs (URDF robots included).
+    Scene(scene::Args),
     /// Look up one configuration in a `.cspace` file.
     Query(query::Args),
     /// Plan a collision-free path (thesis ch. 3).
@@ -74,6 +77,7 @@ pub fn dispatch(cmd: Command) -> Result<u8> {
         Command::Build(a) => build::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Query(a) => query::run(a),
+        Command::Scene(a) => scene::run(a),
         Command::Plan(a) => plan::run(a),
         Command::Stats(a) => stats::run(a),
         Command::Drive(a) => drive::run(a),

@@ -5,8 +5,11 @@
 
 pub mod kinematics;
 pub mod mesh;
+pub mod primitive;
+pub mod robot;
 pub mod sample;
 mod toml_types;
+pub mod urdf;
 
 use std::path::{Path, PathBuf};
 
@@ -175,6 +178,7 @@ fn build_scene(
     }
     // Joints.
     let mut joints: Vec<Joint> = Vec::new();
+    let mut bodies: Vec<Body> = Vec::new();
     for (k, j) in raw.joint.iter().enumerate() {
         let at = format!("[[joint]] #{} `{}`", k + 1, j.name);
         if j.name.is_empty() || j.name == "world" {
@@ -203,6 +207,15 @@ fn build_scene(
         };
         joints.push(Joint::from_toml(j, parent).map_err(|m| err(format!("{at}: {m}")))?);
     }
+    // Robots (contract §7): their axes follow the scene's joints, their bodies come first.
+    let mut robots = robot::Placement::default();
+    let mut robot_bytes = Vec::new();
+    for r in &raw.robot {
+        let r = robot::Robot::load(r, &raw.packages, path, dir, raw.point_spacing)?;
+        robot_bytes.extend_from_slice(&r.bytes);
+        robots.attach(r, &mut joints, &mut bodies)?;
+    }
+    let has_robot_points = !bodies.is_empty();
     let total: u64 = joints
         .iter()
         .try_fold(1u64, |acc, j| acc.checked_mul(j.axis.count as u64))
@@ -213,7 +226,6 @@ fn build_scene(
         )));
     }
     // Bodies.
-    let mut bodies: Vec<Body> = Vec::new();
     for (k, b) in raw.body.iter().enumerate() {
         let at = format!("[[body]] #{} `{}`", k + 1, b.name);
         if b.name.is_empty() || bodies.iter().any(|o| o.name == b.name) {
@@ -279,7 +291,8 @@ fn build_scene(
             )));
         }
         let need = 3f64.sqrt() / 2.0 * dm;
-        if raw.body.iter().any(|b| b.mesh.is_some()) && raw.safe_distance < need - 1e-12 {
+        let sampled = has_robot_points || raw.body.iter().any(|b| b.mesh.is_some());
+        if sampled && raw.safe_distance < need - 1e-12 {
             return Err(err(format!(
                 "`safe_distance` = {} is below √3/2·point_spacing = {need:.4} mm (thesis Eq. 2.17): touching surfaces could be missed",
                 raw.safe_distance
@@ -303,12 +316,15 @@ fn build_scene(
     for a in 0..bodies.len() {
         for b in a + 1..bodies.len() {
             let (ja, jb) = (bodies[a].joint, bodies[b].joint);
-            let skip = match (ja, jb) {
-                (None, None) => true,
-                (Some(x), Some(y)) => {
-                    x == y || joints[x].parent == Some(y) || joints[y].parent == Some(x)
-                }
-                _ => false,
+            let skip = match robots.same_robot(a, b) {
+                Some(checked) => !checked,
+                None => match (ja, jb) {
+                    (None, None) => true,
+                    (Some(x), Some(y)) => {
+                        x == y || joints[x].parent == Some(y) || joints[y].parent == Some(x)
+                    }
+                    _ => false,
+                },
             };
             if !skip && !ignored.contains(&(a, b)) {
                 pairs.push((a, b));
@@ -349,6 +365,15 @@ fn build_scene(
             joints: js,
         });
     }
+    // The hash covers the robots' URDF and SRDF bytes, which shape the C-space as much.
+    let sha256 = if robot_bytes.is_empty() {
+        sha256
+    } else {
+        let mut h = Sha256::new();
+        h.update(sha256.as_bytes());
+        h.update(&robot_bytes);
+        hex(&h.finalize())
+    };
     Ok(Scene {
         name: raw.name,
         path: path.to_path_buf(),

@@ -17,6 +17,11 @@ pub struct SceneToml {
     pub ignore: Vec<IgnoreToml>,
     #[serde(default)]
     pub cspace: Vec<GroupToml>,
+    /// Contract §7.
+    #[serde(default)]
+    pub robot: Vec<super::robot::RobotToml>,
+    #[serde(default)]
+    pub packages: std::collections::BTreeMap<String, String>,
 }
 
 #[derive(Deserialize, Debug)]
