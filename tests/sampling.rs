@@ -138,3 +138,110 @@ fn random_soups_with_slivers_meet_the_covering_radius() {
         );
     }
 }
+
+/// URDF primitives (contract §7) sampled analytically meet the same radius, measured like the
+/// meshes: random surface points (area-uniform, with edges, rims and poles over-weighted), the
+/// samples placed by a random rigid transform and rounded to f32 as the loader does.
+#[test]
+fn primitives_meet_the_covering_radius() {
+    use confmap::math::{DIso, DMat3, DVec3};
+    use confmap::scene::primitive::Primitive;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+    let mut worst_ratio = 0.0f64;
+    for trial in 0..cases(60).max(3) {
+        let d_m = [1.0, 5.0, rng.random_range(0.5..12.0)][trial % 3];
+        let r = sample::covering_radius(d_m) as f64;
+        let len = |rng: &mut rand_chacha::ChaCha8Rng| {
+            // Thin, comparable or large against the radius.
+            r * [0.05, 1.0, rng.random_range(0.1..60.0)][rng.random_range(0..3)]
+        };
+        let p = match trial % 3 {
+            0 => Primitive::Box {
+                size: DVec3::new(len(&mut rng), len(&mut rng), len(&mut rng)),
+            },
+            1 => Primitive::Cylinder {
+                radius: len(&mut rng),
+                length: len(&mut rng),
+            },
+            _ => Primitive::Sphere {
+                radius: len(&mut rng),
+            },
+        };
+        let axis = DVec3::new(rng.random(), rng.random(), rng.random()) - 0.5;
+        let t = DIso::from_mat3_translation(
+            DMat3::from_axis_angle(axis.normalize_or(DVec3::X), rng.random_range(0.0..6.3)),
+            DVec3::new(rng.random(), rng.random(), rng.random()) * 900.0,
+        );
+        let samples: Vec<DVec3> = p
+            .sample(r)
+            .into_iter()
+            .map(|s| t.transform_point3(s).as_vec3().as_dvec3())
+            .collect();
+        assert!(samples.len() as f64 <= p.estimate(r).unwrap(), "{p:?}");
+        let cell = r;
+        let key = |q: DVec3| {
+            (
+                (q.x / cell).floor() as i64,
+                (q.y / cell).floor() as i64,
+                (q.z / cell).floor() as i64,
+            )
+        };
+        let mut grid: std::collections::HashMap<_, Vec<DVec3>> = Default::default();
+        for &s in &samples {
+            grid.entry(key(s)).or_default().push(s);
+        }
+        let edge = |rng: &mut rand_chacha::ChaCha8Rng| -> f64 {
+            match rng.random_range(0..5) {
+                0 => 0.0,
+                1 => 1.0 - 1e-12,
+                _ => rng.random(),
+            }
+        };
+        let mut worst = 0.0f64;
+        for _ in 0..cases(4000) {
+            let q = t.transform_point3(p.surface_point(rng.random(), edge(&mut rng), edge(&mut rng)));
+            let (cx, cy, cz) = key(q);
+            let mut best = f64::INFINITY;
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        for s in grid.get(&(cx + dx, cy + dy, cz + dz)).into_iter().flatten() {
+                            best = best.min((*s - q).length());
+                        }
+                    }
+                }
+            }
+            worst = worst.max(best);
+        }
+        worst_ratio = worst_ratio.max(worst / r);
+        assert!(
+            worst <= r,
+            "trial {trial}: {p:?} at d_m {d_m}: covering radius {worst} > {r}"
+        );
+    }
+    eprintln!("primitives: worst measured covering radius {worst_ratio:.4} × the guarantee");
+}
+
+#[test]
+fn primitive_sample_counts_stay_near_the_area_bound() {
+    use confmap::math::DVec3;
+    use confmap::scene::primitive::Primitive;
+    // A square lattice of half-diagonal r holds area 2r² a sample: counts within 2.5× of that
+    // for shapes much larger than r (caps, poles and edges cost the rest).
+    let r = sample::covering_radius(5.0) as f64;
+    for p in [
+        Primitive::Box {
+            size: DVec3::new(300.0, 200.0, 100.0),
+        },
+        Primitive::Cylinder {
+            radius: 60.0,
+            length: 400.0,
+        },
+        Primitive::Sphere { radius: 150.0 },
+    ] {
+        let n = p.sample(r).len() as f64;
+        let ideal = p.area() / (2.0 * r * r);
+        eprintln!("{p:?}: {n} samples, {:.2} × area/(2r²)", n / ideal);
+        assert!(n < 2.5 * ideal && n > ideal * 0.9, "{p:?}: {n} vs {ideal}");
+    }
+}
