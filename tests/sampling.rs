@@ -199,7 +199,8 @@ fn primitives_meet_the_covering_radius() {
         };
         let mut worst = 0.0f64;
         for _ in 0..cases(4000) {
-            let q = t.transform_point3(p.surface_point(rng.random(), edge(&mut rng), edge(&mut rng)));
+            let q =
+                t.transform_point3(p.surface_point(rng.random(), edge(&mut rng), edge(&mut rng)));
             let (cx, cy, cz) = key(q);
             let mut best = f64::INFINITY;
             for dx in -1..=1 {
