@@ -700,6 +700,11 @@ fn bad_input_is_refused_with_the_urdf_element_named() {
         &[u, "<sphere>", "must be > 0"],
     );
     refuse(
+        "link name unfit for a body name",
+        |_, u| *u = u.replace("\"l3\"", "\"l 3\""),
+        &[u, "link `l 3`", "must match"],
+    );
+    refuse(
         "missing srdf",
         |s, _| *s = s.replace("base_rpy", "srdf = \"urdf/bad.srdf\"\nbase_rpy"),
         &["bad.srdf", "cannot read"],
@@ -739,4 +744,48 @@ fn srdf_with_unknown_link_is_refused() {
         "{err}"
     );
     assert!(!tmp.path().join("out").exists());
+}
+
+#[test]
+fn dual_arm_cell_is_as_documented() {
+    let s = Scene::load(Path::new("meshes/dual_arm_cell/scene.toml")).unwrap();
+    let axes: Vec<(&str, usize)> = s
+        .joints
+        .iter()
+        .map(|j| (j.name.as_str(), j.axis.count))
+        .collect();
+    assert_eq!(
+        axes,
+        [
+            ("left/joint_1", 37),
+            ("left/joint_2", 19),
+            ("right/joint_1", 37),
+            ("right/joint_2", 19)
+        ]
+    );
+    assert_eq!(s.bodies.len(), 14);
+    // URDF z turned to the scene's y: the base joints turn about y.
+    assert!((s.joints[0].dir - DVec3::Y).length() < 1e-12);
+    assert!((s.joints[2].dir - DVec3::Y).length() < 1e-12);
+    let has = |a: &str, b: &str| {
+        s.pairs.iter().any(|&(x, y)| {
+            let (x, y) = (&s.bodies[x].name, &s.bodies[y].name);
+            (x == a && y == b) || (x == b && y == a)
+        })
+    };
+    // SRDF-disabled, adjacent and rigid pairs are skipped; non-adjacent links on neighbouring
+    // axes are checked.
+    assert!(!has("left/base_link", "left/link_2"));
+    assert!(!has("left/link_1", "left/link_3"));
+    assert!(!has("left/link_1", "left/link_2"));
+    assert!(!has("left/link_2", "left/link_5"));
+    assert!(has("left/link_1", "left/link_4"));
+    assert!(has("left/link_6", "right/link_6"));
+    let out = build::build_cpu(&s, &BuildOptions::default());
+    let n = out.occupancy.count_ones();
+    eprintln!(
+        "dual-arm cell: {n} of {} configurations collide",
+        out.occupancy.len()
+    );
+    assert!(n > 0 && n < out.occupancy.len() / 2);
 }

@@ -198,6 +198,12 @@ impl Robot {
             if r.hold.contains_key(&a.joint) {
                 return Err(jerr(j, "both an axis and in [robot.hold]".into()));
             }
+            if !valid_name(&a.joint) {
+                return Err(jerr(
+                    j,
+                    "the name must match [A-Za-z0-9][A-Za-z0-9._-]* to become an axis name".into(),
+                ));
+            }
             axis_of[j] = Some(k);
         }
         // Held joints.
@@ -319,6 +325,12 @@ impl Robot {
                     ))
                 }
             };
+            if !valid_name(&link.name) {
+                return Err(lerr(
+                    link.line,
+                    "the name must match [A-Za-z0-9][A-Za-z0-9._-]* to become a body name".into(),
+                ));
+            }
             let radius = sample::covering_radius(dm);
             let mut tris: Vec<[Vec3; 3]> = Vec::new();
             let mut points = Vec::new();
