@@ -324,7 +324,10 @@ fn no_arguments_builds_the_default_scene() {
         std::fs::create_dir_all(d.path().join(sub)).unwrap();
         for e in std::fs::read_dir(root.join(sub)).unwrap() {
             let e = e.unwrap();
-            std::fs::copy(e.path(), d.path().join(sub).join(e.file_name())).unwrap();
+            if e.path().is_file() {
+                // (meshes/double_turret/urdf/ is not needed by the default scene)
+                std::fs::copy(e.path(), d.path().join(sub).join(e.file_name())).unwrap();
+            }
         }
     }
     let (code, _, err) = confmap(d.path(), &[]);

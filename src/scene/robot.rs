@@ -457,11 +457,19 @@ impl Robot {
     }
 }
 
-/// Where each robot's joints and bodies start in the scene's lists, to decide pairs.
+/// One robot's bodies in the scene's list.
+#[derive(Clone, Debug)]
+struct Span {
+    first: usize,
+    count: usize,
+    /// Checked pairs, scene body indices.
+    checked: Vec<(usize, usize)>,
+}
+
+/// Where each robot's bodies lie in the scene's list, to decide pairs.
 #[derive(Clone, Debug, Default)]
 pub struct Placement {
-    /// Per robot: (first body index, body count, checked pairs in scene indices).
-    spans: Vec<(usize, usize, Vec<(usize, usize)>)>,
+    spans: Vec<Span>,
 }
 
 impl Placement {
@@ -498,7 +506,11 @@ impl Placement {
             .into_iter()
             .map(|(a, b)| (a + bo, b + bo))
             .collect();
-        self.spans.push((bo, n, checked));
+        self.spans.push(Span {
+            first: bo,
+            count: n,
+            checked,
+        });
         Ok(())
     }
 
@@ -506,7 +518,10 @@ impl Placement {
     pub fn same_robot(&self, a: usize, b: usize) -> Option<bool> {
         self.spans
             .iter()
-            .find(|(s, n, _)| (*s..s + n).contains(&a) && (*s..s + n).contains(&b))
-            .map(|(_, _, c)| c.contains(&(a.min(b), a.max(b))))
+            .find(|s| {
+                let r = s.first..s.first + s.count;
+                r.contains(&a) && r.contains(&b)
+            })
+            .map(|s| s.checked.contains(&(a.min(b), a.max(b))))
     }
 }
