@@ -61,7 +61,9 @@ pub fn run(a: Args) -> Result<u8> {
         crate::cli::emit_json(&describe(&s));
         return Ok(0);
     }
-    let v = |x: crate::math::DVec3| format!("[{:.6}, {:.6}, {:.6}]", x.x, x.y, x.z);
+    // `+ 0.0` prints −0 as 0.
+    let v =
+        |x: crate::math::DVec3| format!("[{:.6}, {:.6}, {:.6}]", x.x + 0.0, x.y + 0.0, x.z + 0.0);
     eprintln!("{}: scene `{}`", a.scene.display(), s.name);
     eprintln!("joints ({}):", s.joints.len());
     for j in &s.joints {
