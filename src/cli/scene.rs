@@ -61,9 +61,9 @@ pub fn run(a: Args) -> Result<u8> {
         crate::cli::emit_json(&describe(&s));
         return Ok(0);
     }
-    // `+ 0.0` prints −0 as 0.
-    let v =
-        |x: crate::math::DVec3| format!("[{:.6}, {:.6}, {:.6}]", x.x + 0.0, x.y + 0.0, x.z + 0.0);
+    // Values that print as ±0.000000 (rounding residue of base rotations) print as 0.
+    let c = |x: f64| if x.abs() < 5e-7 { 0.0 } else { x };
+    let v = |x: crate::math::DVec3| format!("[{:.6}, {:.6}, {:.6}]", c(x.x), c(x.y), c(x.z));
     eprintln!("{}: scene `{}`", a.scene.display(), s.name);
     eprintln!("joints ({}):", s.joints.len());
     for j in &s.joints {
