@@ -504,6 +504,22 @@ fn pair_rule_of_section_7() {
     let z = s.bodies[4].points.iter().map(|p| p.z as f64).sum::<f64>()
         / s.bodies[4].points.len() as f64;
     assert!((z - 50.0).abs() < 0.5, "slide at z = {z}");
+    // A mimic joint follows its held joint: p1 = 0.1 m/rad · j2 + 0.01 m, not its own hold.
+    let tmp = chain_dir(|s, u| {
+        *s = s.replace("p1 = 50.0\n", "");
+        *u = u.replace(
+            "<limit lower=\"-0.1\" upper=\"0.1\"/>",
+            "<limit lower=\"-0.1\" upper=\"0.1\"/><mimic joint=\"j2\" multiplier=\"0.1\" offset=\"0.01\"/>",
+        );
+    });
+    let m = Scene::load(&tmp.path().join("scene.toml")).unwrap();
+    let zm = m.bodies[4].points.iter().map(|p| p.z as f64).sum::<f64>()
+        / m.bodies[4].points.len() as f64;
+    let want = 1000.0 * (0.1 * 20f64.to_radians() + 0.01);
+    assert!(
+        (zm - want).abs() < 0.5,
+        "mimic slide at z = {zm}, want {want}"
+    );
     // SRDF and [[ignore]] (prefixed names) remove pairs.
     let tmp = chain_dir(|s, _| {
         s.push_str("\n[[ignore]]\na = \"c/l3\"\nb = \"c/slide\"\n");
@@ -519,6 +535,19 @@ fn pair_rule_of_section_7() {
         pair_names(&s),
         ["c/base-c/l2", "c/base-c/l3", "c/l1-c/slide", "c/l2-c/slide"]
     );
+}
+
+#[test]
+fn scene_bodies_can_ride_on_robot_joints() {
+    // A [[body]] of the scene on a robot axis follows §1 against the robot's bodies.
+    let tmp = chain_dir(|s, _| {
+        s.push_str("\n[[body]]\nname = \"tool\"\njoint = \"c/j3\"\nmesh = \"meshes/plate.stl\"\ntranslate = [0.0, 200.0, 0.0]\n");
+    });
+    let s = Scene::load(&tmp.path().join("scene.toml")).unwrap();
+    let pairs = pair_names(&s);
+    let with_tool: Vec<&String> = pairs.iter().filter(|p| p.contains("tool")).collect();
+    // Same joint as l3, and on the child joint of l1/l2's j1: skipped; base and slide checked.
+    assert_eq!(with_tool, ["c/base-tool", "c/slide-tool"]);
 }
 
 #[test]
@@ -703,6 +732,16 @@ fn bad_input_is_refused_with_the_urdf_element_named() {
         "link name unfit for a body name",
         |_, u| *u = u.replace("\"l3\"", "\"l 3\""),
         &[u, "link `l 3`", "must match"],
+    );
+    refuse(
+        "mimic of an axis",
+        |_, u| {
+            *u = u.replace(
+                "<limit lower=\"-0.1\" upper=\"0.1\"/>",
+                "<limit lower=\"-0.1\" upper=\"0.1\"/><mimic joint=\"j1\"/>",
+            )
+        },
+        &[u, "<joint name=\"p1\" type=\"prismatic\">", "mimics `j1`"],
     );
     refuse(
         "missing srdf",

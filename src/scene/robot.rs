@@ -243,6 +243,42 @@ impl Robot {
                 }
             }
         }
+        // Mimic joints follow their held joint (URDF `<mimic>`); following an axis would need
+        // a coupled axis, which §1 joints cannot express.
+        let mut held_at: BTreeMap<String, f64> = r.hold.clone();
+        for (j, jt) in u.joints.iter().enumerate() {
+            let Some((m, mult, off)) = &jt.mimic else {
+                continue;
+            };
+            if r.hold.contains_key(&jt.name) || axis_of[j].is_some() {
+                return Err(jerr(
+                    j,
+                    format!("mimics `{m}`, so it can be neither an axis nor held"),
+                ));
+            }
+            let mj = u
+                .joint(m)
+                .ok_or_else(|| jerr(j, format!("<mimic joint=\"{m}\">: no such joint")))?;
+            if axis_of[mj].is_some() || u.joints[mj].mimic.is_some() {
+                return Err(jerr(
+                    j,
+                    format!(
+                        "mimics `{m}`, which is a C-space axis or a mimic itself (not supported)"
+                    ),
+                ));
+            }
+            // URDF relates the values in SI (rad, m), the scene holds deg and mm.
+            let si = |k: JointKind| {
+                if k == JointKind::Prismatic {
+                    1e-3
+                } else {
+                    1f64.to_radians()
+                }
+            };
+            let master = r.hold.get(m).copied().unwrap_or(0.0) * si(u.joints[mj].kind);
+            let v = (mult * master + off) / si(jt.kind);
+            held_at.insert(jt.name.clone(), v);
+        }
         // Zero pose: link frames in the world, axis frames, carrying axis of each link.
         let nl = u.links.len();
         let mut link_pose = vec![DIso::IDENTITY; nl];
@@ -253,7 +289,7 @@ impl Robot {
         for j in u.topological() {
             let jt = &u.joints[j];
             let f = link_pose[jt.parent] * jt.origin;
-            let held = r.hold.get(&jt.name).copied().unwrap_or(0.0);
+            let held = held_at.get(&jt.name).copied().unwrap_or(0.0);
             let motion = match jt.kind {
                 _ if axis_of[j].is_some() => DIso::IDENTITY,
                 JointKind::Revolute | JointKind::Continuous if held != 0.0 => {

@@ -84,6 +84,9 @@ pub struct UrdfJoint {
     pub axis: DVec3,
     /// `<limit lower upper>`: degrees for revolute, mm for prismatic; `None` when absent.
     pub limit: Option<(f64, f64)>,
+    /// `<mimic joint multiplier offset>`: value = multiplier · that joint's + offset, in URDF
+    /// units (rad, m).
+    pub mimic: Option<(String, f64, f64)>,
 }
 
 fn line_of(doc: &roxmltree::Document, n: roxmltree::Node) -> u32 {
@@ -324,6 +327,20 @@ impl Urdf {
             if movable && axis.length() < 1e-12 {
                 return Err(cx.err(j, "<axis xyz> is the zero vector"));
             }
+            let mimic = match child(j, "mimic") {
+                Some(m) if movable => {
+                    let get = |a: &str, d: f64| match m.attribute(a) {
+                        None => Ok(d),
+                        Some(_) => cx.num(m, a),
+                    };
+                    Some((
+                        cx.attr(m, "joint")?.to_string(),
+                        get("multiplier", 1.0)?,
+                        get("offset", 0.0)?,
+                    ))
+                }
+                _ => None,
+            };
             let limit = match child(j, "limit") {
                 Some(l) if matches!(kind, JointKind::Revolute | JointKind::Prismatic) => {
                     let unit = if kind == JointKind::Revolute {
@@ -359,6 +376,7 @@ impl Urdf {
                 origin,
                 axis: if movable { axis.normalize() } else { axis },
                 limit,
+                mimic,
             });
         }
         // One root, every link reachable from it: with one parent per child that is a tree.
