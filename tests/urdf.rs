@@ -734,6 +734,26 @@ fn bad_input_is_refused_with_the_urdf_element_named() {
         &[u, "link `l 3`", "must match"],
     );
     refuse(
+        "child of two joints",
+        |_, u| *u = u.replace("<child link=\"bare\"/>", "<child link=\"l2\"/>"),
+        &[u, "<joint name=\"fix\">", "already the child of joint `j2`"],
+    );
+    refuse(
+        "axis on a floating joint",
+        |s, u| {
+            *u = u.replace("type=\"prismatic\"", "type=\"floating\"");
+            *s = s
+                .replace("joint = \"j3\"", "joint = \"p1\"")
+                .replace("p1 = 50.0", "");
+        },
+        &[u, "type=\"floating\"", "cannot be a C-space axis"],
+    );
+    refuse(
+        "bad box size",
+        |_, u| *u = u.replace("<box size=\"0.1 0.02 0.1\"/>", "<box size=\"0.1 0.02\"/>"),
+        &[u, "<box>", "`size`", "three finite numbers"],
+    );
+    refuse(
         "mimic of an axis",
         |_, u| {
             *u = u.replace(
