@@ -249,6 +249,160 @@ fn scara() -> String {
     s
 }
 
+/// The double turret as a URDF (contract §7), y up like the scene: the same meshes (in mm, so
+/// `scale` 0.001) and the same pivots, so it builds bit-identically to `scene.toml`. Mesh
+/// origins cancel the joint origins (`0 −0.27 0` under a trunnion at `0 0.27 0`): the
+/// placed vertices are then exactly the TOML scene's.
+fn double_turret_urdf() -> String {
+    let mm = "scale=\"0.001 0.001 0.001\"";
+    let mesh = |f: &str| format!("<mesh filename=\"{f}\" {mm}/>");
+    let mut s = String::from("<?xml version=\"1.0\"?>\n<!-- Double turret after thesis §2.2/§3.2 as a URDF; written by examples/gen_meshes.rs, edit that file. -->\n<robot name=\"double_turret\">\n  <link name=\"ground\"/>\n");
+    for k in 1..=2 {
+        writeln!(
+            s,
+            "  <link name=\"H{k}\">\n    <collision><geometry>{}</geometry></collision>\n  </link>",
+            mesh("package://confmap_parts/hull.stl")
+        )
+        .unwrap();
+        writeln!(s, "  <link name=\"G{k}\">\n    <collision><origin xyz=\"0 -0.27 0\"/><geometry>{}</geometry></collision>\n  </link>", mesh("package://confmap_parts/gun.stl")).unwrap();
+    }
+    let obstacles = [
+        ("O1", "package://confmap_parts/pole350.obj", "-0.3 0 0.3"),
+        ("O2", "package://confmap_parts/pole350.obj", "0.3 0 0.3"),
+        ("O3", "package://confmap_parts/pole350.obj", "-0.3 0 -0.3"),
+        ("O4", "../../parts/wall485.ply", "0 0 -0.36"),
+        ("O5", "package://confmap_parts/pole350.obj", "0.3 0 -0.3"),
+    ];
+    for (n, f, _) in obstacles {
+        writeln!(
+            s,
+            "  <link name=\"{n}\">\n    <collision><geometry>{}</geometry></collision>\n  </link>",
+            mesh(f)
+        )
+        .unwrap();
+    }
+    for (k, x) in [(1, "-0.3"), (2, "0.3")] {
+        writeln!(s, "  <joint name=\"t{k}\" type=\"continuous\">\n    <parent link=\"ground\"/><child link=\"H{k}\"/>\n    <origin xyz=\"{x} 0 0\"/><axis xyz=\"0 1 0\"/>\n  </joint>").unwrap();
+        writeln!(s, "  <joint name=\"e{k}\" type=\"revolute\">\n    <parent link=\"H{k}\"/><child link=\"G{k}\"/>\n    <origin xyz=\"0 0.27 0\"/><axis xyz=\"-1 0 0\"/>\n    <limit lower=\"-0.2\" upper=\"1.1\" effort=\"0\" velocity=\"1\"/>\n  </joint>").unwrap();
+    }
+    for (n, _, xyz) in obstacles {
+        writeln!(s, "  <joint name=\"fix_{n}\" type=\"fixed\">\n    <parent link=\"ground\"/><child link=\"{n}\"/><origin xyz=\"{xyz}\"/>\n  </joint>").unwrap();
+    }
+    s.push_str("</robot>\n");
+    s
+}
+
+/// A scene of the double turret URDF with the grid of `double_turret(step, …)`.
+fn double_turret_urdf_scene(step: f32, name: &str) -> String {
+    let mut s = header(
+        name,
+        &format!("Double turret from its URDF (urdf/double_turret.urdf), {step}° grid: builds bit-identically to the TOML scene."),
+    );
+    s.push_str("[packages]\nconfmap_parts = \"../parts\"\n\n[[robot]]\nname = \"dt\"\nurdf = \"urdf/double_turret.urdf\"\n\n");
+    for k in 1..=2 {
+        writeln!(s, "[[robot.axis]]\njoint = \"t{k}\"\nmin = 0.0\nmax = {:.1}\nstep = {step:.1}\nwrap = true\n", 360.0 - step).unwrap();
+        writeln!(
+            s,
+            "[[robot.axis]]\njoint = \"e{k}\"\nmin = -10.0\nmax = 60.0\nstep = {step:.1}\n"
+        )
+        .unwrap();
+    }
+    s
+}
+
+/// A 6-axis arm of our own design as a URDF (z up, metres, as ROS has it): links mix meshes
+/// (in metres, no `scale`) and primitives; link_3 has two collision elements (one body).
+/// At the zero pose the upper arm stands vertical and the forearm points along +x.
+fn arm_urdf() -> String {
+    let link = |name: &str, geo: &str| format!("  <link name=\"{name}\">\n{geo}  </link>\n");
+    let col = |origin: &str, g: &str| {
+        format!("    <collision><origin {origin}/><geometry>{g}</geometry></collision>\n")
+    };
+    let mut s = String::from("<?xml version=\"1.0\"?>\n<!-- A 6-axis arm for the dual-arm cell; written by examples/gen_meshes.rs, edit that file. -->\n<robot name=\"cell_arm\">\n");
+    s += &link(
+        "base_link",
+        &col(
+            "xyz=\"0 0 0.06\"",
+            "<cylinder radius=\"0.09\" length=\"0.12\"/>",
+        ),
+    );
+    s += &link(
+        "link_1",
+        &col(
+            "xyz=\"0 0 0\"",
+            "<mesh filename=\"package://cell_arm/meshes/shoulder.stl\"/>",
+        ),
+    );
+    s += &link(
+        "link_2",
+        &col(
+            "xyz=\"0 0 0\"",
+            "<mesh filename=\"package://cell_arm/meshes/upper_arm.stl\"/>",
+        ),
+    );
+    s += &link(
+        "link_3",
+        &(col("xyz=\"0 0 0\"", "<sphere radius=\"0.055\"/>")
+            + &col(
+                "xyz=\"0.16 0 0\" rpy=\"0 1.5707963267948966 0\"",
+                "<cylinder radius=\"0.035\" length=\"0.32\"/>",
+            )),
+    );
+    s += &link(
+        "link_4",
+        &col("xyz=\"0.05 0 0\"", "<box size=\"0.1 0.07 0.07\"/>"),
+    );
+    s += &link("link_5", &col("xyz=\"0 0 0\"", "<sphere radius=\"0.04\"/>"));
+    s += &link(
+        "link_6",
+        &col("xyz=\"0 0 0\"", "<mesh filename=\"meshes/tool.stl\"/>"),
+    );
+    s += "  <link name=\"tool0\"/>\n";
+    let joints = [
+        ("joint_1", "base_link", "link_1", "0 0 0.12", "0 0 1", 2.9),
+        ("joint_2", "link_1", "link_2", "0 0 0.18", "0 1 0", 2.0),
+        ("joint_3", "link_2", "link_3", "0 0 0.4", "0 1 0", 2.5),
+        ("joint_4", "link_3", "link_4", "0.32 0 0", "1 0 0", 3.0),
+        ("joint_5", "link_4", "link_5", "0.1 0 0", "0 1 0", 2.0),
+        ("joint_6", "link_5", "link_6", "0.04 0 0", "1 0 0", 3.0),
+    ];
+    for (n, p, c, xyz, axis, lim) in joints {
+        writeln!(s, "  <joint name=\"{n}\" type=\"revolute\">\n    <parent link=\"{p}\"/><child link=\"{c}\"/>\n    <origin xyz=\"{xyz}\" rpy=\"0 0 0\"/><axis xyz=\"{axis}\"/>\n    <limit lower=\"-{lim}\" upper=\"{lim}\" effort=\"100\" velocity=\"2\"/>\n  </joint>").unwrap();
+    }
+    s += "  <joint name=\"flange\" type=\"fixed\">\n    <parent link=\"link_6\"/><child link=\"tool0\"/><origin xyz=\"0.12 0 0\"/>\n  </joint>\n</robot>\n";
+    s
+}
+
+/// MoveIt-style SRDF of the arm: pairs that never meet need no checks.
+fn arm_srdf() -> String {
+    "<?xml version=\"1.0\"?>\n<!-- written by examples/gen_meshes.rs -->\n<robot name=\"cell_arm\">\n  <disable_collisions link1=\"base_link\" link2=\"link_2\" reason=\"Never\"/>\n  <disable_collisions link1=\"link_1\" link2=\"link_3\" reason=\"Never\"/>\n  <disable_collisions link1=\"link_4\" link2=\"link_6\" reason=\"Adjacent\"/>\n</robot>\n".to_string()
+}
+
+/// Two arms facing each other 0.8 m apart (URDF z turned to the scene's y by `base_rpy`), the
+/// base and shoulder joints as C-space axes, the wrists held.
+fn dual_arm_cell() -> String {
+    let mut s = String::from("# Dual-arm cell from URDF: two 6-axis arms facing each other, 4 axes, wrists held.\n# Generated by `cargo run --example gen_meshes`; edit that file, not this one.\nname = \"dual-arm-cell\"\nsafe_distance = 10.0    # δ [mm]\npoint_spacing = 8.0     # d_m [mm]; δ ≥ √3/2·d_m (thesis Eq. 2.17)\nclearance_cap = 100.0\n\n[packages]\ncell_arm = \"urdf\"\n\n");
+    for (name, x, yaw, hold) in [
+        (
+            "left",
+            -400.0,
+            0.0,
+            "joint_3 = 20.0\njoint_4 = 30.0\njoint_5 = -20.0",
+        ),
+        (
+            "right",
+            400.0,
+            180.0,
+            "joint_3 = 10.0\njoint_5 = 15.0\njoint_6 = 45.0",
+        ),
+    ] {
+        writeln!(s, "[[robot]]\nname = \"{name}\"\nurdf = \"urdf/arm.urdf\"\nsrdf = \"urdf/arm.srdf\"\nbase_translate = [{x:.1}, 0.0, 0.0]\nbase_rpy = [-90.0, {yaw:.1}, 0.0]   # URDF z up → scene y up\n").unwrap();
+        s.push_str("[[robot.axis]]\njoint = \"joint_1\"\nmin = -90.0\nmax = 90.0\nstep = 5.0\n\n[[robot.axis]]\njoint = \"joint_2\"\nmin = -45.0\nmax = 45.0\nstep = 5.0\n\n");
+        writeln!(s, "[robot.hold]\n{hold}\n").unwrap();
+    }
+    s
+}
+
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes");
     let parts = root.join("parts");
@@ -270,6 +424,21 @@ fn main() {
             "scene_5deg.toml",
             double_turret(5.0, "double-turret-5deg"),
         ),
+        (
+            "double_turret",
+            "scene_urdf.toml",
+            double_turret_urdf_scene(2.0, "double-turret-urdf"),
+        ),
+        (
+            "double_turret",
+            "scene_urdf_5deg.toml",
+            double_turret_urdf_scene(5.0, "double-turret-urdf-5deg"),
+        ),
+        (
+            "double_turret/urdf",
+            "double_turret.urdf",
+            double_turret_urdf(),
+        ),
         ("triple_turret", "scene.toml", triple_turret(true)),
         ("triple_turret", "scene_6d.toml", triple_turret(false)),
         ("dual_arm_scara", "scene.toml", scara()),
@@ -282,6 +451,26 @@ fn main() {
     write_stl_binary(
         &root.join("dual_arm_scara").join("link.stl"),
         &cuboid([-20.0, 0.0, -20.0], [220.0, 30.0, 20.0]),
+    );
+    // Dual-arm cell: arm meshes in metres (ROS convention).
+    let cell = root.join("dual_arm_cell");
+    std::fs::create_dir_all(cell.join("urdf/meshes")).unwrap();
+    std::fs::write(cell.join("scene.toml"), dual_arm_cell()).unwrap();
+    std::fs::write(cell.join("urdf/arm.urdf"), arm_urdf()).unwrap();
+    std::fs::write(cell.join("urdf/arm.srdf"), arm_srdf()).unwrap();
+    let m = cell.join("urdf/meshes");
+    write_stl_binary(
+        &m.join("shoulder.stl"),
+        &cuboid([-0.07, -0.07, 0.0], [0.07, 0.07, 0.18]),
+    );
+    write_stl_binary(
+        &m.join("upper_arm.stl"),
+        &cuboid([-0.04, -0.05, -0.03], [0.04, 0.05, 0.43]),
+    );
+    write_stl_ascii(
+        &m.join("tool.stl"),
+        "tool",
+        &cuboid([0.0, -0.015, -0.015], [0.12, 0.015, 0.015]),
     );
     println!("wrote {}", root.display());
 }

@@ -8,8 +8,11 @@ pub mod input;
 pub mod kinematics;
 pub mod mesh;
 pub mod names;
+pub mod primitive;
+pub mod robot;
 pub mod sample;
 mod toml_types;
+pub mod urdf;
 
 use std::path::{Path, PathBuf};
 
@@ -183,13 +186,15 @@ fn build_scene(
     if let Some(dm) = raw.point_spacing {
         bounds::length("point_spacing", dm).map_err(&err)?;
     }
-    if raw.joint.is_empty() {
+    if raw.joint.is_empty() && raw.robot.iter().all(|r| r.axis.is_empty()) {
         return Err(err(
-            "the scene has no [[joint]]: a C-space needs at least one axis".into(),
+            "the scene has no [[joint]] and no [[robot.axis]]: a C-space needs at least one axis"
+                .into(),
         ));
     }
     // Joints.
     let mut joints: Vec<Joint> = Vec::new();
+    let mut bodies: Vec<Body> = Vec::new();
     for (k, j) in raw.joint.iter().enumerate() {
         let at = format!("[[joint]] #{} `{}`", k + 1, j.name);
         check_name(&j.name, NameKind::Part)
@@ -222,6 +227,15 @@ fn build_scene(
         };
         joints.push(Joint::from_toml(j, parent).map_err(|m| err(format!("{at}: {m}")))?);
     }
+    // Robots (contract §7): their axes follow the scene's joints, their bodies come first.
+    let mut robots = robot::Placement::default();
+    let mut robot_bytes = Vec::new();
+    for r in &raw.robot {
+        let r = robot::Robot::load(r, &raw.packages, path, dir, raw.point_spacing)?;
+        robot_bytes.extend_from_slice(&r.bytes);
+        robots.attach(r, &mut joints, &mut bodies)?;
+    }
+    let has_robot_points = !bodies.is_empty();
     let total: u64 = joints
         .iter()
         .try_fold(1u64, |acc, j| acc.checked_mul(j.axis.count as u64))
@@ -241,7 +255,7 @@ fn build_scene(
         check_name(&b.name, NameKind::Part)
             .map_err(|m| err(format!("[[body]] #{}: {m}", k + 1)))?;
         let at = format!("[[body]] #{} `{}`", k + 1, b.name);
-        if loaded.iter().any(|o| o.0 == b.name) {
+        if loaded.iter().any(|o| o.0 == b.name) || bodies.iter().any(|o| o.name == b.name) {
             return Err(err(format!("{at}: duplicate body name")));
         }
         let joint = if b.joint == "world" {
@@ -304,7 +318,7 @@ fn build_scene(
     let radius = raw.point_spacing.map(sample::covering_radius);
     let max_points = crate::resources::available_bytes()
         .map_or(f64::INFINITY, |a| a as f64 / bounds::BYTES_PER_SAMPLE);
-    let mut points_est = 0.0;
+    let mut points_est = bodies.iter().map(|b| b.points.len() as f64).sum::<f64>();
     for (_, _, g, _) in &loaded {
         points_est += match (g, radius) {
             (Geometry::Mesh(tris), Some(r)) => {
@@ -331,7 +345,6 @@ fn build_scene(
         ),
         est_bytes,
     )?;
-    let mut bodies: Vec<Body> = Vec::new();
     for (name, joint, g, source) in loaded {
         let points = match (g, radius) {
             (Geometry::Mesh(tris), Some(r)) => sample::sample_surface(&tris, r),
@@ -358,7 +371,8 @@ fn build_scene(
     // Safe distance vs spacing: thesis Eq. 2.17.
     if let Some(dm) = raw.point_spacing {
         let need = 3f64.sqrt() / 2.0 * dm;
-        if raw.body.iter().any(|b| b.mesh.is_some()) && raw.safe_distance < need - 1e-12 {
+        let sampled = has_robot_points || raw.body.iter().any(|b| b.mesh.is_some());
+        if sampled && raw.safe_distance < need - 1e-12 {
             return Err(err(format!(
                 "`safe_distance` = {} is below √3/2·point_spacing = {need:.4} mm (thesis Eq. 2.17): touching surfaces could be missed",
                 raw.safe_distance
@@ -385,12 +399,15 @@ fn build_scene(
     for a in 0..bodies.len() {
         for b in a + 1..bodies.len() {
             let (ja, jb) = (bodies[a].joint, bodies[b].joint);
-            let skip = match (ja, jb) {
-                (None, None) => true,
-                (Some(x), Some(y)) => {
-                    x == y || joints[x].parent == Some(y) || joints[y].parent == Some(x)
-                }
-                _ => false,
+            let skip = match robots.same_robot(a, b) {
+                Some(checked) => !checked,
+                None => match (ja, jb) {
+                    (None, None) => true,
+                    (Some(x), Some(y)) => {
+                        x == y || joints[x].parent == Some(y) || joints[y].parent == Some(x)
+                    }
+                    _ => false,
+                },
             };
             if !skip && !ignored.contains(&(a, b)) {
                 pairs.push((a, b));
@@ -438,6 +455,15 @@ fn build_scene(
             joints: js,
         });
     }
+    // The hash covers the robots' URDF and SRDF bytes, which shape the C-space as much.
+    let sha256 = if robot_bytes.is_empty() {
+        sha256
+    } else {
+        let mut h = Sha256::new();
+        h.update(sha256.as_bytes());
+        h.update(&robot_bytes);
+        hex(&h.finalize())
+    };
     Ok(Scene {
         name: raw.name,
         path: path.to_path_buf(),
