@@ -328,8 +328,8 @@ impl Robot {
             let jt = JointToml {
                 name: format!("{}/{}", r.name, a.joint),
                 parent: String::new(),
-                axis: dir.to_array(),
-                pivot: f.translation.to_array(),
+                axis: dir.to_array().to_vec(),
+                pivot: f.translation.to_array().to_vec(),
                 min: a.min,
                 max: a.max,
                 step: a.step,
