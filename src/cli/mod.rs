@@ -16,6 +16,7 @@ pub mod inspect;
 pub mod plan;
 pub mod query;
 pub mod stats;
+pub mod verify;
 
 /// Robot configuration spaces from point clouds: build, plan, drive, export.
 #[derive(Parser, Debug)]
@@ -44,6 +45,8 @@ pub enum Command {
     Export(export::Args),
     /// Benchmarks with ratios against baselines measured in the same run.
     Bench(bench::Args),
+    /// Check a `.cspace` file or a path's whole motion against the true surfaces (§8).
+    Verify(verify::Args),
 }
 
 /// Entry point used by `main.rs`.
@@ -79,6 +82,7 @@ pub fn dispatch(cmd: Command) -> Result<u8> {
         Command::Drive(a) => drive::run(a),
         Command::Export(a) => export::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Verify(a) => verify::run(a),
     }
 }
 
