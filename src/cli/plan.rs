@@ -51,6 +51,10 @@ pub struct Args {
     /// CSV positions relative to the start (unwrapped), as the thesis drives the turrets.
     #[arg(long)]
     pub incremental: bool,
+    /// Follow the planned motion against the surfaces of this scene (contract §8) and add
+    /// `verified_min_clearance_mm`, `verified_collides` to the report.
+    #[arg(long, value_name = "SCENE")]
+    pub verify: Option<PathBuf>,
     /// One JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -278,6 +282,16 @@ pub fn run(a: Args) -> Result<u8> {
         plan_chain(&a, &files, method, converge)?
     };
     let found = o.path.is_some();
+    let verified = match (&o.path, &a.verify) {
+        (Some(p), Some(scene)) => Some(crate::verify::path::check_plan(
+            scene,
+            &o.grid,
+            output::times(&o.grid, p, a.speed),
+            &p.angles(&o.grid),
+            !a.json,
+        )?),
+        _ => None,
+    };
     if let (Some(p), Some(out)) = (&o.path, &a.output) {
         write_atomic(
             out,
@@ -316,6 +330,12 @@ pub fn run(a: Args) -> Result<u8> {
         if let Some(m) = &message {
             v["message"] = json!(m);
         }
+        if let Some(r) = &verified {
+            v["verified_min_clearance_mm"] = json!(r.min_clearance_mm);
+            v["verified_collides"] = json!(r.collides);
+            v["verified_at_t_s"] = json!(r.at_t_s);
+            v["verified_pair"] = json!(r.pair);
+        }
         crate::cli::emit_json(&v);
     } else if let Some(p) = &o.path {
         let extra: Vec<String> = o
@@ -350,6 +370,14 @@ pub fn run(a: Args) -> Result<u8> {
         }
         if let Some(out) = &a.output {
             eprintln!("wrote {}", out.display());
+        }
+        if let Some(r) = &verified {
+            eprintln!(
+                "verified against the surfaces: min clearance {:.4} mm at t = {:.3} s{}",
+                r.min_clearance_mm,
+                r.at_t_s,
+                if r.collides { ", COLLIDES" } else { ", clear" }
+            );
         }
     }
     if let Some(m) = message {

@@ -48,6 +48,7 @@ pub fn run(a: Args) -> Result<u8> {
         speed: 5.0,
         output: None,
         incremental: false,
+        verify: None,
         json: false,
     };
     let orders = crate::cli::plan::rct_options(&pa, grid.dims(), Converge::Optimum)?;

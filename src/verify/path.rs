@@ -177,6 +177,24 @@ pub fn read_csv(model: &Model, path: &Path) -> Result<Rows> {
     Ok(rows)
 }
 
+/// `plan --verify SCENE`: the path check of a planned path (grid angles in `grid`'s axis
+/// order, times at the plan's speed).
+pub fn check_plan(
+    scene: &Path,
+    grid: &crate::cspace::Grid,
+    t: Vec<f64>,
+    angles: &[Vec<f64>],
+    progress: bool,
+) -> Result<PathReport> {
+    let scene = crate::scene::Scene::load(scene)?;
+    let names: Vec<String> = grid.axes.iter().map(|a| a.name.clone()).collect();
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let sub = Model::scene_for_axes(&scene, &refs).map_err(|e| e.context("--verify"))?;
+    let model = Model::new(&sub)?;
+    let rows = rows_from(&model, &names, t, angles)?;
+    Ok(check(&model, &rows, progress))
+}
+
 /// Joint motion of move `k` [deg]: wrap axes the short way round.
 fn delta(model: &Model, rows: &Rows, k: usize) -> Vec<f64> {
     model

@@ -373,12 +373,18 @@ fn describe(
         Some(p) => {
             let (a, b) = model.scene.pairs[p];
             let poses = model.poses(&o.angles);
+            let violation = matches!(
+                o.verdict,
+                Verdict::FalseCollision | Verdict::MissedCollision
+            );
             let pa: Vec<DVec3> = model.scene.bodies[a]
                 .points
                 .iter()
+                .filter(|_| violation)
                 .map(|q| poses[a].transform_point3(q.as_dvec3()))
                 .collect();
-            let pts = model.scene.bodies[b]
+            // Brute force over the samples: only for violations (worst entries are few).
+            let pts = violation.then(|| model.scene.bodies[b]
                 .points
                 .par_iter()
                 .map(|q| {
@@ -386,7 +392,7 @@ fn describe(
                     pa.iter().map(|x| (*x - q).length_squared()).fold(f64::INFINITY, f64::min)
                 })
                 .reduce(|| f64::INFINITY, f64::min)
-                .sqrt();
+                .sqrt());
             (
                 Value::from(model.pair_names(a, b).to_vec()),
                 Value::from(pts),
