@@ -315,21 +315,25 @@ fn advancement_is_within_1e3_of_dense_sampling() {
 }
 
 /// The thesis case-study paths on the bundled scenes (the queries of
-/// `tests/plan_cli.rs::thesis_case_studies_on_bundled_scenes`, `--method full`): planned on
-/// the sample-point C-space, their whole motion stays clear of the surfaces.
+/// `tests/plan_cli.rs::thesis_case_studies_on_bundled_scenes`, `--method full`), planned on
+/// the sample-point C-space: `verify --path` and `plan --verify` agree, and the exit code is
+/// the verdict. A grid path is only checked at its rows, so a coarse one may cut a corner
+/// (the 5° double turret does, between two free rows); the same query planned on the
+/// `--certified` file keeps the surfaces beyond δ − √3/2·d_m.
 #[test]
-fn thesis_case_study_paths_are_clear() {
+fn thesis_case_study_paths_are_verified() {
     let dir = tempfile::tempdir().unwrap();
     let out = |n: &str| dir.path().join(n);
     let cases = [
-        ("meshes/double_turret/scene.toml", "dt2.cspace", "40,-10,160,16", "264,0,10,-10"),
-        ("meshes/double_turret/scene_5deg.toml", "dt5.cspace", "40,-10,320,50", "300,55,50,-5"),
-        ("meshes/dual_arm_scara/scene.toml", "scara.cspace", "95,-70,70,120", "110,-120,85,80"),
-        ("meshes/triple_turret/scene.toml", "triple.cspace", "0,0,0,0,0,0", "60,40,240,10,240,0"),
+        ("meshes/double_turret/scene.toml", "dt2.cspace", "40,-10,160,16", "264,0,10,-10", false),
+        ("meshes/double_turret/scene_5deg.toml", "dt5.cspace", "40,-10,320,50", "300,55,50,-5", false),
+        ("meshes/double_turret/scene_5deg.toml", "dt5c.cspace", "40,-10,320,50", "300,55,50,-5", true),
+        ("meshes/dual_arm_scara/scene.toml", "scara.cspace", "95,-70,70,120", "110,-120,85,80", false),
+        ("meshes/triple_turret/scene.toml", "triple.cspace", "0,0,0,0,0,0", "60,40,240,10,240,0", false),
     ];
-    for (scene, file, start, target) in cases {
+    for (scene, file, start, target, certified) in cases {
         let scene = root().join(scene);
-        build(&scene, &out(file), &[]);
+        build(&scene, &out(file), if certified { &["--certified"] } else { &[] });
         let files = if file == "triple.cspace" {
             format!("{},{}", s(&out("triple-pair12.cspace")), s(&out("triple-pair23.cspace")))
         } else {
@@ -343,18 +347,23 @@ fn thesis_case_study_paths_are_clear() {
         assert_eq!(code, 0, "{files}: {err}");
         let v = json(&o);
         let (code, o, err) = run(&["verify", s(&scene), "--path", s(&csv), "--json"]);
-        assert_eq!(code, 0, "{files}: {err}\n{o}");
         let p = json(&o);
+        let collides = p["collides"].as_bool().unwrap();
+        assert_eq!(code, collides as i32, "{files}: {err}\n{o}");
         eprintln!(
-            "{file}: {start} → {target}: {} moves, min surface clearance {:.3} mm at t = {:.2} s ({})",
+            "{file}: {start} → {target}: {} moves, min surface clearance {:.3} mm at t = {:.2} s ({}), collides {collides}",
             v["grid_steps"], p["min_clearance_mm"].as_f64().unwrap(), p["at_t_s"], p["pair"]
         );
-        assert_eq!(p["collides"], false);
-        assert_eq!(v["verified_collides"], false);
+        assert_eq!(v["verified_collides"], p["collides"]);
         let (a, b) = (
             p["min_clearance_mm"].as_f64().unwrap(),
             v["verified_min_clearance_mm"].as_f64().unwrap(),
         );
         assert!((a - b).abs() < 2e-3, "CSV path and plan agree: {a} {b}");
+        if certified {
+            // Free certified cells keep the sample points beyond δ along the whole move, so
+            // the surfaces beyond δ − √3/2·d_m.
+            assert!(a > 5.0 - 3f64.sqrt() / 2.0 * 5.0, "certified path: {p}");
+        }
     }
 }

@@ -14,7 +14,7 @@
 //! atomic minimum (a smaller `m` only lengthens later steps; the argument needs `m` to be at
 //! least the final answer, which it always is). A task ends as soon as its pair is provably
 //! above `level` for the rest of the move: first from the capsules, then from one exact query
-//! capped at `level + B_p·(1 − s)`.
+//! capped at `level + B_p·(1 − s)`. Once two surfaces touch (`m = 0`) every task stops.
 
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -281,6 +281,9 @@ pub fn check(model: &Model, rows: &Rows, progress: bool) -> PathReport {
         let mut q = 0u64;
         while s < 1.0 {
             let mm = f64::from_bits(m.load(Ordering::Relaxed));
+            if mm <= 0.0 {
+                break; // surfaces touch: nothing can be smaller, the path collides
+            }
             let lev = level(mm);
             let rest = bound * (1.0 - s);
             let poses = model.poses(&at(rows, &dth, k, s));
