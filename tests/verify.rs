@@ -35,7 +35,15 @@ fn s(p: &Path) -> &str {
 }
 
 fn build(scene: &Path, out: &Path, extra: &[&str]) {
-    let mut a = vec!["build", s(scene), "--backend", "cpu", "--clearance", "-o", s(out)];
+    let mut a = vec![
+        "build",
+        s(scene),
+        "--backend",
+        "cpu",
+        "--clearance",
+        "-o",
+        s(out),
+    ];
     a.extend_from_slice(extra);
     let (code, _, err) = run(&a);
     assert_eq!(code, 0, "build {scene:?}: {err}");
@@ -83,7 +91,9 @@ fn planted_wrong_bits_are_found() {
 
     // Plant: the deepest collision becomes free, the freest configuration colliding.
     let mut f = CSpaceFile::read(&file).unwrap();
-    let c: Vec<f32> = (0..f.configs()).map(|i| f.clearance_at(i).unwrap()).collect();
+    let c: Vec<f32> = (0..f.configs())
+        .map(|i| f.clearance_at(i).unwrap())
+        .collect();
     let deep = (0..c.len())
         .filter(|&i| f.occupancy.get(i))
         .min_by(|&a, &b| c[a].total_cmp(&c[b]))
@@ -113,7 +123,10 @@ fn planted_wrong_bits_are_found() {
         assert_eq!(w["verdict"], verdict, "{w}");
         assert!(w["pair"].is_array() && w["surface_mm"].is_number(), "{w}");
     }
-    assert_eq!(worst[0]["verdict"], "false_collision", "the freest first: {v}");
+    assert_eq!(
+        worst[0]["verdict"], "false_collision",
+        "the freest first: {v}"
+    );
 }
 
 #[test]
@@ -149,8 +162,16 @@ fn refuses_another_scene_and_bad_arguments() {
 fn bundled_scenes_have_no_violation() {
     let dir = tempfile::tempdir().unwrap();
     let cases = [
-        ("meshes/double_turret/scene_5deg.toml", "dt5.cspace", vec!["dt5.cspace"]),
-        ("meshes/dual_arm_scara/scene.toml", "scara.cspace", vec!["scara.cspace"]),
+        (
+            "meshes/double_turret/scene_5deg.toml",
+            "dt5.cspace",
+            vec!["dt5.cspace"],
+        ),
+        (
+            "meshes/dual_arm_scara/scene.toml",
+            "scara.cspace",
+            vec!["scara.cspace"],
+        ),
         (
             "meshes/triple_turret/scene.toml",
             "triple.cspace",
@@ -198,7 +219,10 @@ fn box_obj(lo: [f64; 3], hi: [f64; 3]) -> String {
         [1, 3, 7, 5],
         [2, 6, 8, 4],
     ] {
-        o += &format!("f {} {} {}\nf {} {} {}\n", f[0], f[1], f[2], f[0], f[2], f[3]);
+        o += &format!(
+            "f {} {} {}\nf {} {} {}\n",
+            f[0], f[1], f[2], f[0], f[2], f[3]
+        );
     }
     o
 }
@@ -206,7 +230,11 @@ fn box_obj(lo: [f64; 3], hi: [f64; 3]) -> String {
 /// One arm turning about y on a 90° grid, a post at 45° in its sweep: the rows (0° and 90°)
 /// are free, the motion between them is not.
 fn corner_scene(dir: &Path) -> PathBuf {
-    std::fs::write(dir.join("arm.obj"), box_obj([40.0, -10.0, -10.0], [300.0, 10.0, 10.0])).unwrap();
+    std::fs::write(
+        dir.join("arm.obj"),
+        box_obj([40.0, -10.0, -10.0], [300.0, 10.0, 10.0]),
+    )
+    .unwrap();
     let c = 200.0 / 2f64.sqrt();
     std::fs::write(
         dir.join("post.obj"),
@@ -252,7 +280,16 @@ fn corner_cut_between_free_rows_collides() {
     assert!(!f.occupancy.get(0) && !f.occupancy.get(1), "both rows free");
     let csv = dir.path().join("p.csv");
     let (code, out, err) = run(&[
-        "plan", s(&file), "--start", "0", "--target", "90", "-o", s(&csv), "--json", "--verify",
+        "plan",
+        s(&file),
+        "--start",
+        "0",
+        "--target",
+        "90",
+        "-o",
+        s(&csv),
+        "--json",
+        "--verify",
         s(&scene),
     ]);
     assert_eq!(code, 0, "{err}");
@@ -260,7 +297,15 @@ fn corner_cut_between_free_rows_collides() {
     assert_eq!(v["grid_steps"], 1, "{v}");
     assert_eq!(v["verified_collides"], true, "{v}");
     let png = dir.path().join("profile.png");
-    let (code, out, err) = run(&["verify", s(&scene), "--path", s(&csv), "--plot", s(&png), "--json"]);
+    let (code, out, err) = run(&[
+        "verify",
+        s(&scene),
+        "--path",
+        s(&csv),
+        "--plot",
+        s(&png),
+        "--json",
+    ]);
     assert_eq!(code, 1, "collides: exit 1: {err}");
     let v = json(&out);
     assert_eq!(v["collides"], true);
@@ -292,7 +337,9 @@ fn advancement_is_within_1e3_of_dense_sampling() {
     let mut dense = f64::INFINITY;
     let mut max_bound: f64 = 0.0;
     for k in 0..3 {
-        let d: Vec<f64> = (0..4).map(|j| rows.angles[k + 1][j] - rows.angles[k][j]).collect();
+        let d: Vec<f64> = (0..4)
+            .map(|j| rows.angles[k + 1][j] - rows.angles[k][j])
+            .collect();
         let b: f64 = scene
             .pairs
             .iter()
@@ -306,7 +353,11 @@ fn advancement_is_within_1e3_of_dense_sampling() {
         }
     }
     eprintln!("advancement {} mm, dense {dense} mm", r.min_clearance_mm);
-    assert!(r.min_clearance_mm <= dense + 1e-3, "{} > {dense}", r.min_clearance_mm);
+    assert!(
+        r.min_clearance_mm <= dense + 1e-3,
+        "{} > {dense}",
+        r.min_clearance_mm
+    );
     assert!(
         r.min_clearance_mm >= dense - max_bound / per as f64 - 1e-9,
         "{} far below {dense}",
@@ -325,24 +376,71 @@ fn thesis_case_study_paths_are_verified() {
     let dir = tempfile::tempdir().unwrap();
     let out = |n: &str| dir.path().join(n);
     let cases = [
-        ("meshes/double_turret/scene.toml", "dt2.cspace", "40,-10,160,16", "264,0,10,-10", false),
-        ("meshes/double_turret/scene_5deg.toml", "dt5.cspace", "40,-10,320,50", "300,55,50,-5", false),
-        ("meshes/double_turret/scene_5deg.toml", "dt5c.cspace", "40,-10,320,50", "300,55,50,-5", true),
-        ("meshes/dual_arm_scara/scene.toml", "scara.cspace", "95,-70,70,120", "110,-120,85,80", false),
-        ("meshes/triple_turret/scene.toml", "triple.cspace", "0,0,0,0,0,0", "60,40,240,10,240,0", false),
+        (
+            "meshes/double_turret/scene.toml",
+            "dt2.cspace",
+            "40,-10,160,16",
+            "264,0,10,-10",
+            false,
+        ),
+        (
+            "meshes/double_turret/scene_5deg.toml",
+            "dt5.cspace",
+            "40,-10,320,50",
+            "300,55,50,-5",
+            false,
+        ),
+        (
+            "meshes/double_turret/scene_5deg.toml",
+            "dt5c.cspace",
+            "40,-10,320,50",
+            "300,55,50,-5",
+            true,
+        ),
+        (
+            "meshes/dual_arm_scara/scene.toml",
+            "scara.cspace",
+            "95,-70,70,120",
+            "110,-120,85,80",
+            false,
+        ),
+        (
+            "meshes/triple_turret/scene.toml",
+            "triple.cspace",
+            "0,0,0,0,0,0",
+            "60,40,240,10,240,0",
+            false,
+        ),
     ];
     for (scene, file, start, target, certified) in cases {
         let scene = root().join(scene);
-        build(&scene, &out(file), if certified { &["--certified"] } else { &[] });
+        build(
+            &scene,
+            &out(file),
+            if certified { &["--certified"] } else { &[] },
+        );
         let files = if file == "triple.cspace" {
-            format!("{},{}", s(&out("triple-pair12.cspace")), s(&out("triple-pair23.cspace")))
+            format!(
+                "{},{}",
+                s(&out("triple-pair12.cspace")),
+                s(&out("triple-pair23.cspace"))
+            )
         } else {
             s(&out(file)).to_string()
         };
         let csv = out(&format!("{file}.csv"));
         let (code, o, err) = run(&[
-            "plan", &files, "--start", start, "--target", target, "-o", s(&csv), "--json",
-            "--verify", s(&scene),
+            "plan",
+            &files,
+            "--start",
+            start,
+            "--target",
+            target,
+            "-o",
+            s(&csv),
+            "--json",
+            "--verify",
+            s(&scene),
         ]);
         assert_eq!(code, 0, "{files}: {err}");
         let v = json(&o);

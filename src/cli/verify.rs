@@ -117,13 +117,17 @@ pub fn run(a: Args) -> Result<u8> {
                     )));
                 }
                 if p.is_dir() {
-                    return Err(Error::input(format!("--plot {}: is a directory", p.display())));
+                    return Err(Error::input(format!(
+                        "--plot {}: is a directory",
+                        p.display()
+                    )));
                 }
             }
             let scene = Scene::load(&a.scene)?;
             let names = path::csv_axes(csv)?;
             let names: Vec<&str> = names.iter().map(String::as_str).collect();
-            let sub = Model::scene_for_axes(&scene, &names).map_err(|e| e.context(csv.display()))?;
+            let sub =
+                Model::scene_for_axes(&scene, &names).map_err(|e| e.context(csv.display()))?;
             let model = Model::new(&sub)?;
             let rows = path::read_csv(&model, csv)?;
             let r = path::check(&model, &rows, progress);

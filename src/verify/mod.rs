@@ -61,9 +61,9 @@ impl Model {
         let raw: SceneBodies = toml::from_str(&text)
             .map_err(|e| Error::input(format!("{f}: {}", e.to_string().trim_end())))?;
         let dir = scene.path.parent().unwrap_or(Path::new("."));
-        let cover = scene.point_spacing.map_or(0.0, |d| {
-            scene_sample::covering_radius(d) as f64
-        });
+        let cover = scene
+            .point_spacing
+            .map_or(0.0, |d| scene_sample::covering_radius(d) as f64);
         let mut surfaces = Vec::with_capacity(scene.bodies.len());
         let mut capsules = Vec::with_capacity(scene.bodies.len());
         let mut reaches = Vec::with_capacity(scene.bodies.len());
@@ -73,7 +73,11 @@ impl Model {
                 Some((e, m)) => {
                     let tris = mesh::load_mesh(&dir.join(m))?;
                     crate::resources::check_memory(
-                        &format!("{f}: body `{}`: a surface of {} triangles", body.name, tris.len()),
+                        &format!(
+                            "{f}: body `{}`: a surface of {} triangles",
+                            body.name,
+                            tris.len()
+                        ),
                         crate::resources::estimate(tris.len() as u64, 200.0, 0),
                     )?;
                     let t = e.translate.unwrap_or([0.0; 3]);
@@ -118,8 +122,7 @@ impl Model {
             )));
         }
         let names: Vec<&str> = header.axes.iter().map(|a| a.name.as_str()).collect();
-        let s = Self::scene_for_axes(scene, &names)
-            .map_err(|e| e.context(file.display()))?;
+        let s = Self::scene_for_axes(scene, &names).map_err(|e| e.context(file.display()))?;
         for (a, j) in header.axes.iter().zip(&s.joints) {
             if a != &j.axis {
                 return Err(Error::input(format!(

@@ -86,15 +86,21 @@ pub fn csv_axes(path: &Path) -> Result<Vec<String>> {
 }
 
 /// Rows from times and absolute angles in `names` order (as the planner has them).
-pub fn rows_from(model: &Model, names: &[String], t: Vec<f64>, angles: &[Vec<f64>]) -> Result<Rows> {
+pub fn rows_from(
+    model: &Model,
+    names: &[String],
+    t: Vec<f64>,
+    angles: &[Vec<f64>],
+) -> Result<Rows> {
     let col: Vec<usize> = model
         .scene
         .joints
         .iter()
         .map(|j| {
-            names.iter().position(|n| *n == j.name).ok_or_else(|| {
-                Error::input(format!("the path has no axis for joint `{}`", j.name))
-            })
+            names
+                .iter()
+                .position(|n| *n == j.name)
+                .ok_or_else(|| Error::input(format!("the path has no axis for joint `{}`", j.name)))
         })
         .collect::<Result<_>>()?;
     Ok(Rows {
@@ -112,7 +118,10 @@ pub fn read_csv(model: &Model, path: &Path) -> Result<Rows> {
     let f = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
     let bad = |m: String| Error::input(format!("{f}: {m}"));
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
     let (_, head) = lines.next().ok_or_else(|| bad("empty file".into()))?;
     let cols: Vec<&str> = head.split(',').map(|c| c.trim()).collect();
     if cols.first() != Some(&"t_s") {
@@ -144,7 +153,13 @@ pub fn read_csv(model: &Model, path: &Path) -> Result<Rows> {
             .split(',')
             .map(|x| x.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
             .collect::<Option<_>>()
-            .ok_or_else(|| bad(format!("line {}: expected {} finite numbers", ln + 1, cols.len())))?;
+            .ok_or_else(|| {
+                bad(format!(
+                    "line {}: expected {} finite numbers",
+                    ln + 1,
+                    cols.len()
+                ))
+            })?;
         if v.len() != cols.len() {
             return Err(bad(format!(
                 "line {}: {} values, the header has {} columns",
@@ -214,7 +229,11 @@ fn delta(model: &Model, rows: &Rows, k: usize) -> Vec<f64> {
 }
 
 fn at(rows: &Rows, dth: &[f64], k: usize, s: f64) -> Vec<f64> {
-    rows.angles[k].iter().zip(dth).map(|(a, d)| a + s * d).collect()
+    rows.angles[k]
+        .iter()
+        .zip(dth)
+        .map(|(a, d)| a + s * d)
+        .collect()
 }
 
 struct Best {
@@ -224,15 +243,18 @@ struct Best {
     pair: Option<(usize, usize)>,
 }
 
-/// Smallest surface distance along the whole motion (see the module docs).
+/// Smallest surface distance along the whole motion (see the module docs), saturated at the
+/// scene's `clearance_cap`.
 pub fn check(model: &Model, rows: &Rows, progress: bool) -> PathReport {
     let t0 = Instant::now();
     let delta_mm = model.scene.safe_distance;
     let n = rows.t.len();
-    // A good `m` first: the rows themselves (uncapped: every later step is measured from it).
+    // A good `m` first: the rows themselves. Saturated at the clearance cap, as stored
+    // clearances are: far-apart surfaces cost the most to resolve and matter least.
+    let cap = model.scene.clearance_cap;
     let at_rows: Vec<(f64, Option<(usize, usize)>)> = (0..n)
         .into_par_iter()
-        .map(|k| model.min_distance(&model.poses(&rows.angles[k]), f64::INFINITY))
+        .map(|k| model.min_distance(&model.poses(&rows.angles[k]), cap))
         .collect();
     let mut best = Best {
         d: f64::INFINITY,
@@ -360,7 +382,9 @@ pub fn profile(model: &Model, rows: &Rows, per_move: usize) -> Vec<(f64, f64)> {
             }
             let s = i as f64 / per_move as f64;
             let dth = delta(model, rows, k);
-            let d = model.min_distance(&model.poses(&at(rows, &dth, k, s)), cap).0;
+            let d = model
+                .min_distance(&model.poses(&at(rows, &dth, k, s)), cap)
+                .0;
             (rows.t[k] + s * (rows.t[k + 1] - rows.t[k]), d)
         })
         .collect()

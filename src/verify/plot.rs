@@ -16,8 +16,14 @@ pub fn plot(profile: &[(f64, f64)], report: &PathReport, out: &Path) -> Result<(
     let left = st.left_margin("100.0");
     let (t0, t1) = profile
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (t0, t1) = if t1 > t0 { (t0, t1) } else { (t0 - 1.0, t0 + 1.0) };
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
+    let (t0, t1) = if t1 > t0 {
+        (t0, t1)
+    } else {
+        (t0 - 1.0, t0 + 1.0)
+    };
     let delta = [(t0, report.safe_distance), (t1, report.safe_distance)];
     let min = [(report.at_t_s, report.min_clearance_mm)];
     let title = format!(
@@ -51,7 +57,14 @@ pub fn plot(profile: &[(f64, f64)], report: &PathReport, out: &Path) -> Result<(
         ],
         &st,
         Some((t0, t1)),
-        Some((0.0, profile.iter().map(|p| p.1).fold(report.safe_distance * 2.0, f64::max) * 1.05)),
+        Some((
+            0.0,
+            profile
+                .iter()
+                .map(|p| p.1)
+                .fold(report.safe_distance * 2.0, f64::max)
+                * 1.05,
+        )),
     );
     let (x, y) = f.map(min[0].0, min[0].1);
     c.disc(x, y, 4.0, colormap::TARGET);

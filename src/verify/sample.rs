@@ -307,7 +307,8 @@ fn check_one(
     let mut verdict = verdict;
     if file.header.certified && !bit && opts.cell_points > 0 {
         // Free cell: anywhere within ±step/2 (inside the range of a non-wrap axis).
-        let mut rng = ChaCha8Rng::seed_from_u64(opts.seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        let mut rng =
+            ChaCha8Rng::seed_from_u64(opts.seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
         for _ in 0..opts.cell_points {
             let at: Vec<f64> = grid
                 .axes
@@ -384,15 +385,19 @@ fn describe(
                 .map(|q| poses[a].transform_point3(q.as_dvec3()))
                 .collect();
             // Brute force over the samples: only for violations (worst entries are few).
-            let pts = violation.then(|| model.scene.bodies[b]
-                .points
-                .par_iter()
-                .map(|q| {
-                    let q = poses[b].transform_point3(q.as_dvec3());
-                    pa.iter().map(|x| (*x - q).length_squared()).fold(f64::INFINITY, f64::min)
-                })
-                .reduce(|| f64::INFINITY, f64::min)
-                .sqrt());
+            let pts = violation.then(|| {
+                model.scene.bodies[b]
+                    .points
+                    .par_iter()
+                    .map(|q| {
+                        let q = poses[b].transform_point3(q.as_dvec3());
+                        pa.iter()
+                            .map(|x| (*x - q).length_squared())
+                            .fold(f64::INFINITY, f64::min)
+                    })
+                    .reduce(|| f64::INFINITY, f64::min)
+                    .sqrt()
+            });
             (
                 Value::from(model.pair_names(a, b).to_vec()),
                 Value::from(pts),

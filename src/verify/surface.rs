@@ -90,8 +90,11 @@ impl Surface {
             prims: &[[DVec3; 3]],
             centroid: &dyn Fn(u32) -> DVec3,
         ) {
-            let (center, radius) =
-                sphere_of(order.iter().flat_map(|&i| prims[i as usize].iter().copied()));
+            let (center, radius) = sphere_of(
+                order
+                    .iter()
+                    .flat_map(|&i| prims[i as usize].iter().copied()),
+            );
             let me = nodes.len();
             nodes.push(Node {
                 center,
@@ -306,7 +309,10 @@ mod tests {
                 }
             }
             let d = distance(&sa, &sb, &t, f64::INFINITY);
-            assert!((d - brute).abs() < 1e-9, "case {case}: tree {d} brute {brute}");
+            assert!(
+                (d - brute).abs() < 1e-9,
+                "case {case}: tree {d} brute {brute}"
+            );
             // Below the limit exact, above it saturated.
             assert_eq!(distance(&sa, &sb, &t, brute * 0.5), brute * 0.5);
         }
@@ -314,7 +320,13 @@ mod tests {
 
     #[test]
     fn triangle_distance_known_cases() {
-        let tri = |z: f32| [Vec3::new(0.0, 0.0, z), Vec3::new(10.0, 0.0, z), Vec3::new(0.0, 10.0, z)];
+        let tri = |z: f32| {
+            [
+                Vec3::new(0.0, 0.0, z),
+                Vec3::new(10.0, 0.0, z),
+                Vec3::new(0.0, 10.0, z),
+            ]
+        };
         let a = Surface::from_triangles(&[tri(0.0)]);
         let b = Surface::from_triangles(&[tri(3.5)]);
         assert!((distance(&a, &b, &DIso::IDENTITY, 1e9) - 3.5).abs() < 1e-9);
