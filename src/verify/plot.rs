@@ -33,8 +33,8 @@ pub fn plot(profile: &[(f64, f64)], report: &PathReport, out: &Path) -> Result<(
         report
             .pair
             .as_ref()
-            .map_or(String::new(), |p| format!(" ({}–{})", p[0], p[1])),
-        if report.collides { " — COLLIDES" } else { "" }
+            .map_or(String::new(), |p| format!(" ({}-{})", p[0], p[1])),
+        if report.collides { " - COLLIDES" } else { "" }
     );
     let top = 30;
     let f = line_chart(
