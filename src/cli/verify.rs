@@ -103,7 +103,15 @@ pub fn run(a: Args) -> Result<u8> {
                     r.samples as f64 / r.seconds.max(1e-9)
                 );
                 for w in r.worst.iter().take(if r.violations() > 0 { 10 } else { 3 }) {
-                    eprintln!("  {w}");
+                    eprintln!(
+                        "  {} at {} (bit {}): pair {}, surface {} mm, threshold {} mm",
+                        w["verdict"].as_str().unwrap_or("?"),
+                        w["checked_at"],
+                        w["bit"],
+                        w["pair"],
+                        w["surface_mm"],
+                        w["threshold_mm"]
+                    );
                 }
             }
             Ok(if r.violations() > 0 { 1 } else { 0 })
