@@ -22,5 +22,6 @@ pub mod render;
 pub mod resources;
 pub mod scene;
 pub mod term;
+pub mod verify;
 
 pub use error::{Error, Result};
