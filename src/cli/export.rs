@@ -17,7 +17,7 @@ pub enum Format {
     C,
     /// NumPy: occupancy.npy, clearance.npy, axes.json (-o DIR).
     Npy,
-    /// A picture of a 2-D section or a montage of a 3-D section (-o FILE.png).
+    /// A picture of a 2-D section or a montage of a 3-D section (-o FILE.png or FILE.svg).
     Png,
     /// Master–slave rectangle atlas for End Damping (-o DIR).
     Rects,
@@ -31,7 +31,7 @@ pub struct Args {
     /// What to write.
     #[arg(long, value_enum)]
     pub format: Format,
-    /// Output folder (c, npy, rects) or PNG file (png).
+    /// Output folder (c, npy, rects) or picture file (png; SVG when the name ends in .svg).
     #[arg(short = 'o', long = "output")]
     pub output: PathBuf,
     /// c: name of the files and prefix of every C identifier [default: confmap].
@@ -170,10 +170,8 @@ pub fn run(a: Args) -> Result<u8> {
             for n in &pic.notes {
                 eprintln!("note: {n}");
             }
-            let mut bytes = Vec::new();
-            pic.canvas
-                .encode_png(&mut bytes)
-                .map_err(|e| Error::runtime(format!("PNG encoding: {e}")))?;
+            // SVG when -o ends in .svg, else PNG.
+            let bytes = pic.canvas.encode_for(&a.output)?;
             vec![(a.output.clone(), bytes)]
         }
         Format::Rects => {

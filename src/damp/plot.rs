@@ -131,7 +131,7 @@ pub fn plot(sc: &Scenario, obstacles: &[Obstacle], rows: &[Row], path: &Path) ->
             );
         }
     }
-    c.save_png(path)
+    c.save(path)
 }
 
 /// `(t, v)` points, at most [`MAX_POINTS`], keeping each bucket's extremes.

@@ -1,5 +1,5 @@
-//! Raster pictures: a small RGB [`Canvas`] (rectangles, thick lines, polylines, discs, text in an
-//! embedded bitmap font), colour maps, plot furniture (a data→pixel [`Frame`], axes with ticks
+//! Pictures drawn with `plotters`: an RGB [`Canvas`] (rectangles, thick lines, polylines, discs,
+//! text in the embedded DejaVu Sans font) that also writes SVG, colour maps, plot furniture (a data→pixel [`Frame`], axes with ticks
 //! and labels, colour bar, legend), a ready line chart, and PNG output that goes through
 //! [`crate::error::write_atomic_with`] (never a half-written file under the final name).
 //!
@@ -33,12 +33,13 @@
 //! c.save_png(&dir.path().join("frame.png")).unwrap();
 //! ```
 
+pub mod base64;
 pub mod canvas;
 pub mod chart;
 pub mod colormap;
 pub mod font;
 pub mod plot;
 
-pub use canvas::{Canvas, HAlign, Rgb, VAlign};
+pub use canvas::{is_svg, Canvas, HAlign, Rgb, VAlign};
 pub use chart::{line_chart, Series};
 pub use plot::{angle_ticks, colorbar, fmt_tick, legend, nice_ticks, AxesStyle, Frame};
