@@ -19,5 +19,6 @@ pub mod plan;
 pub mod render;
 pub mod resources;
 pub mod scene;
+pub mod view;
 
 pub use error::{Error, Result};

@@ -16,6 +16,7 @@ pub mod inspect;
 pub mod plan;
 pub mod query;
 pub mod stats;
+pub mod view;
 
 /// Robot configuration spaces from point clouds: build, plan, drive, export.
 #[derive(Parser, Debug)]
@@ -44,6 +45,8 @@ pub enum Command {
     Export(export::Args),
     /// Benchmarks with ratios against baselines measured in the same run.
     Bench(bench::Args),
+    /// Write a self-contained HTML page to explore a `.cspace` file in a browser.
+    View(view::Args),
 }
 
 /// Entry point used by `main.rs`.
@@ -78,6 +81,7 @@ pub fn dispatch(cmd: Command) -> Result<u8> {
         Command::Stats(a) => stats::run(a),
         Command::Drive(a) => drive::run(a),
         Command::Export(a) => export::run(a),
+        Command::View(a) => view::run(a),
         Command::Bench(a) => bench::run(a),
     }
 }

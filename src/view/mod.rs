@@ -1,0 +1,142 @@
+//! `confmap view`: one self-contained HTML page for scrubbing through a C-space in a browser
+//! (no network at view time: data, script and style are inline). The page slices a 2-D section
+//! on the fly from the packed occupancy bits (and the f16 clearances), so even W1's 42 M
+//! configurations need no precomputed images; it shows occupancy or clearance colours, paths
+//! with a time slider, the configuration under the pointer (snapped as `query` snaps, Eq. 3.7)
+//! and the circular display of thesis Fig. 2.15 for a wrapping horizontal axis.
+//!
+//! The template is `src/view/template.html`; this module fills in the metadata (JSON) and the
+//! two base64 blocks.
+
+use std::path::Path;
+
+use serde_json::json;
+
+use crate::cspace::CSpaceFile;
+use crate::error::{Error, Result};
+use crate::export::path_csv::PathCsv;
+use crate::render::{base64, colormap};
+
+const TEMPLATE: &str = include_str!("template.html");
+
+/// The most raw data (occupancy bits + clearance halves) a page embeds: 128 MiB, about 171 MiB
+/// of HTML. W1 (42.5 M configurations: 5.3 MiB of bits, 85 MiB of clearance) fits; beyond this
+/// browsers get slow to parse the page, so `view` refuses (or, with `--no-clearance`, embeds
+/// the bits only: up to 1 G configurations).
+pub const MAX_EMBED_BYTES: u64 = 128 << 20;
+
+/// A path to overlay: the rows of `plan -o` (angle per file axis) and their times.
+#[derive(Clone, Debug)]
+pub struct ViewPath {
+    pub name: String,
+    pub t: Vec<Option<f64>>,
+    pub path: PathCsv,
+}
+
+impl ViewPath {
+    /// Read a path CSV (header `t_s,<axis names…>`) for the axes of `file`.
+    pub fn read(p: &Path, file: &CSpaceFile) -> Result<Self> {
+        let path = PathCsv::read(p, &file.header.axes, &[])?;
+        let text = std::fs::read_to_string(p)
+            .map_err(|e| Error::input(format!("--path {}: {e}", p.display())))?;
+        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+        let header: Vec<&str> = lines.next().unwrap_or("").split(',').map(str::trim).collect();
+        let tcol = header.iter().position(|c| *c == "t_s");
+        let t = lines
+            .map(|l| tcol.and_then(|c| l.split(',').nth(c)?.trim().parse::<f64>().ok()))
+            .collect();
+        Ok(ViewPath {
+            name: p
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            t,
+            path,
+        })
+    }
+}
+
+/// Embedded bytes (occupancy, clearance) for `file`.
+pub fn payload(file: &CSpaceFile, with_clearance: bool) -> (u64, u64) {
+    let n = file.configs() as u64;
+    let occ = n.div_ceil(64) * 8;
+    let clr = if with_clearance && file.clearance.is_some() {
+        2 * n
+    } else {
+        0
+    };
+    (occ, clr)
+}
+
+/// Refuse (exit 2) a file whose embedded data would pass [`MAX_EMBED_BYTES`].
+pub fn check_size(name: &str, file: &CSpaceFile, with_clearance: bool) -> Result<()> {
+    let (occ, clr) = payload(file, with_clearance);
+    if occ + clr > MAX_EMBED_BYTES {
+        let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
+        return Err(Error::input(format!(
+            "{name}: {} configurations need {:.1} MiB of page data (occupancy {:.1} MiB + \
+             clearance {:.1} MiB); `view` embeds at most {:.0} MiB{}",
+            file.configs(),
+            mib(occ + clr),
+            mib(occ),
+            mib(clr),
+            mib(MAX_EMBED_BYTES),
+            if clr > 0 && occ <= MAX_EMBED_BYTES {
+                ": add --no-clearance to show occupancy only"
+            } else {
+                ": export a coarser C-space"
+            }
+        )));
+    }
+    // The page text is built in memory: base64 (4/3) of the data, plus a copy while writing.
+    crate::resources::check_memory(
+        "view page",
+        crate::resources::estimate(occ + clr, 2.0 * 4.0 / 3.0 + 1.0, 1 << 20),
+    )
+}
+
+/// The HTML page for `file` (shown as `file_name`) with `paths` overlaid.
+pub fn html(
+    file: &CSpaceFile,
+    file_name: &str,
+    paths: &[ViewPath],
+    with_clearance: bool,
+) -> Result<String> {
+    check_size(file_name, file, with_clearance)?;
+    let clr = if with_clearance {
+        file.clearance.as_ref()
+    } else {
+        None
+    };
+    let viridis: Vec<_> = (0..9).map(|k| colormap::viridis(k as f64 / 8.0)).collect();
+    let meta = json!({
+        "scene": file.header.scene,
+        "file": file_name,
+        "configs": file.configs(),
+        "axes": file.header.axes,
+        "clearance": clr.is_some(),
+        "cap": file.header.clearance_cap,
+        "safe_distance": file.header.safe_distance,
+        "colors": {
+            "free": colormap::FREE, "occupied": colormap::OCCUPIED,
+            "collision_dark": colormap::COLLISION_DARK, "path": colormap::PATH,
+            "start": colormap::START, "target": colormap::TARGET, "viridis": viridis,
+        },
+        "paths": paths.iter().map(|p| json!({"name": p.name, "t": p.t, "rows": p.path.rows})).collect::<Vec<_>>(),
+    });
+    // `</` inside a <script> block would end it early.
+    let meta = meta.to_string().replace("</", "<\\/");
+    let occ = base64::encode(&file.occupancy.to_le_bytes());
+    let clr = clr.map_or(String::new(), |c| {
+        let bytes: Vec<u8> = c.iter().flat_map(|h| h.to_bits().to_le_bytes()).collect();
+        base64::encode(&bytes)
+    });
+    let mut out = String::with_capacity(TEMPLATE.len() + meta.len() + occ.len() + clr.len());
+    let (a, rest) = TEMPLATE.split_once("/*@META@*/").expect("template: META");
+    let (b, rest) = rest.split_once("@OCC@").expect("template: OCC");
+    let (c, d) = rest.split_once("@CLR@").expect("template: CLR");
+    for part in [a, &meta, b, &occ, c, &clr, d] {
+        out.push_str(part);
+    }
+    Ok(out)
+}
