@@ -16,6 +16,7 @@ pub mod export;
 pub mod gpu;
 pub mod math;
 pub mod plan;
+pub mod progress;
 pub mod render;
 pub mod resources;
 pub mod scene;

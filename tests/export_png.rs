@@ -351,6 +351,26 @@ fn png_path_overlay_marks_start_and_target() {
 }
 
 #[test]
+fn svg_output_for_svg_names() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    write(d, "in.cspace", &mut random_bits(axes4(), 5, true));
+    for (extra, layer) in [(&[][..], false), (&["--circular"][..], true)] {
+        let mut a = vec!["export", "in.cspace", "--format", "png", "-o", "out.SVG"];
+        a.extend_from_slice(&["--axes", "t1,e1", "--at", "t2=0,e2=0"]);
+        a.extend_from_slice(extra);
+        expect_code(&confmap(d, &a), 0);
+        let s = std::fs::read_to_string(d.join("out.SVG")).unwrap();
+        assert!(s.starts_with("<svg ") && s.trim_end().ends_with("</svg>"));
+        // Cells are rectangles in the picture colours; labels are text.
+        let red = format!("#{:02X}{:02X}{:02X}", OCCUPIED[0], OCCUPIED[1], OCCUPIED[2]);
+        assert!(s.contains(&red) && s.contains("<text"), "{extra:?}");
+        // The circular display's per-pixel ring is one embedded PNG layer.
+        assert_eq!(s.contains("data:image/png;base64,"), layer, "{extra:?}");
+    }
+}
+
+#[test]
 fn png_refuses_bad_requests_and_writes_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();

@@ -113,7 +113,7 @@ pub fn build_cpu(scene: &Scene, opts: &BuildOptions) -> BuildOutput {
     let prep = cpu::Prepared::new(scene);
     let jobs = jobs_for(scene, opts);
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
-    let pb = crate::cli::progress(
+    let pb = crate::progress::bar(
         jobs.iter().map(|j| j.grid(scene).len() as u64).sum(),
         "pairs",
     );

@@ -176,7 +176,7 @@ pub fn build_reference(scene: &Scene, opts: &BuildOptions) -> BuildOutput {
     let jobs = super::jobs_for(scene, opts);
     let g = Grid::new(scene.axes());
     let cap = opts.clearance.then_some(scene.clearance_cap);
-    let pb = crate::cli::progress(g.len() as u64, "reference");
+    let pb = crate::progress::bar(g.len() as u64, "reference");
     if !opts.progress {
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }

@@ -51,6 +51,8 @@ pub enum Command {
 
 /// Entry point used by `main.rs`.
 pub fn main() -> ExitCode {
+    // The command line shows progress bars; the library alone stays silent.
+    crate::progress::set_enabled(true);
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -104,16 +106,5 @@ pub fn parse_angles(flag: &str, s: &str) -> Result<Vec<f64>> {
         .collect()
 }
 
-/// A progress bar on stderr, hidden when stderr is not a terminal (indicatif does that).
-pub fn progress(len: u64, msg: &str) -> indicatif::ProgressBar {
-    let pb = indicatif::ProgressBar::new(len);
-    pb.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{msg:>12} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}",
-        )
-        .unwrap()
-        .progress_chars("=> "),
-    );
-    pb.set_message(msg.to_string());
-    pb
-}
+/// A progress bar on stderr (the library's [`crate::progress::bar`], which `main` enables).
+pub use crate::progress::bar as progress;

@@ -52,7 +52,7 @@ pub fn pair_tables(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Resu
         .collect();
     let max_tile = pair_query::max_tile(ctx, mode);
     let bufs = Buffers::new(ctx, &pack, max_tile, mode)?;
-    let pb = crate::cli::progress(plans.iter().map(|p| p.len() as u64).sum(), "gpu tiles");
+    let pb = crate::progress::bar(plans.iter().map(|p| p.len() as u64).sum(), "gpu tiles");
     if !opts.progress {
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }

@@ -134,7 +134,7 @@ pub fn random_runs(
     let mut circ = opt_counts(Shape::Circular);
     let mut torus = opt_counts(Shape::Torus);
     let mut rect = opt_counts(Shape::Rectangular);
-    let pb = crate::cli::progress(4 * runs as u64, "random runs");
+    let pb = crate::progress::bar(4 * runs as u64, "random runs");
     // One method at a time over all queries, so that each batch's thread CPU time can be read.
     for (k, c) in Converge::ALL
         .into_iter()

@@ -16,6 +16,7 @@ pub struct Series<'a> {
 /// itself; leave room for tick labels with [`AxesStyle::left_margin`] and
 /// [`AxesStyle::bottom_margin`]). Ranges are the data bounds (y padded by 5 %), or `x`/`y`
 /// when given. A legend goes in the top-right corner when any series has a label.
+/// Curves are clipped to the frame (this lifts any clip the caller had set).
 /// Returns the frame, for drawing more on top.
 #[allow(clippy::too_many_arguments)]
 pub fn line_chart(
@@ -63,10 +64,13 @@ pub fn line_chart(
     st.grid = true;
     // Grid first (under the curves), then curves, then the frame and ticks again on top.
     f.draw_axes(c, &st, &xt, &yt);
+    // Curves stay inside the frame when the caller fixes a range the data leave.
+    c.set_clip(Some([left, top, left + width, top + height]));
     for s in series {
         let pts: Vec<(f64, f64)> = s.points.iter().map(|&(a, b)| f.map(a, b)).collect();
         c.polyline(&pts, 1.5, s.color);
     }
+    c.set_clip(None);
     st.grid = false;
     f.draw_axes(c, &st, &xt, &yt);
     let entries: Vec<(Rgb, &str)> = series

@@ -20,7 +20,7 @@ use crate::render::{base64, colormap};
 const TEMPLATE: &str = include_str!("template.html");
 
 /// The most raw data (occupancy bits + clearance halves) a page embeds: 128 MiB, about 171 MiB
-/// of HTML. W1 (42.5 M configurations: 5.3 MiB of bits, 85 MiB of clearance) fits; beyond this
+/// of HTML. W1 (42.0 M configurations: 5.0 MiB of bits, 80.1 MiB of clearance) fits; beyond this
 /// browsers get slow to parse the page, so `view` refuses (or, with `--no-clearance`, embeds
 /// the bits only: up to 1 G configurations).
 pub const MAX_EMBED_BYTES: u64 = 128 << 20;
@@ -70,8 +70,12 @@ pub fn payload(file: &CSpaceFile, with_clearance: bool) -> (u64, u64) {
 
 /// Refuse (exit 2) a file whose embedded data would pass [`MAX_EMBED_BYTES`].
 pub fn check_size(name: &str, file: &CSpaceFile, with_clearance: bool) -> Result<()> {
+    check_size_limit(name, file, with_clearance, MAX_EMBED_BYTES)
+}
+
+fn check_size_limit(name: &str, file: &CSpaceFile, with_clearance: bool, limit: u64) -> Result<()> {
     let (occ, clr) = payload(file, with_clearance);
-    if occ + clr > MAX_EMBED_BYTES {
+    if occ + clr > limit {
         let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
         return Err(Error::input(format!(
             "{name}: {} configurations need {:.1} MiB of page data (occupancy {:.1} MiB + \
@@ -80,8 +84,8 @@ pub fn check_size(name: &str, file: &CSpaceFile, with_clearance: bool) -> Result
             mib(occ + clr),
             mib(occ),
             mib(clr),
-            mib(MAX_EMBED_BYTES),
-            if clr > 0 && occ <= MAX_EMBED_BYTES {
+            mib(limit),
+            if clr > 0 && occ <= limit {
                 ": add --no-clearance to show occupancy only"
             } else {
                 ": export a coarser C-space"
@@ -139,4 +143,53 @@ pub fn html(
         out.push_str(part);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cspace::{Axis, Bitmap};
+    use half::f16;
+
+    fn file(n: usize) -> CSpaceFile {
+        let axes = vec![Axis {
+            name: "a".into(),
+            min: 0.0,
+            step: 360.0 / n as f64,
+            count: n,
+            wrap: true,
+        }];
+        let mut occ = Bitmap::new(n);
+        occ.set(1, true);
+        let clr = vec![f16::from_f32(7.5); n];
+        CSpaceFile::new("s", "00", 5.0, None, 100.0, axes, occ, Some(clr))
+    }
+
+    #[test]
+    fn size_limit_names_the_sizes_and_the_way_out() {
+        let f = file(720);
+        // 720 configurations: 96 bytes of words, 1440 of clearance.
+        assert_eq!(payload(&f, true), (96, 1440));
+        assert_eq!(payload(&f, false), (96, 0));
+        assert!(check_size_limit("f.cspace", &f, true, 1536).is_ok());
+        let e = check_size_limit("f.cspace", &f, true, 1000).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        let m = e.to_string();
+        assert!(m.contains("f.cspace") && m.contains("720 configurations"), "{m}");
+        assert!(m.contains("--no-clearance"), "{m}");
+        assert!(check_size_limit("f.cspace", &f, false, 1000).is_ok());
+        let m = check_size_limit("f.cspace", &f, false, 50).unwrap_err().to_string();
+        assert!(m.contains("coarser"), "{m}");
+    }
+
+    #[test]
+    fn page_embeds_data_and_escapes_script_ends() {
+        let mut f = file(8);
+        f.header.scene = "</script><b>".into();
+        let page = html(&f, "x.cspace", &[], true).unwrap();
+        assert!(!page.contains("</script><b>"));
+        // Bit 1 set: first word 0x02 → base64 of [2, 0, 0, 0, 0, 0, 0, 0].
+        assert!(page.contains(&base64::encode(&[2, 0, 0, 0, 0, 0, 0, 0])));
+        assert!(!page.contains("@OCC@") && !page.contains("/*@META@*/"));
+    }
 }
