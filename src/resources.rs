@@ -19,7 +19,13 @@ pub fn available_bytes() -> Option<u64> {
     }
     let s = std::fs::read_to_string("/proc/meminfo").ok()?;
     let l = s.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    Some(l.split_whitespace().nth(1)?.parse::<u64>().ok()?.saturating_mul(1024))
+    Some(
+        l.split_whitespace()
+            .nth(1)?
+            .parse::<u64>()
+            .ok()?
+            .saturating_mul(1024),
+    )
 }
 
 fn parse_size(v: &str) -> Option<u64> {

@@ -133,7 +133,12 @@ fn page_shows_what_query_says() {
             circ as u8,
             at_s.join(",")
         );
-        let dom = browse(&chrome, dir.path(), &format!("{url}#{hash}"), &["--dump-dom"]);
+        let dom = browse(
+            &chrome,
+            dir.path(),
+            &format!("{url}#{hash}"),
+            &["--dump-dom"],
+        );
         assert_eq!(element(&dom, "selftest", "x").0, "ok", "{hash}");
         let q = confmap(
             dir.path(),
@@ -155,17 +160,25 @@ fn page_shows_what_query_says() {
             .map(|s| s.parse().unwrap())
             .collect();
         for (a, b) in ang.iter().zip(q["angles"].as_array().unwrap()) {
-            assert!((a - b.as_f64().unwrap()).abs() < 1e-9, "case {case}: {ang:?} vs {q}");
+            assert!(
+                (a - b.as_f64().unwrap()).abs() < 1e-9,
+                "case {case}: {ang:?} vs {q}"
+            );
         }
         let (_, mm) = element(&dom, "q-clr", "mm");
         let mm: f64 = mm.unwrap().parse().unwrap();
         let want = q["clearance_mm"].as_f64().unwrap();
-        assert!((mm - want).abs() <= 1e-6 * want.abs().max(1.0), "case {case}: {mm} vs {want}");
+        assert!(
+            (mm - want).abs() <= 1e-6 * want.abs().max(1.0),
+            "case {case}: {mm} vs {want}"
+        );
     }
 }
 
 fn count_colour(png_path: &Path, c: [u8; 3]) -> (usize, usize) {
-    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(png_path).unwrap()));
+    let dec = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(png_path).unwrap(),
+    ));
     let mut r = dec.read_info().unwrap();
     let mut buf = vec![0; r.output_buffer_size().unwrap()];
     let info = r.next_frame(&mut buf).unwrap();
@@ -203,8 +216,14 @@ fn screenshots_show_the_section_colours() {
         &[&format!("--screenshot={}", shot.display())],
     );
     let (dark, distinct) = count_colour(&shot, COLLISION_DARK);
-    assert!(dark > 200, "collision colour in the clearance picture: {dark}");
-    assert!(distinct > 40, "a clearance colour map has many colours: {distinct}");
+    assert!(
+        dark > 200,
+        "collision colour in the clearance picture: {dark}"
+    );
+    assert!(
+        distinct > 40,
+        "a clearance colour map has many colours: {distinct}"
+    );
 }
 
 #[test]

@@ -9,9 +9,9 @@
 use std::path::Path;
 
 use plotters::prelude::*;
-use plotters_backend::{BackendColor, DrawingBackend, DrawingErrorKind};
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontTransform;
+use plotters_backend::{BackendColor, DrawingBackend, DrawingErrorKind};
 
 use super::font;
 use crate::error::{write_atomic_with, Error, Result};
@@ -481,7 +481,8 @@ fn encode_png_raw<W: std::io::Write>(
 
 /// A run of single pixels as an `<image>` holding an RGBA PNG of their bounding box.
 fn pixel_layer(p: &[(i32, i32, Rgb, u8)], w: u32, h: u32) -> String {
-    let inside = |&&(x, y, _, _): &&(i32, i32, Rgb, u8)| x >= 0 && y >= 0 && x < w as i32 && y < h as i32;
+    let inside =
+        |&&(x, y, _, _): &&(i32, i32, Rgb, u8)| x >= 0 && y >= 0 && x < w as i32 && y < h as i32;
     let (mut x0, mut y0, mut x1, mut y1) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
     for &(x, y, _, _) in p.iter().filter(inside) {
         (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x + 1), y1.max(y + 1));
@@ -503,7 +504,14 @@ fn pixel_layer(p: &[(i32, i32, Rgb, u8)], w: u32, h: u32) -> String {
         rgba[o + 3] = (out_a * 255.0).round() as u8;
     }
     let mut bytes = Vec::new();
-    encode_png_raw(&mut bytes, lw as u32, lh as u32, png::ColorType::Rgba, &rgba).expect("png");
+    encode_png_raw(
+        &mut bytes,
+        lw as u32,
+        lh as u32,
+        png::ColorType::Rgba,
+        &rgba,
+    )
+    .expect("png");
     format!(
         "<image x=\"{x0}\" y=\"{y0}\" width=\"{lw}\" height=\"{lh}\" \
          style=\"image-rendering:pixelated\" href=\"data:image/png;base64,{}\"/>\n",
@@ -571,7 +579,11 @@ mod tests {
         let s = c.to_svg();
         assert!(s.starts_with("<svg width=\"40\" height=\"30\""), "{s}");
         assert!(s.trim_end().ends_with("</svg>"));
-        assert_eq!(s.matches("<svg").count(), 1, "inner documents are unwrapped");
+        assert_eq!(
+            s.matches("<svg").count(),
+            1,
+            "inner documents are unwrapped"
+        );
         let at = |pat: &str| s.find(pat).unwrap_or_else(|| panic!("no {pat} in {s}"));
         assert!(at("#FF0000") < at("data:image/png;base64,"));
         assert!(at("data:image/png;base64,") < at("clip-path=\"url(#clip1)\""));

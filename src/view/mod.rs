@@ -40,7 +40,12 @@ impl ViewPath {
         let text = std::fs::read_to_string(p)
             .map_err(|e| Error::input(format!("--path {}: {e}", p.display())))?;
         let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-        let header: Vec<&str> = lines.next().unwrap_or("").split(',').map(str::trim).collect();
+        let header: Vec<&str> = lines
+            .next()
+            .unwrap_or("")
+            .split(',')
+            .map(str::trim)
+            .collect();
         let tcol = header.iter().position(|c| *c == "t_s");
         let t = lines
             .map(|l| tcol.and_then(|c| l.split(',').nth(c)?.trim().parse::<f64>().ok()))
@@ -175,10 +180,15 @@ mod tests {
         let e = check_size_limit("f.cspace", &f, true, 1000).unwrap_err();
         assert_eq!(e.exit_code(), 2);
         let m = e.to_string();
-        assert!(m.contains("f.cspace") && m.contains("720 configurations"), "{m}");
+        assert!(
+            m.contains("f.cspace") && m.contains("720 configurations"),
+            "{m}"
+        );
         assert!(m.contains("--no-clearance"), "{m}");
         assert!(check_size_limit("f.cspace", &f, false, 1000).is_ok());
-        let m = check_size_limit("f.cspace", &f, false, 50).unwrap_err().to_string();
+        let m = check_size_limit("f.cspace", &f, false, 50)
+            .unwrap_err()
+            .to_string();
         assert!(m.contains("coarser"), "{m}");
     }
 
