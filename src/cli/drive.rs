@@ -18,7 +18,8 @@ pub struct Args {
     /// Write one CSV row per control step.
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
-    /// PNG: the C-space trajectory over the obstacles and speed/acceleration/jerk per axis.
+    /// PNG (SVG when the name ends in .svg): the C-space trajectory over the obstacles and
+    /// speed/acceleration/jerk per axis.
     #[arg(long)]
     pub plot: Option<PathBuf>,
     /// One JSON object on stdout.
