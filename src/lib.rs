@@ -18,10 +18,12 @@ pub mod gpu;
 pub mod math;
 pub mod output;
 pub mod plan;
+pub mod progress;
 pub mod render;
 pub mod resources;
 pub mod scene;
 pub mod term;
 pub mod verify;
+pub mod view;
 
 pub use error::{Error, Result};

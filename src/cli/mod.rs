@@ -19,6 +19,7 @@ pub mod query;
 pub mod scene;
 pub mod stats;
 pub mod verify;
+pub mod view;
 
 /// Robot configuration spaces from point clouds: build, plan, drive, export.
 #[derive(Parser, Debug)]
@@ -53,10 +54,14 @@ pub enum Command {
     Bench(bench::Args),
     /// Check a `.cspace` file or a path's whole motion against the true surfaces (§8).
     Verify(verify::Args),
+    /// Write a self-contained HTML page to explore a `.cspace` file in a browser.
+    View(view::Args),
 }
 
 /// Entry point used by `main.rs`.
 pub fn main() -> ExitCode {
+    // The command line shows progress bars; the library alone stays silent.
+    crate::progress::set_enabled(true);
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -91,6 +96,7 @@ pub fn dispatch(cmd: Command) -> Result<u8> {
         Command::Stats(a) => stats::run(a),
         Command::Drive(a) => drive::run(a),
         Command::Export(a) => export::run(a),
+        Command::View(a) => view::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Verify(a) => verify::run(a),
     }
@@ -114,16 +120,5 @@ pub fn parse_angles(flag: &str, s: &str) -> Result<Vec<f64>> {
         .collect()
 }
 
-/// A progress bar on stderr, hidden when stderr is not a terminal (indicatif does that).
-pub fn progress(len: u64, msg: &str) -> indicatif::ProgressBar {
-    let pb = indicatif::ProgressBar::new(len);
-    pb.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{msg:>12} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}",
-        )
-        .unwrap()
-        .progress_chars("=> "),
-    );
-    pb.set_message(msg.to_string());
-    pb
-}
+/// A progress bar on stderr (the library's [`crate::progress::bar`], which `main` enables).
+pub use crate::progress::bar as progress;
