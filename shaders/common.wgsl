@@ -31,7 +31,7 @@ struct Pose {
     t: vec4<f32>,
 }
 
-// Keep in sync with `PairParams` in src/gpu/structs.rs (128 bytes).
+// Keep in sync with `PairParams` in src/gpu/structs.rs (144 bytes).
 struct PairParams {
     na: u32,            // configurations of chain A (rows)
     nb: u32,            // configurations of chain B (columns)
@@ -51,6 +51,10 @@ struct PairParams {
     query_cap: f32,     // min-distance search bound: max(cap, thr + 2 * BAND_MM)
     cap_a: Capsule,
     cap_b: Capsule,
+    debug: u32,         // 1: count traversal steps and stack high-water into the stats words
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 // Keep in sync with src/build/mod.rs (CODE_*) and src/build/query.rs (BAND_MM, STACK).
@@ -63,6 +67,14 @@ const STACK: u32 = 96u;
 const LEAF_SIZE: u32 = 8u;
 // Codes are packed 4 bits per configuration, 8 configurations per u32 word.
 const CODES_PER_WORD: u32 = 8u;
+// Stats words after a tile's code words (keep in sync with `gpu::pair_query::Stats`):
+// [0] invocations whose traversal stack would have overflowed (always counted: a fault),
+// [1] stack high-water, [2] most node-pair steps of one invocation, [3] all steps (debug only).
+const STAT_OVERFLOW: u32 = 0u;
+const STAT_STACK_HW: u32 = 1u;
+const STAT_MAX_STEPS: u32 = 2u;
+const STAT_STEPS: u32 = 3u;
+const STATS_WORDS: u32 = 4u;
 
 fn pose_point(t: Pose, p: vec3<f32>) -> vec3<f32> {
     return t.x.xyz * p.x + t.y.xyz * p.y + t.z.xyz * p.z + t.t.xyz;
@@ -82,11 +94,10 @@ fn pose_mul(b: Pose, a: Pose) -> Pose {
     return r;
 }
 
-// Distance between segments p1q1 and p2q2 (Ericson §5.1.9). Twin: `capsule::seg_seg_dist`.
-fn seg_seg_dist(p1: vec3<f32>, q1: vec3<f32>, p2: vec3<f32>, q2: vec3<f32>) -> f32 {
-    let d1 = q1 - p1;
-    let d2 = q2 - p2;
-    let r = p1 - p2;
+// Ericson's closest-point parameters (s, t) in [0, 1]^2 of segments p1 + s*d1 and p2 + t*d2,
+// r = p1 - p2 (Real-Time Collision Detection §5.1.9). Twin: `capsule::closest_params`. Any
+// values in the square are safe for `seg_seg_lower_bound`; accurate ones make it tight.
+fn closest_params(d1: vec3<f32>, d2: vec3<f32>, r: vec3<f32>) -> vec2<f32> {
     let a = dot(d1, d1);
     let e = dot(d2, d2);
     let f = dot(d2, r);
@@ -94,15 +105,13 @@ fn seg_seg_dist(p1: vec3<f32>, q1: vec3<f32>, p2: vec3<f32>, q2: vec3<f32>) -> f
     var s = 0.0;
     var t = 0.0;
     if a <= eps && e <= eps {
-        return length(r);
-    }
-    if a <= eps {
         s = 0.0;
+        t = 0.0;
+    } else if a <= eps {
         t = clamp(f / e, 0.0, 1.0);
     } else {
         let c = dot(d1, r);
         if e <= eps {
-            t = 0.0;
             s = clamp(-c / a, 0.0, 1.0);
         } else {
             let b = dot(d1, d2);
@@ -123,11 +132,47 @@ fn seg_seg_dist(p1: vec3<f32>, q1: vec3<f32>, p2: vec3<f32>, q2: vec3<f32>) -> f
             t = t0;
         }
     }
-    return length((p1 + d1 * s) - (p2 + d2 * t));
+    return vec2<f32>(s, t);
+}
+
+// Keep in sync with `capsule::SEG_REL_SLACK`, `capsule::SEG_ABS_SLACK` (tests/gpu_shaders.rs).
+const SEG_REL_SLACK: f32 = 1e-5;
+const SEG_ABS_SLACK: f32 = 1e-6;
+
+// A lower bound on the distance between segments p1q1 and p2q2 that holds in f32: for any v,
+// |r + s d1 - t d2| >= (v.r + min(0, v.d1) - max(0, v.d2)) / |v| over the unit square, with v the
+// separation at Ericson's parameters; the proof and the f32 error budget are at the twin,
+// `capsule::seg_seg_lower_bound`.
+fn seg_seg_lower_bound(p1: vec3<f32>, q1: vec3<f32>, p2: vec3<f32>, q2: vec3<f32>) -> f32 {
+    let d1 = q1 - p1;
+    let d2 = q2 - p2;
+    let r = p1 - p2;
+    let st = closest_params(d1, d2, r);
+    let v = r + d1 * st.x - d2 * st.y;
+    let n = length(v);
+    let mag = length(r) + length(d1) + length(d2);
+    var lb = -SEG_ABS_SLACK * mag;
+    if n > 0.0 {
+        let l = (dot(v, r) + min(dot(v, d1), 0.0) - max(dot(v, d2), 0.0)) / n;
+        lb = l - SEG_REL_SLACK * abs(l) - SEG_ABS_SLACK * mag;
+    }
+    return lb;
 }
 
 // Twin: `capsule::lower_bound`.
 fn capsule_lower_bound(a0: vec3<f32>, a1: vec3<f32>, ra: f32, b0: vec3<f32>, b1: vec3<f32>, rb: f32) -> f32 {
-    let d = seg_seg_dist(a0, a1, b0, b1);
-    return d * (1.0 - 1e-5) - 1e-3 - ra - rb;
+    let d = seg_seg_lower_bound(a0, a1, b0, b1);
+    let moved = max(length(a0), length(a1)) + max(length(b0), length(b1));
+    return d - SEG_ABS_SLACK * moved - 1e-3 - ra - rb;
+}
+
+// Twin: `capsule::sphere_lower_bound`.
+fn sphere_lower_bound(ca: vec3<f32>, ra: f32, cb: vec3<f32>, rb: f32) -> f32 {
+    let d = length(ca - cb);
+    return d * (1.0 - SEG_ABS_SLACK) - SEG_ABS_SLACK * (length(ca) + length(cb)) - ra - rb;
+}
+
+// Twin: `query::pose_slack`.
+fn pose_slack(ta: vec3<f32>, tb_inv: vec3<f32>) -> f32 {
+    return SEG_ABS_SLACK * (length(ta) + length(tb_inv));
 }

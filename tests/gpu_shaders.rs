@@ -61,7 +61,7 @@ fn shared_structs_match_rust() {
         ("Node", 32u32),
         ("Capsule", 32),
         ("Pose", 64),
-        ("PairParams", 128),
+        ("PairParams", 144),
     ];
     for (name, size) in want {
         let (h, _) = module
@@ -76,7 +76,7 @@ fn shared_structs_match_rust() {
         assert_eq!(std::mem::size_of::<confmap::gpu::structs::GpuPose>(), 64);
         assert_eq!(
             std::mem::size_of::<confmap::gpu::structs::PairParams>(),
-            128
+            144
         );
     }
     assert_eq!(std::mem::size_of::<confmap::build::sphere_tree::Node>(), 32);
@@ -117,6 +117,10 @@ fn constants_match_rust() {
         ("CODE_COLLIDE", confmap::build::CODE_COLLIDE.to_string()),
         ("CODE_BAND", confmap::build::CODE_BAND.to_string()),
         ("CODE_DEEP", confmap::build::CODE_DEEP.to_string()),
+        (
+            "STATS_WORDS",
+            confmap::gpu::structs::STATS_WORDS.to_string(),
+        ),
     ];
     for (name, v) in want {
         let line = format!("const {name}: u32 = {v}u;");
@@ -128,5 +132,42 @@ fn constants_match_rust() {
             confmap::build::query::BAND_MM
         )),
         "BAND_MM differs"
+    );
+    for (name, v) in [
+        ("SEG_REL_SLACK", confmap::build::capsule::SEG_REL_SLACK),
+        ("SEG_ABS_SLACK", confmap::build::capsule::SEG_ABS_SLACK),
+    ] {
+        let line = format!("const {name}: f32 = {v:e};");
+        assert!(src.contains(&line), "shaders/common.wgsl lacks `{line}`");
+    }
+}
+
+/// Issue 9: the kernels must be structured by construction: no `return` inside a loop body
+/// (every exit rides in the loop condition) and every push checked against STACK.
+#[test]
+fn kernels_have_no_return_inside_loops() {
+    let src = source("pair_query");
+    let mut depth_loop: Vec<usize> = Vec::new();
+    let mut depth = 0usize;
+    for (n, line) in src.lines().enumerate() {
+        let l = line.trim();
+        if l.starts_with("//") {
+            continue;
+        }
+        if l.starts_with("while ") || l.starts_with("for ") || l.starts_with("loop ") {
+            depth_loop.push(depth);
+        }
+        if l.starts_with("return") && !depth_loop.is_empty() {
+            panic!("pair_query.wgsl line {}: `return` inside a loop", n + 1);
+        }
+        depth += l.matches('{').count();
+        depth = depth.saturating_sub(l.matches('}').count());
+        while depth_loop.last().is_some_and(|&d| depth <= d) {
+            depth_loop.pop();
+        }
+    }
+    assert!(
+        src.matches("sp + 2u <= STACK").count() >= 2,
+        "every traversal checks its pushes against STACK"
     );
 }

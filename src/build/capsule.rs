@@ -84,56 +84,116 @@ fn seg_point_dist(a: Vec3A, b: Vec3A, p: Vec3A) -> f32 {
     (a + ab * t - p).length()
 }
 
-/// Distance between segments `p1q1` and `p2q2` (Ericson, Real-Time Collision Detection §5.1.9).
+/// Distance between segments `p1q1` and `p2q2` (Ericson, Real-Time Collision Detection §5.1.9):
+/// the distance at Ericson's closest parameters. In floating point this is **not** a lower
+/// bound: for near-parallel segments `a·e − b²` cancels, the parameters are noise and the
+/// distance at them can exceed the true minimum by millimetres (issue 9; see
+/// [`seg_seg_lower_bound`]). Kept for the parameters and for tests.
 pub fn seg_seg_dist(p1: Vec3A, q1: Vec3A, p2: Vec3A, q2: Vec3A) -> f32 {
-    let d1 = q1 - p1;
-    let d2 = q2 - p2;
-    let r = p1 - p2;
+    let (s, t) = closest_params(q1 - p1, q2 - p2, p1 - p2);
+    ((p1 + (q1 - p1) * s) - (p2 + (q2 - p2) * t)).length()
+}
+
+/// Ericson's closest-point parameters `(s, t) ∈ [0, 1]²` of segments `p1 + s·d1` and
+/// `p2 + t·d2` with `r = p1 − p2`. Any values in the square are safe for
+/// [`seg_seg_lower_bound`]; accurate ones make it tight.
+#[inline]
+fn closest_params(d1: Vec3A, d2: Vec3A, r: Vec3A) -> (f32, f32) {
     let a = d1.length_squared();
     let e = d2.length_squared();
     let f = d2.dot(r);
     let eps = 1e-12;
-    let (s, t);
     if a <= eps && e <= eps {
-        return r.length();
+        return (0.0, 0.0);
     }
     if a <= eps {
-        s = 0.0;
-        t = (f / e).clamp(0.0, 1.0);
-    } else {
-        let c = d1.dot(r);
-        if e <= eps {
-            t = 0.0;
-            s = (-c / a).clamp(0.0, 1.0);
-        } else {
-            let b = d1.dot(d2);
-            let denom = a * e - b * b;
-            let mut s0 = if denom > eps * a * e {
-                ((b * f - c * e) / denom).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let mut t0 = (b * s0 + f) / e;
-            if t0 < 0.0 {
-                t0 = 0.0;
-                s0 = (-c / a).clamp(0.0, 1.0);
-            } else if t0 > 1.0 {
-                t0 = 1.0;
-                s0 = ((b - c) / a).clamp(0.0, 1.0);
-            }
-            s = s0;
-            t = t0;
-        }
+        return (0.0, (f / e).clamp(0.0, 1.0));
     }
-    ((p1 + d1 * s) - (p2 + d2 * t)).length()
+    let c = d1.dot(r);
+    if e <= eps {
+        return ((-c / a).clamp(0.0, 1.0), 0.0);
+    }
+    let b = d1.dot(d2);
+    let denom = a * e - b * b;
+    let mut s0 = if denom > eps * a * e {
+        ((b * f - c * e) / denom).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let mut t0 = (b * s0 + f) / e;
+    if t0 < 0.0 {
+        t0 = 0.0;
+        s0 = (-c / a).clamp(0.0, 1.0);
+    } else if t0 > 1.0 {
+        t0 = 1.0;
+        s0 = ((b - c) / a).clamp(0.0, 1.0);
+    }
+    (s0, t0)
+}
+
+/// Relative and absolute (per mm of input magnitude) slack of [`seg_seg_lower_bound`]; the
+/// kernel (`shaders/common.wgsl`) uses the same constants.
+pub const SEG_REL_SLACK: f32 = 1e-5;
+pub const SEG_ABS_SLACK: f32 = 1e-6;
+
+/// A lower bound on the distance between segments `p1q1` and `p2q2` that holds in f32.
+///
+/// # Why it is a bound (exact arithmetic)
+/// For any vector `v ≠ 0` and any `s, t ∈ [0, 1]`, Cauchy–Schwarz gives
+/// `|r + s·d1 − t·d2| ≥ v·(r + s·d1 − t·d2)/|v| ≥ (v·r + min(0, v·d1) − max(0, v·d2))/|v|`,
+/// the minimum of a linear function over the unit square. This holds for *every* `v`; taking
+/// `v` = the separation at Ericson's parameters makes it tight at the true minimum (there the
+/// separation is normal to both segments or the clamped parameter is optimal, so the two
+/// linear terms vanish). Bad parameters (near-parallel segments) only make it looser, never
+/// wrong.
+///
+/// # f32 error
+/// With `u = 2⁻²⁴`: each difference `r, d1, d2` carries one rounding (≤ u·|x|); each 3-term dot
+/// product errs by ≤ γ₃·|v|·|x| (Cauchy–Schwarz on absolute values); the two sums add γ₂ of the
+/// sum of magnitudes; so the numerator errs by ≤ (u + γ₃ + γ₂)·|v|·(|r| + |d1| + |d2|) ≈
+/// 6u·|v|·S. Division by the computed `|v|` (sqrt and divide, a few ulp also on GPUs) is a
+/// relative error ≤ 8u. `SEG_ABS_SLACK·S = 1e-6·S ≥ 16u·S` and `SEG_REL_SLACK = 1e-5 ≥ 160u`
+/// cover both with margin, also for GPUs that round sqrt/divide to 3 ulp.
+/// Tested against an f64 brute force on millions of random and adversarial segment pairs
+/// (`tests/bounds_f64.rs`).
+pub fn seg_seg_lower_bound(p1: Vec3A, q1: Vec3A, p2: Vec3A, q2: Vec3A) -> f32 {
+    let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
+    let (s, t) = closest_params(d1, d2, r);
+    let v = r + d1 * s - d2 * t;
+    let n = v.length();
+    let mag = r.length() + d1.length() + d2.length();
+    if !(n > 0.0) {
+        // Touching (or NaN): no separation to certify.
+        return -SEG_ABS_SLACK * mag;
+    }
+    let lb = (v.dot(r) + v.dot(d1).min(0.0) - v.dot(d2).max(0.0)) / n;
+    lb - SEG_REL_SLACK * lb.abs() - SEG_ABS_SLACK * mag
 }
 
 /// Lower bound on the distance between any point of capsule A (segment `a`, radius `ra`) and
-/// any of capsule B. Slightly reduced so rounding never makes it exceed the true distance.
+/// any of capsule B, both moved by f32 poses.
+///
+/// Besides [`seg_seg_lower_bound`]'s own error, the moved endpoints differ from their exact
+/// images by ≤ ~8u·(|p| + |t|) (pose entries rounded to f32, then a 3-term product and a sum):
+/// the `|p|` part is in the capsule's radius inflation (`fit`: 1e-4 per mm), the translation
+/// part is bounded by `|t| ≤ |moved endpoint| + |p|` and removed here as `SEG_ABS_SLACK` per mm
+/// of the moved endpoints' magnitude. The 1e-3 mm is the band margin kept from the first version.
 #[inline]
 pub fn lower_bound(a: (Vec3A, Vec3A), ra: f32, b: (Vec3A, Vec3A), rb: f32) -> f32 {
-    let d = seg_seg_dist(a.0, a.1, b.0, b.1);
-    d * (1.0 - 1e-5) - 1e-3 - ra - rb
+    let d = seg_seg_lower_bound(a.0, a.1, b.0, b.1);
+    let moved = a.0.length().max(a.1.length()) + b.0.length().max(b.1.length());
+    d - SEG_ABS_SLACK * moved - 1e-3 - ra - rb
+}
+
+/// Lower bound on the distance between the points of two spheres (centres already moved by f32
+/// poses, radii inflated for their own centres' rounding as in `sphere_tree`): the centre
+/// distance minus the radii, less `SEG_ABS_SLACK` per mm of the moved centres' magnitude (the
+/// translation part of the pose rounding, as in [`lower_bound`]) and a relative 1e-6 for the
+/// length itself. Used for the world root-sphere culls of every backend.
+#[inline]
+pub fn sphere_lower_bound(ca: Vec3A, ra: f32, cb: Vec3A, rb: f32) -> f32 {
+    let d = (ca - cb).length();
+    d * (1.0 - SEG_ABS_SLACK) - SEG_ABS_SLACK * (ca.length() + cb.length()) - ra - rb
 }
 
 #[cfg(test)]

@@ -68,18 +68,19 @@ fn classify(
     ta: &SphereTree,
     tb: &SphereTree,
     t: &Iso,
+    slack: f32,
     thr: f32,
     cap: Option<f32>,
     hint: &mut query::Hint,
 ) -> (u8, f32) {
     match cap {
-        None => match query::threshold(ta, tb, t, thr, hint) {
+        None => match query::threshold(ta, tb, t, slack, thr, hint) {
             Contact::Free => (0, f32::INFINITY),
             Contact::Near(d) => (if d <= thr { CODE_COLLIDE } else { 0 } | CODE_BAND, d),
             Contact::Hit => (CODE_COLLIDE | CODE_DEEP, 0.0),
         },
         Some(cap) => {
-            let d = query::min_distance(ta, tb, t, cap.max(thr + 2.0 * BAND_MM), hint);
+            let d = query::min_distance(ta, tb, t, slack, cap.max(thr + 2.0 * BAND_MM), hint);
             (code_of_distance(d, thr), d.min(cap))
         }
     }
@@ -145,13 +146,14 @@ pub fn eval_pair_progress(
             let mut hint = [0u32; 2];
             for ib in 0..nb {
                 // Cheapest first: root spheres, then capsules, then the trees.
-                if (wa[ia] - wb[ib]).length() - ra - rb > reach
+                if capsule::sphere_lower_bound(wa[ia], ra, wb[ib], rb) > reach
                     || capsule::lower_bound(sa[ia], cap_a.radius, sb[ib], cap_b.radius) > reach
                 {
                     continue;
                 }
                 let t = pb_inv[ib] * pa[ia];
-                let (c, d) = classify(ta, tb, &t, thr, cap, &mut hint);
+                let slack = query::pose_slack(pa[ia].translation, pb_inv[ib].translation);
+                let (c, d) = classify(ta, tb, &t, slack, thr, cap, &mut hint);
                 out_c[ib] = c;
                 if let Some(o) = out_d.as_deref_mut() {
                     o[ib] = d;
@@ -211,7 +213,8 @@ pub fn eval_pair_progress(
                 |hint, i| {
                     let idx = g.unindex(i);
                     let t = to_f32(&(pose(&idx, &cb).inverse() * pose(&idx, &ca)));
-                    let (c, d) = classify(ta, tb, &t, thr, cap, hint);
+                    let slack = query::pose_slack(t.translation, Vec3A::ZERO);
+                    let (c, d) = classify(ta, tb, &t, slack, thr, cap, hint);
                     (c, cap.map_or(d, |cp| d.min(cp)))
                 },
             )

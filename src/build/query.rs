@@ -36,10 +36,25 @@ impl Contact {
     }
 }
 
+/// Node-pair lower bound under `t`, less `slack` (see [`pose_slack`]).
+///
+/// f32 error: the moved centre differs from its exact image by ≤ ~10u·(|c| + |t_a| + |t_b⁻¹|)
+/// (u = 2⁻²⁴; `t = t_b⁻¹·t_a` is itself a rounded product). The `|c|` part is inside the node
+/// radius (inflated by 1e-4 per mm of centre in `sphere_tree`), the translation part is
+/// `slack`, and the length's own rounding (≤ 2u relative) is inside the radius inflation's
+/// relative 1e-5. Tested against f64 in `tests/bounds_f64.rs`.
 #[inline]
-fn lower_bound(t: &Iso, na: &Node, nb: &Node) -> f32 {
+pub fn lower_bound(t: &Iso, na: &Node, nb: &Node, slack: f32) -> f32 {
     let ca = t.transform_point3a(Vec3A::from_array(na.center));
-    (ca - Vec3A::from_array(nb.center)).length() - na.radius - nb.radius
+    (ca - Vec3A::from_array(nb.center)).length() - na.radius - nb.radius - slack
+}
+
+/// The translation part of the rounding of a relative pose `t_b⁻¹·t_a` composed in f32 from
+/// poses with translations `ta` and `tb_inv` (see [`lower_bound`]); pass `t.translation` and
+/// zero for a pose composed in f64 and rounded once.
+#[inline]
+pub fn pose_slack(ta: Vec3A, tb_inv: Vec3A) -> f32 {
+    super::capsule::SEG_ABS_SLACK * (ta.length() + tb_inv.length())
 }
 
 /// Which child pair to expand: split the larger sphere unless it is a leaf.
@@ -73,6 +88,7 @@ fn leaf_pair_min(
     ia: u32,
     ib: u32,
     bound: f32,
+    slack: f32,
 ) -> (f32, u32, u32) {
     let na = &a.nodes[ia as usize];
     let nb = &b.nodes[ib as usize];
@@ -86,7 +102,7 @@ fn leaf_pair_min(
     for (jp, p) in pts.iter().enumerate() {
         let p = t.transform_point3a(Vec3A::from(*p));
         moved[jp] = p;
-        if (p - cb).length() - rb >= bound {
+        if (p - cb).length() - rb - slack >= bound {
             continue;
         }
         let (px, py, pz) = (p.x, p.y, p.z);
@@ -114,7 +130,14 @@ fn leaf_pair_min(
 }
 
 /// Threshold query: is any pair `|T·p − q| ≤ thr`? Reports pairs within the band as `Near`.
-pub fn threshold(a: &SphereTree, b: &SphereTree, t: &Iso, thr: f32, hint: &mut Hint) -> Contact {
+pub fn threshold(
+    a: &SphereTree,
+    b: &SphereTree,
+    t: &Iso,
+    slack: f32,
+    thr: f32,
+    hint: &mut Hint,
+) -> Contact {
     let hi = thr + BAND_MM;
     let lo2 = (thr - BAND_MM).max(0.0).powi(2);
     let hi2 = hi * hi;
@@ -128,11 +151,11 @@ pub fn threshold(a: &SphereTree, b: &SphereTree, t: &Iso, thr: f32, hint: &mut H
         sp -= 1;
         let (ia, ib) = stack[sp];
         let (na, nb) = (&a.nodes[ia as usize], &b.nodes[ib as usize]);
-        if lower_bound(t, na, nb) > hi {
+        if lower_bound(t, na, nb, slack) > hi {
             continue;
         }
         if na.is_leaf() && nb.is_leaf() {
-            let (d2, jp, jq) = leaf_pair_min(a, b, t, ia, ib, hi);
+            let (d2, jp, jq) = leaf_pair_min(a, b, t, ia, ib, hi, slack);
             if d2 <= hi2 {
                 if d2 < lo2 {
                     *hint = [na.right_or_first + jp, nb.right_or_first + jq];
@@ -159,12 +182,19 @@ pub fn threshold(a: &SphereTree, b: &SphereTree, t: &Iso, thr: f32, hint: &mut H
 }
 
 /// Minimum pair distance, saturated at `cap` (branch and bound).
-pub fn min_distance(a: &SphereTree, b: &SphereTree, t: &Iso, cap: f32, hint: &mut Hint) -> f32 {
+pub fn min_distance(
+    a: &SphereTree,
+    b: &SphereTree,
+    t: &Iso,
+    slack: f32,
+    cap: f32,
+    hint: &mut Hint,
+) -> f32 {
     let mut best2 = (cap * cap).min(hint_d2(a, b, t, hint));
     let mut best = best2.sqrt();
     // Entries carry their bound, computed once when pushed.
     let mut stack = [(0u32, 0u32, 0f32); STACK];
-    stack[0].2 = lower_bound(t, &a.nodes[0], &b.nodes[0]);
+    stack[0].2 = lower_bound(t, &a.nodes[0], &b.nodes[0], slack);
     let mut sp = 1usize;
     while sp > 0 {
         sp -= 1;
@@ -174,7 +204,7 @@ pub fn min_distance(a: &SphereTree, b: &SphereTree, t: &Iso, cap: f32, hint: &mu
         }
         let (na, nb) = (&a.nodes[ia as usize], &b.nodes[ib as usize]);
         if na.is_leaf() && nb.is_leaf() {
-            let (d2, jp, jq) = leaf_pair_min(a, b, t, ia, ib, best);
+            let (d2, jp, jq) = leaf_pair_min(a, b, t, ia, ib, best, slack);
             if d2 < best2 {
                 best2 = d2;
                 *hint = [na.right_or_first + jp, nb.right_or_first + jq];
@@ -186,14 +216,16 @@ pub fn min_distance(a: &SphereTree, b: &SphereTree, t: &Iso, cap: f32, hint: &mu
         // node, so its moved centre is computed once for both children.
         let (c0, c1, d0, d1) = if split_a(na, nb) {
             let (c0, c1) = ((ia + 1, ib), (na.right_or_first, ib));
-            let d0 = lower_bound(t, &a.nodes[c0.0 as usize], nb);
-            let d1 = lower_bound(t, &a.nodes[c1.0 as usize], nb);
+            let d0 = lower_bound(t, &a.nodes[c0.0 as usize], nb, slack);
+            let d1 = lower_bound(t, &a.nodes[c1.0 as usize], nb, slack);
             (c0, c1, d0, d1)
         } else {
             let (c0, c1) = ((ia, ib + 1), (ia, nb.right_or_first));
             let ca = t.transform_point3a(Vec3A::from_array(na.center));
             let bound =
-                |n: &Node| (ca - Vec3A::from_array(n.center)).length() - na.radius - n.radius;
+                |n: &Node| {
+                    (ca - Vec3A::from_array(n.center)).length() - na.radius - n.radius - slack
+                };
             (
                 c0,
                 c1,

@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 
 use super::context::GpuContext;
 use super::pack::{PairPlan, ScenePack};
-use super::structs::{PairParams, CODES_PER_WORD, WORKGROUP};
+use super::structs::{PairParams, CODES_PER_WORD, STATS_WORDS, WORKGROUP};
 
 /// Which entry point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -23,6 +23,41 @@ pub enum Mode {
 pub struct TileOut {
     pub codes: Vec<u32>,
     pub clearance: Option<Vec<f32>>,
+    pub stats: Stats,
+}
+
+/// What the traversals of a tile cost (the stats words after its codes, `common.wgsl`).
+/// `overflow` is always counted; the rest only when the kernel runs with `debug` set
+/// ([`PairKernel::debug`]), else zero.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Invocations whose traversal stack would have overflowed (a fault: never dropped).
+    pub overflow: u32,
+    /// Deepest stack of any invocation (entries); must stay below `STACK`.
+    pub stack_high_water: u32,
+    /// Most node-pair steps of one invocation.
+    pub max_steps: u32,
+    /// All node-pair steps (wraps at 2³²; debug figures only).
+    pub steps: u32,
+}
+
+impl Stats {
+    fn from_words(w: &[u32]) -> Stats {
+        Stats {
+            overflow: w[0],
+            stack_high_water: w[1],
+            max_steps: w[2],
+            steps: w[3],
+        }
+    }
+
+    /// Fold another tile's stats into these.
+    pub fn merge(&mut self, o: &Stats) {
+        self.overflow += o.overflow;
+        self.stack_high_water = self.stack_high_water.max(o.stack_high_water);
+        self.max_steps = self.max_steps.max(o.max_steps);
+        self.steps = self.steps.wrapping_add(o.steps);
+    }
 }
 
 impl TileOut {
@@ -76,7 +111,7 @@ impl Buffers {
     /// Upload the packed trees; size the tile buffers for tiles of `max_tile` configurations.
     pub fn new(ctx: &GpuContext, pack: &ScenePack, max_tile: usize, mode: Mode) -> Result<Buffers> {
         use wgpu::BufferUsages as U;
-        let code_bytes = (max_tile.div_ceil(CODES_PER_WORD) * 4) as u64;
+        let code_bytes = ((max_tile.div_ceil(CODES_PER_WORD) + STATS_WORDS) * 4) as u64;
         let clr_bytes = if mode == Mode::MinDistance {
             max_tile as u64 * 4
         } else {
@@ -110,6 +145,8 @@ pub struct PairKernel<'a> {
     mode: Mode,
     bind_group: wgpu::BindGroup,
     _poses: wgpu::Buffer,
+    /// Count steps and stack high-water marks (slower: atomics per invocation).
+    pub debug: bool,
 }
 
 impl<'a> PairKernel<'a> {
@@ -153,6 +190,7 @@ impl<'a> PairKernel<'a> {
             mode,
             bind_group,
             _poses: poses,
+            debug: crate::build::trace(),
         })
     }
 
@@ -164,11 +202,13 @@ impl<'a> PairKernel<'a> {
             start: start as u32,
             len: len as u32,
             row_pitch: gx * WORKGROUP,
+            debug: self.debug as u32,
             ..self.plan.params
         };
         ctx.queue
             .write_buffer(&self.bufs.params, 0, bytemuck::bytes_of(&params));
-        let code_bytes = (len.div_ceil(CODES_PER_WORD) * 4) as u64;
+        let code_words = len.div_ceil(CODES_PER_WORD);
+        let code_bytes = ((code_words + STATS_WORDS) * 4) as u64;
         let clr_bytes = len as u64 * 4;
         // Encoder: clear the code words, dispatch, copy results to the staging buffers.
         let mut enc = ctx.device.create_command_encoder(&Default::default());
@@ -187,7 +227,21 @@ impl<'a> PairKernel<'a> {
         }
         ctx.queue.submit([enc.finish()]);
         let words = ctx.read_back(&self.bufs.codes, &self.bufs.codes_staging, code_bytes)?;
-        let codes: Vec<u32> = bytemuck::pod_collect_to_vec(&words[..code_bytes as usize]);
+        let mut codes: Vec<u32> = bytemuck::pod_collect_to_vec(&words[..code_bytes as usize]);
+        let stats = Stats::from_words(&codes[code_words..]);
+        codes.truncate(code_words);
+        if stats.overflow > 0 {
+            // Unreachable for trees of median splits (depth bound in `sphere_tree`); if it
+            // ever happens the tile's bits are incomplete, so the build must fail, not lie.
+            return Err(Error::runtime(format!(
+                "GPU {}: {} traversals of pair table configurations {start}..{} overflowed the \
+                 {}-entry stack; the result would be incomplete",
+                ctx.describe(),
+                stats.overflow,
+                start + len,
+                crate::build::query::STACK
+            )));
+        }
         let clearance = match self.mode {
             Mode::Threshold => None,
             Mode::MinDistance => {
@@ -199,7 +253,11 @@ impl<'a> PairKernel<'a> {
                 Some(bytemuck::pod_collect_to_vec(&b[..clr_bytes as usize]))
             }
         };
-        Ok(TileOut { codes, clearance })
+        Ok(TileOut {
+            codes,
+            clearance,
+            stats,
+        })
     }
 }
 

@@ -39,7 +39,7 @@ impl GpuPose {
 }
 
 /// Uniform parameters of one `pair_query` dispatch (one tile of one pair table).
-/// Keep in sync with `struct PairParams` in `shaders/common.wgsl` (128 bytes).
+/// Keep in sync with `struct PairParams` in `shaders/common.wgsl` (144 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct PairParams {
@@ -70,12 +70,17 @@ pub struct PairParams {
     pub query_cap: f32,
     pub cap_a: Capsule,
     pub cap_b: Capsule,
+    /// 1: count traversal steps and the stack high-water mark into the stats words.
+    pub debug: u32,
+    pub _pad: [u32; 3],
 }
 
 /// Invocations per workgroup; keep in sync with `@workgroup_size` in `shaders/pair_query.wgsl`.
 pub const WORKGROUP: u32 = 64;
 /// Codes per u32 word (4 bits each); keep in sync with `CODES_PER_WORD` in `common.wgsl`.
 pub const CODES_PER_WORD: usize = 8;
+/// u32 stats words after a tile's code words; keep in sync with `STATS_WORDS` in `common.wgsl`.
+pub const STATS_WORDS: usize = 4;
 
 #[cfg(test)]
 mod tests {
@@ -83,7 +88,7 @@ mod tests {
     #[test]
     fn sizes_match_wgsl() {
         assert_eq!(std::mem::size_of::<GpuPose>(), 64);
-        assert_eq!(std::mem::size_of::<PairParams>(), 128);
+        assert_eq!(std::mem::size_of::<PairParams>(), 144);
         assert_eq!(std::mem::size_of::<Capsule>(), 32);
         assert_eq!(std::mem::size_of::<crate::build::sphere_tree::Node>(), 32);
     }

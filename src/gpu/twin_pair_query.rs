@@ -30,21 +30,23 @@ pub fn run_tile(trees: &[SphereTree], plan: &PairPlan, p: &PairParams, mode: Mod
         let (ra, rb) = (ta.root(), tb.root());
         let wa = pa.transform_point3a(Vec3A::from_array(ra.center));
         let wb = pb.transform_point3a(Vec3A::from_array(rb.center));
-        let culled = (wa - wb).length() - ra.radius - rb.radius > p.reach
+        let culled = capsule::sphere_lower_bound(wa, ra.radius, wb, rb.radius) > p.reach
             || capsule::lower_bound(
                 p.cap_a.transformed(&pa),
                 p.cap_a.radius,
                 p.cap_b.transformed(&pb),
                 p.cap_b.radius,
             ) > p.reach;
-        let t = pose(p.pose_b_inv + ib) * pa;
+        let pbi = pose(p.pose_b_inv + ib);
+        let t = pbi * pa;
+        let slack = query::pose_slack(pa.translation, pbi.translation);
         let mut hint = [0u32; 2];
         let code = match mode {
             Mode::Threshold => {
                 if culled {
                     0
                 } else {
-                    match query::threshold(ta, tb, &t, p.thr, &mut hint) {
+                    match query::threshold(ta, tb, &t, slack, p.thr, &mut hint) {
                         Contact::Free => 0,
                         Contact::Near(d) => (if d <= p.thr { CODE_COLLIDE } else { 0 }) | CODE_BAND,
                         Contact::Hit => CODE_COLLIDE | CODE_DEEP,
@@ -57,7 +59,7 @@ pub fn run_tile(trees: &[SphereTree], plan: &PairPlan, p: &PairParams, mode: Mod
                     c[lin] = p.cap;
                     0
                 } else {
-                    let d = query::min_distance(ta, tb, &t, p.query_cap, &mut hint);
+                    let d = query::min_distance(ta, tb, &t, slack, p.query_cap, &mut hint);
                     c[lin] = d.min(p.cap);
                     code_of_distance(d, p.thr)
                 }
@@ -66,5 +68,9 @@ pub fn run_tile(trees: &[SphereTree], plan: &PairPlan, p: &PairParams, mode: Mod
         // put_code()
         codes[lin / CODES_PER_WORD] |= (code as u32) << ((lin % CODES_PER_WORD) * 4);
     }
-    TileOut { codes, clearance }
+    TileOut {
+        codes,
+        clearance,
+        stats: Default::default(),
+    }
 }
