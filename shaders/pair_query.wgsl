@@ -34,6 +34,17 @@ fn split_a(na: Node, nb: Node) -> bool {
     return na.count == 0u && (nb.count > 0u || na.radius >= nb.radius);
 }
 
+// A's leaf points moved into B's frame. Every lane stores every slot (indices past the leaf
+// repeat its last point and are never read): lavapipe (Mesa 22.3.6) loses stores to private
+// arrays made under divergent branches (docs/gpu.md, `tests/gpu_issue9_repro.rs`), so no kernel
+// stores to a private array inside a data-dependent branch.
+fn load_leaf_a(leaf: ptr<function, array<vec3<f32>, LEAF_SIZE>>, t: Pose, na: Node) {
+    let last = max(na.count, 1u) - 1u;
+    for (var k = 0u; k < LEAF_SIZE; k++) {
+        (*leaf)[k] = pose_point(t, points[P.point_a + na.right_or_first + min(k, last)].xyz);
+    }
+}
+
 // What a traversal found, and what it cost (the stats words).
 struct Trav {
     code: u32,
@@ -74,12 +85,8 @@ fn threshold(t: Pose, slack: f32, thr: f32) -> Trav {
         let nb = node_b(ib);
         if lower_bound(t, na, nb, slack) <= hi {
             if na.count > 0u && nb.count > 0u {
-                // A's leaf points, transformed into B's frame; fixed trip counts with guards.
-                for (var k = 0u; k < LEAF_SIZE; k++) {
-                    if k < na.count {
-                        leaf_a[k] = pose_point(t, points[P.point_a + na.right_or_first + k].xyz);
-                    }
-                }
+                // A's leaf points, transformed into B's frame.
+                load_leaf_a(&leaf_a, t, na);
                 for (var jq = 0u; jq < LEAF_SIZE; jq++) {
                     if jq < nb.count {
                         let q = points[P.point_b + nb.right_or_first + jq].xyz;
@@ -97,13 +104,10 @@ fn threshold(t: Pose, slack: f32, thr: f32) -> Trav {
                     }
                 }
             } else if sp + 2u <= STACK {
-                if split_a(na, nb) {
-                    stack[sp] = vec2<u32>(na.right_or_first, ib);
-                    stack[sp + 1u] = vec2<u32>(ia + 1u, ib);
-                } else {
-                    stack[sp] = vec2<u32>(ia, nb.right_or_first);
-                    stack[sp + 1u] = vec2<u32>(ia, ib + 1u);
-                }
+                // Unconditional stores of selected values (see `load_leaf_a`).
+                let sa = split_a(na, nb);
+                stack[sp] = select(vec2<u32>(ia, nb.right_or_first), vec2<u32>(na.right_or_first, ib), sa);
+                stack[sp + 1u] = select(vec2<u32>(ia, ib + 1u), vec2<u32>(ia + 1u, ib), sa);
                 sp += 2u;
                 r.high_water = max(r.high_water, sp);
             } else {
@@ -145,11 +149,7 @@ fn min_distance(t: Pose, slack: f32, cap: f32) -> Trav {
         let nb = node_b(ib);
         if lower_bound(t, na, nb, slack) < best {
             if na.count > 0u && nb.count > 0u {
-                for (var k = 0u; k < LEAF_SIZE; k++) {
-                    if k < na.count {
-                        leaf_a[k] = pose_point(t, points[P.point_a + na.right_or_first + k].xyz);
-                    }
-                }
+                load_leaf_a(&leaf_a, t, na);
                 for (var jq = 0u; jq < LEAF_SIZE; jq++) {
                     if jq < nb.count {
                         let q = points[P.point_b + nb.right_or_first + jq].xyz;
@@ -163,25 +163,11 @@ fn min_distance(t: Pose, slack: f32, cap: f32) -> Trav {
                 }
                 best = sqrt(best2);
             } else if sp + 2u <= STACK {
-                // Visit the nearer child pair first so the bound tightens early.
-                var c0: vec2<u32>;
-                var c1: vec2<u32>;
-                if split_a(na, nb) {
-                    c0 = vec2<u32>(ia + 1u, ib);
-                    c1 = vec2<u32>(na.right_or_first, ib);
-                } else {
-                    c0 = vec2<u32>(ia, ib + 1u);
-                    c1 = vec2<u32>(ia, nb.right_or_first);
-                }
-                let d0 = lower_bound(t, node_a(c0.x), node_b(c0.y), slack);
-                let d1 = lower_bound(t, node_a(c1.x), node_b(c1.y), slack);
-                if d0 <= d1 {
-                    stack[sp] = c1;
-                    stack[sp + 1u] = c0;
-                } else {
-                    stack[sp] = c0;
-                    stack[sp + 1u] = c1;
-                }
+                // Children in a fixed order (left first), as `threshold`: a data-dependent order
+                // (nearer child first) gives wrong minima on Mesa 22.3.6 (docs/gpu.md).
+                let sa = split_a(na, nb);
+                stack[sp] = select(vec2<u32>(ia, nb.right_or_first), vec2<u32>(na.right_or_first, ib), sa);
+                stack[sp + 1u] = select(vec2<u32>(ia, ib + 1u), vec2<u32>(ia + 1u, ib), sa);
                 sp += 2u;
                 r.high_water = max(r.high_water, sp);
             } else {

@@ -12,11 +12,19 @@ use crate::math::{DIso, Iso, Vec3A};
 use crate::scene::Scene;
 
 /// Per-scene data shared by all pair evaluations.
+///
+/// Everything here lives in a *shifted* world whose origin is the centre of the scene's
+/// bounding box (`origin`): distances do not change under a translation, but f32 rounding
+/// scales with coordinate magnitude, so a cell exported in plant coordinates (parts metres
+/// from the CAD origin) keeps the precision of one modelled at the origin (issue 9).
 pub struct Prepared {
     pub trees: Vec<SphereTree>,
     pub capsules: Vec<Capsule>,
-    /// Per joint, the rotation `R(θ)` for every grid value (f64).
+    /// Per joint, the rotation `R(θ)` for every grid value (f64), conjugated by the shift:
+    /// `Tr(−origin) · R(θ) · Tr(origin)`, so chains compose as before.
     pub tables: Vec<Vec<DIso>>,
+    /// World point that became the origin [mm].
+    pub origin: crate::math::DVec3,
 }
 
 impl Prepared {
@@ -26,18 +34,33 @@ impl Prepared {
 
     /// With sphere-tree leaves of at most `leaf` points (the GPU backend uses its own size).
     pub fn with_leaf(scene: &Scene, leaf: usize) -> Prepared {
+        let origin = scene_centre(scene);
+        let shifted: Vec<Vec<crate::math::Vec3>> = scene
+            .bodies
+            .par_iter()
+            .map(|b| {
+                b.points
+                    .iter()
+                    .map(|p| (p.as_dvec3() - origin).as_vec3())
+                    .collect()
+            })
+            .collect();
+        let (to, back) = (
+            DIso::from_translation(-origin),
+            DIso::from_translation(origin),
+        );
         Prepared {
-            trees: scene
-                .bodies
+            trees: shifted
                 .par_iter()
-                .map(|b| SphereTree::build_with_leaf(&b.points, leaf))
+                .map(|p| SphereTree::build_with_leaf(p, leaf))
                 .collect(),
-            capsules: scene
-                .bodies
+            capsules: shifted.iter().map(|p| Capsule::fit(p)).collect(),
+            tables: scene
+                .joints
                 .iter()
-                .map(|b| Capsule::fit(&b.points))
+                .map(|j| j.table_f64().iter().map(|r| to * *r * back).collect())
                 .collect(),
-            tables: scene.joints.iter().map(|j| j.table_f64()).collect(),
+            origin,
         }
     }
 
@@ -55,6 +78,23 @@ impl Prepared {
                 to_f32(&t)
             })
             .collect()
+    }
+}
+
+/// Centre of the bounding box of every body's points (f64), the shifted world's origin.
+fn scene_centre(scene: &Scene) -> crate::math::DVec3 {
+    use crate::math::DVec3;
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for b in &scene.bodies {
+        for p in &b.points {
+            lo = lo.min(p.as_dvec3());
+            hi = hi.max(p.as_dvec3());
+        }
+    }
+    if lo.is_finite() && hi.is_finite() {
+        (lo + hi) * 0.5
+    } else {
+        DVec3::ZERO
     }
 }
 

@@ -6,6 +6,7 @@
 pub mod capsule;
 pub mod certify;
 pub mod combine;
+pub mod cross_check;
 pub mod cpu;
 pub mod pairs;
 pub mod query;

@@ -30,6 +30,11 @@ pub struct Args {
     /// Set a bit when the pair could come within δ anywhere in the grid cell.
     #[arg(long)]
     pub certified: bool,
+    /// After the build, recompute N random configurations with the f64 reference and fail
+    /// (exit 1, nothing written) on any disagreement outside the ±1e-3 mm band. `auto` on a
+    /// hardware GPU checks 256 by default; 0 turns that off.
+    #[arg(long, value_name = "N")]
+    pub cross_check: Option<usize>,
     /// One JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -43,6 +48,7 @@ impl Default for Args {
             backend: "auto".into(),
             clearance: false,
             certified: false,
+            cross_check: None,
             json: false,
         }
     }
@@ -101,6 +107,24 @@ pub fn run(a: Args) -> Result<u8> {
             }
         }
         let res = run_backend(sc, backend, &opts)?;
+        let samples = a.cross_check.unwrap_or(
+            if backend == Backend::Auto && res.backend == "gpu" {
+                build::cross_check::AUTO_SAMPLES
+            } else {
+                0
+            },
+        );
+        let check = (samples > 0).then(|| {
+            let c = build::cross_check::run(sc, &opts, &res, samples, 0x9c0ffee);
+            eprintln!(
+                "build: cross-check against the reference: {} configurations, {} in the band, {} missed, {} false, {} clearances off ({:.2} s)",
+                c.samples, c.band, c.missed, c.false_collisions, c.clearance_off, c.seconds
+            );
+            c
+        });
+        if let Some(c) = &check {
+            c.verdict(res.backend)?;
+        }
         let disp = build::certify::displacement_per_step(sc);
         write_file(sc, &res, &opts, &disp, out)?;
         eprintln!(
@@ -123,6 +147,7 @@ pub fn run(a: Args) -> Result<u8> {
             "certified": opts.certified,
             "clearance": opts.clearance,
             "displacement_per_step_mm": disp_json(&disp),
+            "cross_check": check.as_ref().map_or(Value::Null, |c| json!(c)),
         }));
     }
     if a.json {

@@ -24,6 +24,34 @@ pub const STAGES: &[(&str, &str)] =
 /// Shared structs and helpers, prepended to every stage.
 pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
 
+/// Shader module and the two pipelines (auto layout: one bind group per entry point).
+fn compile(
+    device: &wgpu::Device,
+    src: &str,
+) -> std::result::Result<(wgpu::ComputePipeline, wgpu::ComputePipeline), String> {
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("pair_query.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(src.into()),
+    });
+    let pipeline = |entry: &str| {
+        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(entry),
+            layout: None,
+            module: &module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            cache: None,
+        })
+    };
+    let t = pipeline("threshold_main");
+    let m = pipeline("min_distance_main");
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(format!("shader pair_query.wgsl rejected: {e}"));
+    }
+    Ok((t, m))
+}
+
 /// The full WGSL source of a stage (WGSL has no includes).
 pub fn shader_source(stage: &str) -> Option<String> {
     STAGES
@@ -135,31 +163,9 @@ impl GpuContext {
                 g.get_or_insert_with(|| format!("GPU device lost ({reason:?}): {msg}"));
             });
         }
-        // Shader module and pipelines (auto layout: one bind group per entry point).
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let src = shader_source("pair_query").expect("stage exists");
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("pair_query.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(src.into()),
-        });
-        let pipeline = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: None,
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
-        let threshold_pipeline = pipeline("threshold_main");
-        let min_distance_pipeline = pipeline("min_distance_main");
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::runtime(format!(
-                "GPU adapter {}: shader pair_query.wgsl rejected: {e}",
-                info.name
-            )));
-        }
+        let (threshold_pipeline, min_distance_pipeline) =
+            compile(&device, &src).map_err(|e| Error::runtime(format!("GPU adapter {}: {e}", info.name)))?;
         let max_binding =
             (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
         Ok(GpuContext {
@@ -175,6 +181,16 @@ impl GpuContext {
             tile_configs: DEFAULT_TILE,
             fault,
         })
+    }
+
+    /// Replace the kernels with ones compiled from `src` (the whole stage, `common.wgsl`
+    /// included): for driver experiments and reproducers (`examples/kernel_probe.rs`).
+    pub fn recompile(&mut self, src: &str) -> Result<()> {
+        let (t, m) = compile(&self.device, src)
+            .map_err(|e| Error::runtime(format!("GPU adapter {}: {e}", self.info.name)))?;
+        self.threshold_pipeline = t;
+        self.min_distance_pipeline = m;
+        Ok(())
     }
 
     /// Lavapipe (Mesa 22.3.6, Vulkan on llvmpipe) miscompiles the min-distance traversal:
