@@ -20,8 +20,14 @@ fn variant(src: &str, v: &str) -> String {
         // Leaf points of A moved inside the inner loop: no private `leaf_a` array.
         "no-leaf-cache" => src
             .replace("let d = leaf_a[jp] - q;", "let d = pose_point(t, points[P.point_a + na.right_or_first + jp].xyz) - q;"),
-        // Fixed push order (no nearer-first swap).
-        "fixed-order" => src.replace("if d0 <= d1 {", "if true {"),
+        // Branches instead of selects for the pushes.
+        "branch-push" => src.replace(
+            "stack[sp] = select(vec2<u32>(ia, nb.right_or_first), vec2<u32>(na.right_or_first, ib), sa);\n                stack[sp + 1u] = select(vec2<u32>(ia, ib + 1u), vec2<u32>(ia + 1u, ib), sa);",
+            "if sa { stack[sp] = vec2<u32>(na.right_or_first, ib); stack[sp + 1u] = vec2<u32>(ia + 1u, ib); } else { stack[sp] = vec2<u32>(ia, nb.right_or_first); stack[sp + 1u] = vec2<u32>(ia, ib + 1u); }"),
+        // Old guarded leaf loads.
+        "guarded-leaf" => src.replace(
+            "(*leaf)[k] = pose_point(t, points[P.point_a + na.right_or_first + min(k, last)].xyz);",
+            "if k < na.count { (*leaf)[k] = pose_point(t, points[P.point_a + na.right_or_first + k].xyz); }"),
         // Prune with <= instead of <.
         "prune-le" => src.replace("if lower_bound(t, na, nb, slack) < best {", "if lower_bound(t, na, nb, slack) <= best {"),
         // No pruning at all in min_distance (exhaustive).
@@ -45,20 +51,25 @@ fn main() {
     let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(900);
     let var = args.get(4).cloned().unwrap_or_default();
     let dir = tempfile::tempdir().unwrap();
-    let scene = Scene::load(&adversarial::scene(dir.path(), &kind, seed)).unwrap();
+    let scene = if kind.ends_with(".toml") {
+        Scene::load(std::path::Path::new(&kind)).unwrap()
+    } else {
+        Scene::load(&adversarial::scene(dir.path(), &kind, seed)).unwrap()
+    };
+    let mode = if std::env::var("PROBE_THRESHOLD").is_ok() { Mode::Threshold } else { Mode::MinDistance };
     let mut ctx = GpuContext::with_backends(backend, Require::Any).unwrap();
     let src = confmap::gpu::context::shader_source("pair_query").unwrap();
     ctx.recompile(&variant(&src, &var)).unwrap();
-    let opts = BuildOptions { clearance: true, certified: false, progress: false };
-    let cap = Some(scene.clearance_cap as f32);
+    let opts = BuildOptions { clearance: mode == Mode::MinDistance, certified: false, progress: false };
+    let cap = (mode == Mode::MinDistance).then_some(scene.clearance_cap as f32);
     let prep = cpu::Prepared::with_leaf(&scene, confmap::gpu::GPU_LEAF_SIZE);
     let pack = ScenePack::new(&prep);
-    let max = pair_query::max_tile(&ctx, Mode::MinDistance);
-    let bufs = Buffers::new(&ctx, &pack, max, Mode::MinDistance).unwrap();
+    let max = pair_query::max_tile(&ctx, mode);
+    let bufs = Buffers::new(&ctx, &pack, max, mode).unwrap();
     let (mut bad, mut total) = (0, 0);
     for job in build::jobs_for(&scene, &opts) {
         let plan = PairPlan::new(&scene, &prep, &pack, &job, cap);
-        let mut k = PairKernel::new(&ctx, &bufs, &plan, Mode::MinDistance).unwrap();
+        let mut k = PairKernel::new(&ctx, &bufs, &plan, mode).unwrap();
         k.debug = true;
         let mut worst = 0f32;
         let mut nbad = 0;
@@ -67,11 +78,15 @@ fn main() {
             let g = k.run_tile(start, len).unwrap();
             stats.merge(&g.stats);
             let p = confmap::gpu::structs::PairParams { start: start as u32, len: len as u32, ..plan.params };
-            let t = twin_pair_query::run_tile(&prep.trees, &plan, &p, Mode::MinDistance);
-            let (gc, tc) = (g.clearance.unwrap(), t.clearance.unwrap());
+            let t = twin_pair_query::run_tile(&prep.trees, &plan, &p, mode);
+            let (gc, tc) = (
+                g.clearance.clone().unwrap_or_else(|| (0..len).map(|l| g.code(l) as f32).collect()),
+                t.clearance.clone().unwrap_or_else(|| (0..len).map(|l| t.code(l) as f32).collect()),
+            );
             for lin in 0..len {
                 let e = (gc[lin] - tc[lin]).abs();
-                if e > 1e-3 + 1e-5 * tc[lin].abs() {
+                let band = g.code(lin) & 6 == 2 || t.code(lin) & 6 == 2;
+                if e > 1e-3 + 1e-5 * tc[lin].abs() && !band {
                     nbad += 1;
                     if nbad <= 2 {
                         eprintln!("  pair {}-{} config {}: gpu {} twin {}", scene.bodies[job.a].name, scene.bodies[job.b].name, start + lin, gc[lin], tc[lin]);

@@ -68,7 +68,8 @@ const LEAF_SIZE: u32 = 8u;
 // Codes are packed 4 bits per configuration, 8 configurations per u32 word.
 const CODES_PER_WORD: u32 = 8u;
 // Stats words after a tile's code words (keep in sync with `gpu::pair_query::Stats`):
-// [0] invocations whose traversal stack would have overflowed (always counted: a fault),
+// [0] invocations whose traversal would have overflowed its stack or was cut short by the
+// implementation (always counted: a fault),
 // [1] stack high-water, [2] most node-pair steps of one invocation, [3] all steps (debug only).
 const STAT_OVERFLOW: u32 = 0u;
 const STAT_STACK_HW: u32 = 1u;

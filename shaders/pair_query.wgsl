@@ -34,15 +34,47 @@ fn split_a(na: Node, nb: Node) -> bool {
     return na.count == 0u && (nb.count > 0u || na.radius >= nb.radius);
 }
 
-// A's leaf points moved into B's frame. Every lane stores every slot (indices past the leaf
-// repeat its last point and are never read): lavapipe (Mesa 22.3.6) loses stores to private
-// arrays made under divergent branches (docs/gpu.md, `tests/gpu_issue9_repro.rs`), so no kernel
-// stores to a private array inside a data-dependent branch.
-fn load_leaf_a(leaf: ptr<function, array<vec3<f32>, LEAF_SIZE>>, t: Pose, na: Node) {
-    let last = max(na.count, 1u) - 1u;
-    for (var k = 0u; k < LEAF_SIZE; k++) {
-        (*leaf)[k] = pose_point(t, points[P.point_a + na.right_or_first + min(k, last)].xyz);
-    }
+// Point `k` of a leaf, or its last point past the end: a repeated point never changes a
+// minimum, so leaves need no guards.
+fn leaf_point(base: u32, n: Node, k: u32) -> vec3<f32> {
+    return points[base + n.right_or_first + min(k, max(n.count, 1u) - 1u)].xyz;
+}
+
+// Smallest squared distance between the points of leaf `na` of A (moved by `t`) and leaf `nb`
+// of B, written out for LEAF_SIZE = 8 with no loop: Mesa's gallivm (llvmpipe, lavapipe) ends
+// every loop of a shader after 65 535 iterations counted together (LP_MAX_TGSI_LOOP_ITERATIONS,
+// docs/gpu.md), so the only loop of a traversal is its node loop, one iteration a step, and a
+// traversal the limit cuts short is detected (`Trav.truncated`), never silently incomplete.
+fn leaf_min2(t: Pose, na: Node, nb: Node) -> f32 {
+    let a0 = pose_point(t, leaf_point(P.point_a, na, 0u));
+    let a1 = pose_point(t, leaf_point(P.point_a, na, 1u));
+    let a2 = pose_point(t, leaf_point(P.point_a, na, 2u));
+    let a3 = pose_point(t, leaf_point(P.point_a, na, 3u));
+    let a4 = pose_point(t, leaf_point(P.point_a, na, 4u));
+    let a5 = pose_point(t, leaf_point(P.point_a, na, 5u));
+    let a6 = pose_point(t, leaf_point(P.point_a, na, 6u));
+    let a7 = pose_point(t, leaf_point(P.point_a, na, 7u));
+    var m = 3.0e38;
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 0u)));
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 1u)));
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 2u)));
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 3u)));
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 4u)));
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 5u)));
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 6u)));
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 7u)));
+    return m;
+}
+
+fn d2(a: vec3<f32>, q: vec3<f32>) -> f32 {
+    let d = a - q;
+    return dot(d, d);
+}
+
+fn min8(a0: vec3<f32>, a1: vec3<f32>, a2: vec3<f32>, a3: vec3<f32>, a4: vec3<f32>, a5: vec3<f32>,
+        a6: vec3<f32>, a7: vec3<f32>, q: vec3<f32>) -> f32 {
+    return min(min(min(d2(a0, q), d2(a1, q)), min(d2(a2, q), d2(a3, q))),
+               min(min(d2(a4, q), d2(a5, q)), min(d2(a6, q), d2(a7, q))));
 }
 
 // What a traversal found, and what it cost (the stats words).
@@ -52,6 +84,9 @@ struct Trav {
     steps: u32,
     high_water: u32,
     overflow: bool,
+    // The node loop ended with work left and neither a hit nor an overflow: impossible on a
+    // conforming implementation, so the implementation cut the loop (Mesa's loop limit).
+    truncated: bool,
 }
 
 // Twin: `query::threshold` without the witness hint (the hint never changes a result), and
@@ -66,9 +101,8 @@ fn threshold(t: Pose, slack: f32, thr: f32) -> Trav {
     let lo = max(thr - BAND_MM, 0.0);
     let lo2 = lo * lo;
     let hi2 = hi * hi;
-    // Traversal stack of (node of A, node of B), body-local indices, and A's leaf points.
+    // Traversal stack of (node of A, node of B), body-local indices.
     var stack: array<vec2<u32>, STACK>;
-    var leaf_a: array<vec3<f32>, LEAF_SIZE>;
     var near = 3.0e38;
     var found_near = false;
     var hit = false;
@@ -85,26 +119,13 @@ fn threshold(t: Pose, slack: f32, thr: f32) -> Trav {
         let nb = node_b(ib);
         if lower_bound(t, na, nb, slack) <= hi {
             if na.count > 0u && nb.count > 0u {
-                // A's leaf points, transformed into B's frame.
-                load_leaf_a(&leaf_a, t, na);
-                for (var jq = 0u; jq < LEAF_SIZE; jq++) {
-                    if jq < nb.count {
-                        let q = points[P.point_b + nb.right_or_first + jq].xyz;
-                        for (var jp = 0u; jp < LEAF_SIZE; jp++) {
-                            if jp < na.count {
-                                let d = leaf_a[jp] - q;
-                                let d2 = dot(d, d);
-                                if d2 <= hi2 {
-                                    hit = hit || d2 < lo2;
-                                    near = min(near, d2);
-                                    found_near = true;
-                                }
-                            }
-                        }
-                    }
+                let m = leaf_min2(t, na, nb);
+                if m <= hi2 {
+                    hit = hit || m < lo2;
+                    near = min(near, m);
+                    found_near = true;
                 }
             } else if sp + 2u <= STACK {
-                // Unconditional stores of selected values (see `load_leaf_a`).
                 let sa = split_a(na, nb);
                 stack[sp] = select(vec2<u32>(ia, nb.right_or_first), vec2<u32>(na.right_or_first, ib), sa);
                 stack[sp + 1u] = select(vec2<u32>(ia, ib + 1u), vec2<u32>(ia + 1u, ib), sa);
@@ -115,6 +136,7 @@ fn threshold(t: Pose, slack: f32, thr: f32) -> Trav {
             }
         }
     }
+    r.truncated = sp > 0u && !hit && !r.overflow;
     r.code = 0u;
     if hit {
         r.code = CODE_COLLIDE | CODE_DEEP;
@@ -131,9 +153,8 @@ fn threshold(t: Pose, slack: f32, thr: f32) -> Trav {
 // Twin: `query::min_distance` without the witness hint: branch and bound, saturated at `cap`.
 // Structured as `threshold` (every exit in the loop condition, pushes checked against STACK).
 fn min_distance(t: Pose, slack: f32, cap: f32) -> Trav {
-    // Traversal stack of (node of A, node of B), body-local indices, and A's leaf points.
+    // Traversal stack of (node of A, node of B), body-local indices.
     var stack: array<vec2<u32>, STACK>;
-    var leaf_a: array<vec3<f32>, LEAF_SIZE>;
     var best2 = cap * cap;
     var best = sqrt(best2);
     var r: Trav;
@@ -149,25 +170,18 @@ fn min_distance(t: Pose, slack: f32, cap: f32) -> Trav {
         let nb = node_b(ib);
         if lower_bound(t, na, nb, slack) < best {
             if na.count > 0u && nb.count > 0u {
-                load_leaf_a(&leaf_a, t, na);
-                for (var jq = 0u; jq < LEAF_SIZE; jq++) {
-                    if jq < nb.count {
-                        let q = points[P.point_b + nb.right_or_first + jq].xyz;
-                        for (var jp = 0u; jp < LEAF_SIZE; jp++) {
-                            if jp < na.count {
-                                let d = leaf_a[jp] - q;
-                                best2 = min(best2, dot(d, d));
-                            }
-                        }
-                    }
-                }
+                best2 = min(best2, leaf_min2(t, na, nb));
                 best = sqrt(best2);
             } else if sp + 2u <= STACK {
-                // Children in a fixed order (left first), as `threshold`: a data-dependent order
-                // (nearer child first) gives wrong minima on Mesa 22.3.6 (docs/gpu.md).
+                // Visit the nearer child pair first so the bound tightens early (fewer steps).
                 let sa = split_a(na, nb);
-                stack[sp] = select(vec2<u32>(ia, nb.right_or_first), vec2<u32>(na.right_or_first, ib), sa);
-                stack[sp + 1u] = select(vec2<u32>(ia, ib + 1u), vec2<u32>(ia + 1u, ib), sa);
+                let c0 = select(vec2<u32>(ia, ib + 1u), vec2<u32>(ia + 1u, ib), sa);
+                let c1 = select(vec2<u32>(ia, nb.right_or_first), vec2<u32>(na.right_or_first, ib), sa);
+                let d0 = lower_bound(t, node_a(c0.x), node_b(c0.y), slack);
+                let d1 = lower_bound(t, node_a(c1.x), node_b(c1.y), slack);
+                let near_first = d0 <= d1;
+                stack[sp] = select(c0, c1, near_first);
+                stack[sp + 1u] = select(c1, c0, near_first);
                 sp += 2u;
                 r.high_water = max(r.high_water, sp);
             } else {
@@ -175,6 +189,7 @@ fn min_distance(t: Pose, slack: f32, cap: f32) -> Trav {
             }
         }
     }
+    r.truncated = sp > 0u && !r.overflow;
     r.dist = best;
     return r;
 }
@@ -231,7 +246,7 @@ fn put_code(lin: u32, c: u32) {
 // The stats words follow the tile's code words.
 fn put_stats(r: Trav) {
     let base = (P.len + CODES_PER_WORD - 1u) / CODES_PER_WORD;
-    if r.overflow {
+    if r.overflow || r.truncated {
         atomicAdd(&codes[base + STAT_OVERFLOW], 1u);
     }
     if P.debug != 0u {

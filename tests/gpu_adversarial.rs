@@ -70,8 +70,6 @@ fn classify(scene: &Scene, what: &str, out: &BuildOutput, refs: &[(bool, f64)], 
 #[test]
 fn every_backend_matches_the_reference_on_whole_adversarial_grids() {
     common::ensure_runtime_dir();
-    // Lavapipe's clearance kernel is checked here too (issue 9, item 2).
-    std::env::set_var("CONFMAP_GPU_TRUST_LAVAPIPE", "1");
     let dir = tempfile::tempdir().unwrap();
     let seeds = common::cases(1) as u64;
     let ctxs: Vec<(&str, confmap::gpu::GpuContext)> = common::BACKENDS

@@ -57,16 +57,6 @@ fn compare(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usize) {
         .iter()
         .map(|j| cpu::eval_pair(scene, &prep, j, cap))
         .collect();
-    if clearance && ctx.min_distance_broken() {
-        // Lavapipe's min-distance kernel is known wrong: the build must refuse, not lie.
-        let e = confmap::gpu::build::pair_tables(scene, &opts, ctx).expect_err("refused");
-        assert!(e.to_string().contains("lavapipe"), "{e}");
-        eprintln!(
-            "!!!!! {}: clearance refused on lavapipe (known Mesa defect): {e}",
-            scene.name
-        );
-        return (0, 0);
-    }
     let gpu_tables = confmap::gpu::build::pair_tables(scene, &opts, ctx)
         .unwrap_or_else(|e| panic!("{}: gpu failed: {e}", scene.name));
     let (c, g) = (full(scene, cpu_tables, cap), full(scene, gpu_tables, cap));
@@ -117,9 +107,6 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
     } else {
         Mode::Threshold
     };
-    if clearance && ctx.min_distance_broken() {
-        return (0, 0);
-    }
     let (mut scattered, mut reduced) = (0, 0);
     let prep = cpu::Prepared::with_leaf(scene, confmap::gpu::GPU_LEAF_SIZE);
     let pack = ScenePack::new(&prep);

@@ -63,13 +63,6 @@ fn gpu_backend_on_each_software_adapter_matches_cpu() {
             let _ = std::fs::remove_file(&out);
             let o = run(clearance);
             let err = String::from_utf8_lossy(&o.stderr);
-            if clearance && ctx.min_distance_broken() {
-                // Known Mesa defect: refused with exit 1, nothing written.
-                assert_eq!(o.status.code(), Some(1), "{name}: {err}");
-                assert!(err.contains("lavapipe"), "{err}");
-                assert!(!out.exists());
-                continue;
-            }
             assert!(o.status.success(), "{name}: {err}");
             let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
             assert_eq!(v["backend"], "gpu");

@@ -38,14 +38,6 @@ pub fn pair_tables(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Resu
     } else {
         Mode::Threshold
     };
-    if mode == Mode::MinDistance && ctx.min_distance_broken() {
-        return Err(crate::error::Error::runtime(format!(
-            "GPU adapter {}: lavapipe (Mesa's Vulkan on llvmpipe) computes wrong clearances with \
-             the min-distance kernel (docs/gpu.md, known issues); use WGPU_BACKEND=gl \
-             (llvmpipe through GL is exact), occupancy only, or --backend cpu",
-            ctx.describe()
-        )));
-    }
     let plans: Vec<PairPlan> = build::jobs_for(scene, opts)
         .iter()
         .map(|j| PairPlan::new(scene, &prep, &pack, j, cap))

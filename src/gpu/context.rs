@@ -119,8 +119,7 @@ impl GpuContext {
             wgpu::DeviceType::Other => 3,
             wgpu::DeviceType::Cpu => 4,
         };
-        // Among software adapters prefer GL/llvmpipe: lavapipe's min-distance kernel is
-        // wrong (see `GpuContext::min_distance_broken`).
+        // Among software adapters prefer GL/llvmpipe (faster here than lavapipe, docs/gpu.md).
         let rank = |i: &wgpu::AdapterInfo| (rank(i.device_type), is_lavapipe(i) as u8);
         let adapter = adapters
             .into_iter()
@@ -191,16 +190,6 @@ impl GpuContext {
         self.threshold_pipeline = t;
         self.min_distance_pipeline = m;
         Ok(())
-    }
-
-    /// Lavapipe (Mesa 22.3.6, Vulkan on llvmpipe) miscompiles the min-distance traversal:
-    /// it misses contacts in many configurations (found by `tests/gpu_agreement.rs`; the same
-    /// WGSL through GL on llvmpipe, and the CPU twin, are exact). The threshold kernel is
-    /// exact there. Clearance builds refuse this adapter rather than return wrong numbers.
-    /// `CONFMAP_GPU_TRUST_LAVAPIPE=1` lifts the refusal (to try a newer Mesa).
-    pub fn min_distance_broken(&self) -> bool {
-        is_lavapipe(&self.info)
-            && std::env::var("CONFMAP_GPU_TRUST_LAVAPIPE").map_or(true, |v| v != "1")
     }
 
     /// True for software rasterisers (llvmpipe, lavapipe, SwiftShader).

@@ -31,7 +31,8 @@ pub struct TileOut {
 /// ([`PairKernel::debug`]), else zero.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {
-    /// Invocations whose traversal stack would have overflowed (a fault: never dropped).
+    /// Invocations whose traversal overflowed its stack or was cut short by the driver (a
+    /// fault: never dropped).
     pub overflow: u32,
     /// Deepest stack of any invocation (entries); must stay below `STACK`.
     pub stack_high_water: u32,
@@ -234,8 +235,10 @@ impl<'a> PairKernel<'a> {
             // Unreachable for trees of median splits (depth bound in `sphere_tree`); if it
             // ever happens the tile's bits are incomplete, so the build must fail, not lie.
             return Err(Error::runtime(format!(
-                "GPU {}: {} traversals of pair table configurations {start}..{} overflowed the \
-                 {}-entry stack; the result would be incomplete",
+                "GPU {}: {} traversals of pair table configurations {start}..{} did not finish \
+                 (stack of {} entries overflowed, or the driver ended the loop early: Mesa's \
+                 llvmpipe/lavapipe stop every shader loop after 65535 iterations); the result \
+                 would be incomplete, so nothing is written. Use --backend cpu",
                 ctx.describe(),
                 stats.overflow,
                 start + len,
