@@ -38,7 +38,7 @@ fn gpu_backend_on_each_software_adapter_matches_cpu() {
     );
     let cpu = CSpaceFile::read(&cpu_out).unwrap();
     for &(name, backends) in common::BACKENDS {
-        let Some(ctx) = common::context(name, backends) else {
+        let Some(_ctx) = common::context(name, backends) else {
             continue;
         };
         let out = dir.path().join(format!("{name}.cspace"));
