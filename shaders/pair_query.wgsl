@@ -23,10 +23,10 @@ fn node_b(i: u32) -> Node {
     return nodes[P.node_b + i];
 }
 
-// Twin: `query::lower_bound`.
-fn lower_bound(t: Pose, na: Node, nb: Node) -> f32 {
+// Twin: `query::lower_bound` (less the pose-rounding slack, see there).
+fn lower_bound(t: Pose, na: Node, nb: Node, slack: f32) -> f32 {
     let ca = pose_point(t, na.center);
-    return length(ca - nb.center) - na.radius - nb.radius;
+    return length(ca - nb.center) - na.radius - nb.radius - slack;
 }
 
 // Twin: `query::split_a`.
@@ -34,138 +34,164 @@ fn split_a(na: Node, nb: Node) -> bool {
     return na.count == 0u && (nb.count > 0u || na.radius >= nb.radius);
 }
 
+// Point `k` of a leaf, or its last point past the end: a repeated point never changes a
+// minimum, so leaves need no guards.
+fn leaf_point(base: u32, n: Node, k: u32) -> vec3<f32> {
+    return points[base + n.right_or_first + min(k, max(n.count, 1u) - 1u)].xyz;
+}
+
+// Smallest squared distance between the points of leaf `na` of A (moved by `t`) and leaf `nb`
+// of B, written out for LEAF_SIZE = 8 with no loop: Mesa's gallivm (llvmpipe, lavapipe) ends
+// every loop of a shader after 65 535 iterations counted together (LP_MAX_TGSI_LOOP_ITERATIONS,
+// docs/gpu.md), so the only loop of a traversal is its node loop, one iteration a step, and a
+// traversal the limit cuts short is detected (`Trav.truncated`), never silently incomplete.
+fn leaf_min2(t: Pose, na: Node, nb: Node) -> f32 {
+    let a0 = pose_point(t, leaf_point(P.point_a, na, 0u));
+    let a1 = pose_point(t, leaf_point(P.point_a, na, 1u));
+    let a2 = pose_point(t, leaf_point(P.point_a, na, 2u));
+    let a3 = pose_point(t, leaf_point(P.point_a, na, 3u));
+    let a4 = pose_point(t, leaf_point(P.point_a, na, 4u));
+    let a5 = pose_point(t, leaf_point(P.point_a, na, 5u));
+    let a6 = pose_point(t, leaf_point(P.point_a, na, 6u));
+    let a7 = pose_point(t, leaf_point(P.point_a, na, 7u));
+    var m = 3.0e38;
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 0u)));
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 1u)));
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 2u)));
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 3u)));
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 4u)));
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 5u)));
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 6u)));
+    m = min(m, min8(a0, a1, a2, a3, a4, a5, a6, a7, leaf_point(P.point_b, nb, 7u)));
+    return m;
+}
+
+fn d2(a: vec3<f32>, q: vec3<f32>) -> f32 {
+    let d = a - q;
+    return dot(d, d);
+}
+
+fn min8(a0: vec3<f32>, a1: vec3<f32>, a2: vec3<f32>, a3: vec3<f32>, a4: vec3<f32>, a5: vec3<f32>,
+        a6: vec3<f32>, a7: vec3<f32>, q: vec3<f32>) -> f32 {
+    return min(min(min(d2(a0, q), d2(a1, q)), min(d2(a2, q), d2(a3, q))),
+               min(min(d2(a4, q), d2(a5, q)), min(d2(a6, q), d2(a7, q))));
+}
+
+// What a traversal found, and what it cost (the stats words).
+struct Trav {
+    code: u32,
+    dist: f32,
+    steps: u32,
+    high_water: u32,
+    overflow: bool,
+    // The node loop ended with work left and neither a hit nor an overflow: impossible on a
+    // conforming implementation, so the implementation cut the loop (Mesa's loop limit).
+    truncated: bool,
+}
+
 // Twin: `query::threshold` without the witness hint (the hint never changes a result), and
 // `cpu::classify` turning its `Contact` into code bits.
-fn threshold(t: Pose, thr: f32) -> u32 {
+//
+// Structured by construction (issue 9): one loop whose condition carries every exit (stack
+// empty, a deep hit, an overflow), fixed-trip leaf loops that only `break`, no `return` from
+// inside a loop, every array index provably in range (`sp + 2 <= STACK` is checked before a
+// push; an overflow stops the walk and is reported as a fault, never dropped).
+fn threshold(t: Pose, slack: f32, thr: f32) -> Trav {
     let hi = thr + BAND_MM;
     let lo = max(thr - BAND_MM, 0.0);
     let lo2 = lo * lo;
     let hi2 = hi * hi;
-    // Traversal stack of (node of A, node of B), body-local indices, and A's leaf points.
+    // Traversal stack of (node of A, node of B), body-local indices.
     var stack: array<vec2<u32>, STACK>;
-    var leaf_a: array<vec3<f32>, LEAF_SIZE>;
     var near = 3.0e38;
     var found_near = false;
+    var hit = false;
+    var r: Trav;
     stack[0] = vec2<u32>(0u, 0u);
     var sp = 1u;
-    while sp > 0u {
+    r.high_water = 1u;
+    while sp > 0u && !hit && !r.overflow {
         sp -= 1u;
+        r.steps += 1u;
         let ia = stack[sp].x;
         let ib = stack[sp].y;
         let na = node_a(ia);
         let nb = node_b(ib);
-        if lower_bound(t, na, nb) > hi {
-            continue;
-        }
-        if na.count > 0u && nb.count > 0u {
-            // A's leaf points, transformed into B's frame. Fixed trip counts with guards:
-            // lavapipe (Mesa 22.3) drops lanes from loops whose trip counts diverge.
-            for (var k = 0u; k < LEAF_SIZE; k++) {
-                if k < na.count {
-                    leaf_a[k] = pose_point(t, points[P.point_a + na.right_or_first + k].xyz);
+        if lower_bound(t, na, nb, slack) <= hi {
+            if na.count > 0u && nb.count > 0u {
+                let m = leaf_min2(t, na, nb);
+                if m <= hi2 {
+                    hit = hit || m < lo2;
+                    near = min(near, m);
+                    found_near = true;
                 }
+            } else if sp + 2u <= STACK {
+                let sa = split_a(na, nb);
+                stack[sp] = select(vec2<u32>(ia, nb.right_or_first), vec2<u32>(na.right_or_first, ib), sa);
+                stack[sp + 1u] = select(vec2<u32>(ia, ib + 1u), vec2<u32>(ia + 1u, ib), sa);
+                sp += 2u;
+                r.high_water = max(r.high_water, sp);
+            } else {
+                r.overflow = true;
             }
-            for (var jq = 0u; jq < LEAF_SIZE; jq++) {
-                if jq < nb.count {
-                    let q = points[P.point_b + nb.right_or_first + jq].xyz;
-                    for (var jp = 0u; jp < LEAF_SIZE; jp++) {
-                        if jp < na.count {
-                            let d = leaf_a[jp] - q;
-                            let d2 = dot(d, d);
-                            if d2 <= hi2 {
-                                if d2 < lo2 {
-                                    return CODE_COLLIDE | CODE_DEEP;
-                                }
-                                near = min(near, d2);
-                                found_near = true;
-                            }
-                        }
-                    }
-                }
-            }
-            continue;
         }
-        if split_a(na, nb) {
-            stack[sp] = vec2<u32>(na.right_or_first, ib);
-            stack[sp + 1u] = vec2<u32>(ia + 1u, ib);
-        } else {
-            stack[sp] = vec2<u32>(ia, nb.right_or_first);
-            stack[sp + 1u] = vec2<u32>(ia, ib + 1u);
-        }
-        sp += 2u;
     }
-    if found_near {
+    r.truncated = sp > 0u && !hit && !r.overflow;
+    r.code = 0u;
+    if hit {
+        r.code = CODE_COLLIDE | CODE_DEEP;
+    } else if found_near {
         let d = sqrt(near);
-        var c = CODE_BAND;
+        r.code = CODE_BAND;
         if d <= thr {
-            c |= CODE_COLLIDE;
+            r.code |= CODE_COLLIDE;
         }
-        return c;
     }
-    return 0u;
+    return r;
 }
 
 // Twin: `query::min_distance` without the witness hint: branch and bound, saturated at `cap`.
-fn min_distance(t: Pose, cap: f32) -> f32 {
-    // Traversal stack of (node of A, node of B), body-local indices, and A's leaf points.
+// Structured as `threshold` (every exit in the loop condition, pushes checked against STACK).
+fn min_distance(t: Pose, slack: f32, cap: f32) -> Trav {
+    // Traversal stack of (node of A, node of B), body-local indices.
     var stack: array<vec2<u32>, STACK>;
-    var leaf_a: array<vec3<f32>, LEAF_SIZE>;
     var best2 = cap * cap;
     var best = sqrt(best2);
+    var r: Trav;
     stack[0] = vec2<u32>(0u, 0u);
     var sp = 1u;
-    while sp > 0u {
+    r.high_water = 1u;
+    while sp > 0u && !r.overflow {
         sp -= 1u;
+        r.steps += 1u;
         let ia = stack[sp].x;
         let ib = stack[sp].y;
         let na = node_a(ia);
         let nb = node_b(ib);
-        if lower_bound(t, na, nb) >= best {
-            continue;
-        }
-        if na.count > 0u && nb.count > 0u {
-            // Fixed trip counts with guards, as in `threshold`.
-            for (var k = 0u; k < LEAF_SIZE; k++) {
-                if k < na.count {
-                    leaf_a[k] = pose_point(t, points[P.point_a + na.right_or_first + k].xyz);
-                }
+        if lower_bound(t, na, nb, slack) < best {
+            if na.count > 0u && nb.count > 0u {
+                best2 = min(best2, leaf_min2(t, na, nb));
+                best = sqrt(best2);
+            } else if sp + 2u <= STACK {
+                // Visit the nearer child pair first so the bound tightens early (fewer steps).
+                let sa = split_a(na, nb);
+                let c0 = select(vec2<u32>(ia, ib + 1u), vec2<u32>(ia + 1u, ib), sa);
+                let c1 = select(vec2<u32>(ia, nb.right_or_first), vec2<u32>(na.right_or_first, ib), sa);
+                let d0 = lower_bound(t, node_a(c0.x), node_b(c0.y), slack);
+                let d1 = lower_bound(t, node_a(c1.x), node_b(c1.y), slack);
+                let near_first = d0 <= d1;
+                stack[sp] = select(c0, c1, near_first);
+                stack[sp + 1u] = select(c1, c0, near_first);
+                sp += 2u;
+                r.high_water = max(r.high_water, sp);
+            } else {
+                r.overflow = true;
             }
-            for (var jq = 0u; jq < LEAF_SIZE; jq++) {
-                if jq < nb.count {
-                    let q = points[P.point_b + nb.right_or_first + jq].xyz;
-                    for (var jp = 0u; jp < LEAF_SIZE; jp++) {
-                        if jp < na.count {
-                            let d = leaf_a[jp] - q;
-                            best2 = min(best2, dot(d, d));
-                        }
-                    }
-                }
-            }
-            best = sqrt(best2);
-            continue;
         }
-        // Visit the nearer child pair first so the bound tightens early.
-        var c0: vec2<u32>;
-        var c1: vec2<u32>;
-        if split_a(na, nb) {
-            c0 = vec2<u32>(ia + 1u, ib);
-            c1 = vec2<u32>(na.right_or_first, ib);
-        } else {
-            c0 = vec2<u32>(ia, ib + 1u);
-            c1 = vec2<u32>(ia, nb.right_or_first);
-        }
-        let d0 = lower_bound(t, node_a(c0.x), node_b(c0.y));
-        let d1 = lower_bound(t, node_a(c1.x), node_b(c1.y));
-        if d0 <= d1 {
-            stack[sp] = c1;
-            stack[sp + 1u] = c0;
-        } else {
-            stack[sp] = c0;
-            stack[sp + 1u] = c1;
-        }
-        sp += 2u;
     }
-    return best;
+    r.truncated = sp > 0u && !r.overflow;
+    r.dist = best;
+    return r;
 }
 
 // Twin: `cpu::code_of_distance`.
@@ -182,7 +208,8 @@ fn code_of_distance(d: f32, thr: f32) -> u32 {
     return c;
 }
 
-// True when the root spheres or the capsules prove the pair farther apart than `reach`.
+// True when the root spheres or the capsules prove the pair farther apart than `reach`
+// (both bounds conservative in f32: `common.wgsl`, twins in `capsule`).
 fn culled(ia: u32, ib: u32) -> bool {
     let pa = poses[P.pose_a + ia];
     let pb = poses[P.pose_b + ib];
@@ -190,13 +217,11 @@ fn culled(ia: u32, ib: u32) -> bool {
     let rb = node_b(0u);
     let wa = pose_point(pa, ra.center);
     let wb = pose_point(pb, rb.center);
-    if length(wa - wb) - ra.radius - rb.radius > P.reach {
-        return true;
-    }
-    let lb = capsule_lower_bound(
+    let ls = sphere_lower_bound(wa, ra.radius, wb, rb.radius);
+    let lc = capsule_lower_bound(
         pose_point(pa, P.cap_a.p0), pose_point(pa, P.cap_a.p1), P.cap_a.radius,
         pose_point(pb, P.cap_b.p0), pose_point(pb, P.cap_b.p1), P.cap_b.radius);
-    return lb > P.reach;
+    return ls > P.reach || lc > P.reach;
 }
 
 // The tile-local configuration of this invocation (2-D dispatch when > 65535 groups).
@@ -208,41 +233,58 @@ fn relative(ia: u32, ib: u32) -> Pose {
     return pose_mul(poses[P.pose_b_inv + ib], poses[P.pose_a + ia]);
 }
 
+fn slack_of(ia: u32, ib: u32) -> f32 {
+    return pose_slack(poses[P.pose_a + ia].t.xyz, poses[P.pose_b_inv + ib].t.xyz);
+}
+
 fn put_code(lin: u32, c: u32) {
     if c != 0u {
         atomicOr(&codes[lin / CODES_PER_WORD], c << ((lin % CODES_PER_WORD) * 4u));
     }
 }
 
+// The stats words follow the tile's code words.
+fn put_stats(r: Trav) {
+    let base = (P.len + CODES_PER_WORD - 1u) / CODES_PER_WORD;
+    if r.overflow || r.truncated {
+        atomicAdd(&codes[base + STAT_OVERFLOW], 1u);
+    }
+    if P.debug != 0u {
+        atomicMax(&codes[base + STAT_STACK_HW], r.high_water);
+        atomicMax(&codes[base + STAT_MAX_STEPS], r.steps);
+        atomicAdd(&codes[base + STAT_STEPS], r.steps);
+    }
+}
+
 @compute @workgroup_size(64)
 fn threshold_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let lin = local_index(gid);
-    if lin >= P.len {
-        return;
+    if lin < P.len {
+        let k = P.start + lin;
+        let ia = k / P.nb;
+        let ib = k % P.nb;
+        if !culled(ia, ib) {
+            let r = threshold(relative(ia, ib), slack_of(ia, ib), P.thr);
+            put_code(lin, r.code);
+            put_stats(r);
+        }
     }
-    let k = P.start + lin;
-    let ia = k / P.nb;
-    let ib = k % P.nb;
-    if culled(ia, ib) {
-        return;
-    }
-    put_code(lin, threshold(relative(ia, ib), P.thr));
 }
 
 @compute @workgroup_size(64)
 fn min_distance_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let lin = local_index(gid);
-    if lin >= P.len {
-        return;
+    if lin < P.len {
+        let k = P.start + lin;
+        let ia = k / P.nb;
+        let ib = k % P.nb;
+        if culled(ia, ib) {
+            clearance[lin] = P.cap;
+        } else {
+            let r = min_distance(relative(ia, ib), slack_of(ia, ib), P.query_cap);
+            put_code(lin, code_of_distance(r.dist, P.thr));
+            clearance[lin] = min(r.dist, P.cap);
+            put_stats(r);
+        }
     }
-    let k = P.start + lin;
-    let ia = k / P.nb;
-    let ib = k % P.nb;
-    if culled(ia, ib) {
-        clearance[lin] = P.cap;
-        return;
-    }
-    let d = min_distance(relative(ia, ib), P.query_cap);
-    put_code(lin, code_of_distance(d, P.thr));
-    clearance[lin] = min(d, P.cap);
 }
