@@ -56,11 +56,19 @@ fn main() {
     } else {
         Scene::load(&adversarial::scene(dir.path(), &kind, seed)).unwrap()
     };
-    let mode = if std::env::var("PROBE_THRESHOLD").is_ok() { Mode::Threshold } else { Mode::MinDistance };
+    let mode = if std::env::var("PROBE_THRESHOLD").is_ok() {
+        Mode::Threshold
+    } else {
+        Mode::MinDistance
+    };
     let mut ctx = GpuContext::with_backends(backend, Require::Any).unwrap();
     let src = confmap::gpu::context::shader_source("pair_query").unwrap();
     ctx.recompile(&variant(&src, &var)).unwrap();
-    let opts = BuildOptions { clearance: mode == Mode::MinDistance, certified: false, progress: false };
+    let opts = BuildOptions {
+        clearance: mode == Mode::MinDistance,
+        certified: false,
+        progress: false,
+    };
     let cap = (mode == Mode::MinDistance).then_some(scene.clearance_cap as f32);
     let prep = cpu::Prepared::with_leaf(&scene, confmap::gpu::GPU_LEAF_SIZE);
     let pack = ScenePack::new(&prep);
@@ -77,11 +85,19 @@ fn main() {
         for (start, len) in pair_query::tiles(plan.len(), max) {
             let g = k.run_tile(start, len).unwrap();
             stats.merge(&g.stats);
-            let p = confmap::gpu::structs::PairParams { start: start as u32, len: len as u32, ..plan.params };
+            let p = confmap::gpu::structs::PairParams {
+                start: start as u32,
+                len: len as u32,
+                ..plan.params
+            };
             let t = twin_pair_query::run_tile(&prep.trees, &plan, &p, mode);
             let (gc, tc) = (
-                g.clearance.clone().unwrap_or_else(|| (0..len).map(|l| g.code(l) as f32).collect()),
-                t.clearance.clone().unwrap_or_else(|| (0..len).map(|l| t.code(l) as f32).collect()),
+                g.clearance
+                    .clone()
+                    .unwrap_or_else(|| (0..len).map(|l| g.code(l) as f32).collect()),
+                t.clearance
+                    .clone()
+                    .unwrap_or_else(|| (0..len).map(|l| t.code(l) as f32).collect()),
             );
             for lin in 0..len {
                 let e = (gc[lin] - tc[lin]).abs();
@@ -89,7 +105,14 @@ fn main() {
                 if e > 1e-3 + 1e-5 * tc[lin].abs() && !band {
                     nbad += 1;
                     if nbad <= 2 {
-                        eprintln!("  pair {}-{} config {}: gpu {} twin {}", scene.bodies[job.a].name, scene.bodies[job.b].name, start + lin, gc[lin], tc[lin]);
+                        eprintln!(
+                            "  pair {}-{} config {}: gpu {} twin {}",
+                            scene.bodies[job.a].name,
+                            scene.bodies[job.b].name,
+                            start + lin,
+                            gc[lin],
+                            tc[lin]
+                        );
                     }
                 }
                 worst = worst.max(e);
@@ -102,5 +125,8 @@ fn main() {
         bad += nbad;
         total += plan.len();
     }
-    println!("{} {kind} variant '{var}': {bad} of {total} pair-table clearances differ from the twin", ctx.describe());
+    println!(
+        "{} {kind} variant '{var}': {bad} of {total} pair-table clearances differ from the twin",
+        ctx.describe()
+    );
 }

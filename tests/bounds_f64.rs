@@ -81,7 +81,11 @@ fn segment_pair(rng: &mut ChaCha8Rng, i: usize) -> [DVec3; 4] {
         v[rng.random_range(0..3)] = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
         v
     };
-    let dir = if i % 11 < 3 { axis_aligned(rng) } else { unit(rng) };
+    let dir = if i % 11 < 3 {
+        axis_aligned(rng)
+    } else {
+        unit(rng)
+    };
     let l1 = rng.random_range(0.0..1.0) * scale;
     let q1 = p1 + dir * l1;
     let kind = (i / 5) % 8;
@@ -167,7 +171,10 @@ fn random_pose(rng: &mut ChaCha8Rng, reach: f64) -> DIso {
     let r = DMat3::from_axis_angle(unit(rng), rng.random_range(0.0..std::f64::consts::TAU));
     // Grid-like poses too: exact right angles make faces parallel.
     let r = if rng.random_bool(0.3) {
-        DMat3::from_axis_angle(DVec3::Y, std::f64::consts::FRAC_PI_2 * rng.random_range(0..4) as f64)
+        DMat3::from_axis_angle(
+            DVec3::Y,
+            std::f64::consts::FRAC_PI_2 * rng.random_range(0..4) as f64,
+        )
     } else {
         r
     };
@@ -190,8 +197,12 @@ fn capsule_and_sphere_culls_are_conservative_under_f32_poses() {
         let s = segment_pair(&mut rng, i);
         // Local capsules: segment endpoints in f32, radius as `Capsule::fit` inflates it.
         let (la, lb) = ((f(s[0]), f(s[1])), (f(s[2]), f(s[3])));
-        let infl = |p: Vec3A, q: Vec3A| 1e-4 * (1.0 + p.abs().max_element().max(q.abs().max_element()));
-        let (ra_true, rb_true) = (rng.random_range(0.0..30.0f32), rng.random_range(0.0..30.0f32));
+        let infl =
+            |p: Vec3A, q: Vec3A| 1e-4 * (1.0 + p.abs().max_element().max(q.abs().max_element()));
+        let (ra_true, rb_true) = (
+            rng.random_range(0.0..30.0f32),
+            rng.random_range(0.0..30.0f32),
+        );
         let (ra, rb) = (
             ra_true * (1.0 + 1e-5) + infl(la.0, la.1),
             rb_true * (1.0 + 1e-5) + infl(lb.0, lb.1),
@@ -211,15 +222,22 @@ fn capsule_and_sphere_culls_are_conservative_under_f32_poses() {
             pb.transform_point3(d(lb.1)),
         );
         let exact = exact_seg - ra_true as f64 - rb_true as f64;
-        assert!(cap <= exact, "case {i}: capsule bound {cap} > exact {exact}");
+        assert!(
+            cap <= exact,
+            "case {i}: capsule bound {cap} > exact {exact}"
+        );
         worst = worst.max(cap - exact);
         // Spheres with points exactly on them: centres `la.0`, `lb.0`, the point of each sphere
         // nearest the other, moved exactly.
         let (ca, cb) = (la.0, lb.0);
-        let sa = sphere_lower_bound(fa.transform_point3a(ca), ra, fb.transform_point3a(cb), rb) as f64;
+        let sa =
+            sphere_lower_bound(fa.transform_point3a(ca), ra, fb.transform_point3a(cb), rb) as f64;
         let (wa, wb) = (pa.transform_point3(d(ca)), pb.transform_point3(d(cb)));
         let exact_s = (wa - wb).length() - ra_true as f64 - rb_true as f64;
-        assert!(sa <= exact_s, "case {i}: sphere bound {sa} > exact {exact_s}");
+        assert!(
+            sa <= exact_s,
+            "case {i}: sphere bound {sa} > exact {exact_s}"
+        );
     }
     eprintln!("{n} capsule pairs under f32 poses: bound at most {worst:.3e} mm above exact");
 }
@@ -238,9 +256,14 @@ fn node_bound_is_conservative_under_composed_f32_poses() {
         let cloud = |rng: &mut ChaCha8Rng| {
             let c = unit(rng) * rng.random_range(0.0..far);
             let r = rng.random_range(0.0..40.0);
-            (0..6).map(|_| (c + unit(rng) * r).as_vec3()).collect::<Vec<Vec3>>()
+            (0..6)
+                .map(|_| (c + unit(rng) * r).as_vec3())
+                .collect::<Vec<Vec3>>()
         };
-        let (a, b) = (SphereTree::build(&cloud(&mut rng)), SphereTree::build(&cloud(&mut rng)));
+        let (a, b) = (
+            SphereTree::build(&cloud(&mut rng)),
+            SphereTree::build(&cloud(&mut rng)),
+        );
         let (pa, pb) = (random_pose(&mut rng, reach), random_pose(&mut rng, reach));
         let (fa, fb) = (to_f32(&pa), to_f32(&pb));
         let fbi = fb.inverse();
@@ -255,6 +278,9 @@ fn node_bound_is_conservative_under_composed_f32_poses() {
                 exact = exact.min((pw - q.as_dvec3()).length());
             }
         }
-        assert!(lb <= exact, "case {i}: node bound {lb} > exact point distance {exact}");
+        assert!(
+            lb <= exact,
+            "case {i}: node bound {lb} > exact point distance {exact}"
+        );
     }
 }

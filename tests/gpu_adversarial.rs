@@ -8,9 +8,9 @@
 //! and there must be none. Never a comparison of colliding counts.
 #![cfg(feature = "gpu")]
 
-mod common;
 #[path = "common/adversarial.rs"]
 mod adversarial;
+mod common;
 
 use confmap::build::{self, query::BAND_MM, reference, BuildOptions, BuildOutput};
 use confmap::cspace::Grid;
@@ -133,7 +133,11 @@ fn every_backend_matches_the_reference_on_whole_adversarial_grids() {
                 scene.name, n, scene.point_count(), ref_coll, near, runs.len(), t.band, t.missed, t.false_hits, t_ref, t0.elapsed().as_secs_f64()
             ));
             eprintln!("{}", rows.last().unwrap());
-            assert!(ref_coll > 0 && ref_coll < n, "{}: scene too tame ({ref_coll} of {n} colliding)", scene.name);
+            assert!(
+                ref_coll > 0 && ref_coll < n,
+                "{}: scene too tame ({ref_coll} of {n} colliding)",
+                scene.name
+            );
             total.configs += t.configs;
             total.band += t.band;
             total.missed += t.missed;
@@ -151,6 +155,10 @@ fn every_backend_matches_the_reference_on_whole_adversarial_grids() {
     assert_eq!(total.missed, 0, "missed collisions");
     assert_eq!(total.false_hits, 0, "false collisions");
     if common::require_gpu() {
-        assert_eq!(ctxs.len(), 2, "CONFMAP_REQUIRE_GPU=1 needs both software adapters");
+        assert_eq!(
+            ctxs.len(),
+            2,
+            "CONFMAP_REQUIRE_GPU=1 needs both software adapters"
+        );
     }
 }

@@ -118,7 +118,12 @@ fn cases() -> Vec<[Vec3A; 4]> {
         let tilt = (dir + Vec3A::new(rng.random(), rng.random(), rng.random()) * 1e-5).normalize();
         let side = dir.any_orthonormal_vector() * rng.random_range(1.0..6.0f32);
         let l = rng.random_range(300.0..6000.0f32);
-        let s = [c, c + dir * l, c + side + dir * (0.3 * l), c + side + tilt * (1.2 * l)];
+        let s = [
+            c,
+            c + dir * l,
+            c + side + dir * (0.3 * l),
+            c + side + tilt * (1.2 * l),
+        ];
         let e = exact(&s);
         if seg_seg_dist(s[0], s[1], s[2], s[3]) as f64 - e > 0.5 {
             out.push(s);
@@ -137,40 +142,53 @@ fn old_capsule_distance_overestimates_on_gpu_and_cpu_alike_new_bound_never_does(
         .collect();
     let mut worst_cpu_new = f64::NEG_INFINITY;
     for s in &cases {
-        worst_cpu_new = worst_cpu_new.max(seg_seg_lower_bound(s[0], s[1], s[2], s[3]) as f64 - exact(s));
+        worst_cpu_new =
+            worst_cpu_new.max(seg_seg_lower_bound(s[0], s[1], s[2], s[3]) as f64 - exact(s));
     }
-    assert!(worst_cpu_new <= 0.0, "new bound above exact in Rust by {worst_cpu_new}");
-    let src = format!(
-        "{}\n{OLD_WGSL}",
-        confmap::gpu::context::COMMON
+    assert!(
+        worst_cpu_new <= 0.0,
+        "new bound above exact in Rust by {worst_cpu_new}"
     );
+    let src = format!("{}\n{OLD_WGSL}", confmap::gpu::context::COMMON);
     for &(name, backends) in common::BACKENDS {
         let Some(ctx) = common::context(name, backends) else {
             continue;
         };
-        let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("issue9"),
-            source: wgpu::ShaderSource::Wgsl(src.clone().into()),
-        });
-        let pipeline = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("issue9"),
-            layout: None,
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let module = ctx
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("issue9"),
+                source: wgpu::ShaderSource::Wgsl(src.clone().into()),
+            });
+        let pipeline = ctx
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("issue9"),
+                layout: None,
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
         let segs = ctx.upload("segs", bytemuck::cast_slice(&flat)).unwrap();
         let bytes = (cases.len() * 8) as u64;
         use wgpu::BufferUsages as U;
         let out = ctx.buffer("out", bytes, U::STORAGE | U::COPY_SRC).unwrap();
-        let staging = ctx.buffer("staging", bytes, U::MAP_READ | U::COPY_DST).unwrap();
+        let staging = ctx
+            .buffer("staging", bytes, U::MAP_READ | U::COPY_DST)
+            .unwrap();
         let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: None,
             layout: &pipeline.get_bind_group_layout(0),
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: segs.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: out.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: segs.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: out.as_entire_binding(),
+                },
             ],
         });
         let mut enc = ctx.device.create_command_encoder(&Default::default());
@@ -197,7 +215,13 @@ fn old_capsule_distance_overestimates_on_gpu_and_cpu_alike_new_bound_never_does(
             ctx.describe(),
             cases.len()
         );
-        assert!(over > 0, "{name}: the old formula no longer reproduces the defect");
-        assert!(worst_new <= 0.0, "{name}: new bound above exact by {worst_new}");
+        assert!(
+            over > 0,
+            "{name}: the old formula no longer reproduces the defect"
+        );
+        assert!(
+            worst_new <= 0.0,
+            "{name}: new bound above exact by {worst_new}"
+        );
     }
 }

@@ -32,7 +32,13 @@ pub struct CrossCheck {
 }
 
 /// Compare `out` with the reference at `n` configurations drawn with `seed`.
-pub fn run(scene: &Scene, opts: &BuildOptions, out: &BuildOutput, n: usize, seed: u64) -> CrossCheck {
+pub fn run(
+    scene: &Scene,
+    opts: &BuildOptions,
+    out: &BuildOutput,
+    n: usize,
+    seed: u64,
+) -> CrossCheck {
     let t0 = std::time::Instant::now();
     let g = Grid::new(scene.axes());
     let len = g.len();
@@ -43,7 +49,11 @@ pub fn run(scene: &Scene, opts: &BuildOptions, out: &BuildOutput, n: usize, seed
         if k % 2 == 1 && ones > 0 {
             // The (r+1)-th colliding configuration, found by a short scan from a random start.
             let start = rng.random_range(0..len);
-            if let Some(i) = (0..len).map(|d| (start + d) % len).take(1 << 16).find(|&i| out.occupancy.get(i)) {
+            if let Some(i) = (0..len)
+                .map(|d| (start + d) % len)
+                .take(1 << 16)
+                .find(|&i| out.occupancy.get(i))
+            {
                 picks.push(i);
                 continue;
             }
@@ -56,7 +66,12 @@ pub fn run(scene: &Scene, opts: &BuildOptions, out: &BuildOutput, n: usize, seed
         .as_ref()
         .map(|_| scene.clearance_cap)
         .unwrap_or(scene.safe_distance + 1.0);
-    let refs = reference::eval_many(scene, &jobs, &picks, Some(cap.max(scene.safe_distance + 1.0)));
+    let refs = reference::eval_many(
+        scene,
+        &jobs,
+        &picks,
+        Some(cap.max(scene.safe_distance + 1.0)),
+    );
     let mut r = CrossCheck {
         samples: picks.len(),
         ..Default::default()

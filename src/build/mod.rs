@@ -6,8 +6,8 @@
 pub mod capsule;
 pub mod certify;
 pub mod combine;
-pub mod cross_check;
 pub mod cpu;
+pub mod cross_check;
 pub mod fold_bits;
 pub mod merge;
 pub mod pairs;

@@ -222,10 +222,9 @@ pub fn min_distance(
         } else {
             let (c0, c1) = ((ia, ib + 1), (ia, nb.right_or_first));
             let ca = t.transform_point3a(Vec3A::from_array(na.center));
-            let bound =
-                |n: &Node| {
-                    (ca - Vec3A::from_array(n.center)).length() - na.radius - n.radius - slack
-                };
+            let bound = |n: &Node| {
+                (ca - Vec3A::from_array(n.center)).length() - na.radius - n.radius - slack
+            };
             (
                 c0,
                 c1,

@@ -125,26 +125,15 @@ pub fn run(a: Args) -> Result<u8> {
             sc.axes().iter().map(|x| x.count).product::<usize>(),
             out.display()
         );
-        let need = build::memory_needed(sc, &opts);
-        if let Some(avail) = build::memory_available() {
-            if need > avail {
-                return Err(Error::input(format!(
-                    "{}: the grid of {} configurations needs {:.1} GiB for this build, {:.1} GiB are available",
-                    scene_path.display(),
-                    sc.axes().iter().map(|x| x.count).product::<usize>(),
-                    need as f64 / (1u64 << 30) as f64,
-                    avail as f64 / (1u64 << 30) as f64
-                )));
-            }
-        }
+        build::check_memory(&scene_path, sc, &opts)?;
         let mut res = run_backend(sc, backend, &opts)?;
-        let samples = a.cross_check.unwrap_or(
-            if backend == Backend::Auto && res.backend == "gpu" {
-                build::cross_check::AUTO_SAMPLES
-            } else {
-                0
-            },
-        );
+        let samples =
+            a.cross_check
+                .unwrap_or(if backend == Backend::Auto && res.backend == "gpu" {
+                    build::cross_check::AUTO_SAMPLES
+                } else {
+                    0
+                });
         let check = (samples > 0).then(|| {
             let c = build::cross_check::run(sc, &opts, &res, samples, 0x9c0ffee);
             eprintln!(

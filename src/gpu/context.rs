@@ -163,8 +163,8 @@ impl GpuContext {
             });
         }
         let src = shader_source("pair_query").expect("stage exists");
-        let (threshold_pipeline, min_distance_pipeline) =
-            compile(&device, &src).map_err(|e| Error::runtime(format!("GPU adapter {}: {e}", info.name)))?;
+        let (threshold_pipeline, min_distance_pipeline) = compile(&device, &src)
+            .map_err(|e| Error::runtime(format!("GPU adapter {}: {e}", info.name)))?;
         let max_binding =
             (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
         Ok(GpuContext {

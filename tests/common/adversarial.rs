@@ -99,7 +99,14 @@ pub fn write_ply_points(path: &Path, pts: &[[f64; 3]]) {
 
 /// A scanned vertical post: points on a cylinder surface at spacing `h`, noise ±`noise`,
 /// every tenth point duplicated exactly and some twice.
-fn scan_post(rng: &mut impl Rng, c: [f64; 3], r: f64, height: f64, h: f64, noise: f64) -> Vec<[f64; 3]> {
+fn scan_post(
+    rng: &mut impl Rng,
+    c: [f64; 3],
+    r: f64,
+    height: f64,
+    h: f64,
+    noise: f64,
+) -> Vec<[f64; 3]> {
     let mut pts = Vec::new();
     let nu = ((std::f64::consts::TAU * r) / h).ceil() as usize;
     let nv = (height / h).ceil() as usize;
@@ -142,11 +149,25 @@ impl Builder {
     }
 
     fn at(&self, p: V) -> V {
-        [p[0] + self.offset[0], p[1] + self.offset[1], p[2] + self.offset[2]]
+        [
+            p[0] + self.offset[0],
+            p[1] + self.offset[1],
+            p[2] + self.offset[2],
+        ]
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn joint(&mut self, name: &str, parent: &str, axis: V, pivot: V, min: f32, max: f32, step: f32, wrap: bool) {
+    fn joint(
+        &mut self,
+        name: &str,
+        parent: &str,
+        axis: V,
+        pivot: V,
+        min: f32,
+        max: f32,
+        step: f32,
+        wrap: bool,
+    ) {
         let p = self.at(pivot);
         writeln!(
             self.toml,
@@ -169,7 +190,10 @@ impl Builder {
     fn points(&mut self, name: &str, joint: &str, pts: Vec<[f64; 3]>) {
         let file = format!("{name}.ply");
         let o = self.offset.map(|c| c as f64);
-        let moved: Vec<[f64; 3]> = pts.iter().map(|p| [p[0] + o[0], p[1] + o[1], p[2] + o[2]]).collect();
+        let moved: Vec<[f64; 3]> = pts
+            .iter()
+            .map(|p| [p[0] + o[0], p[1] + o[1], p[2] + o[2]])
+            .collect();
         write_ply_points(&self.dir.join(&file), &moved);
         writeln!(
             self.toml,
@@ -194,16 +218,46 @@ fn turrets(b: &mut Builder, rng: &mut impl Rng) {
     let step_t = [30.0, 45.0][rng.random_range(0..2)];
     for (k, x) in [(1, -sep / 2.0), (2, sep / 2.0)] {
         let (t, e) = (format!("t{k}"), format!("e{k}"));
-        b.joint(&t, "world", [0.0, 1.0, 0.0], [x, 0.0, 0.0], 0.0, 360.0 - step_t, step_t, true);
-        b.joint(&e, &t, [-1.0, 0.0, 0.0], [x, 30.0, 0.0], -10.0, 20.0, 10.0, false);
-        b.mesh(&format!("H{k}"), &t, cuboid([x - 24.0, 0.0, -24.0], [x + 24.0, 30.0, 24.0]));
+        b.joint(
+            &t,
+            "world",
+            [0.0, 1.0, 0.0],
+            [x, 0.0, 0.0],
+            0.0,
+            360.0 - step_t,
+            step_t,
+            true,
+        );
+        b.joint(
+            &e,
+            &t,
+            [-1.0, 0.0, 0.0],
+            [x, 30.0, 0.0],
+            -10.0,
+            20.0,
+            10.0,
+            false,
+        );
+        b.mesh(
+            &format!("H{k}"),
+            &t,
+            cuboid([x - 24.0, 0.0, -24.0], [x + 24.0, 30.0, 24.0]),
+        );
         // Gun: a cylinder along z from the pivot, radius and length chosen so it reaches the
         // other hull at some traverse angles with elevation 0.
         let len = sep - rng.random_range(5.0..30.0);
-        b.mesh(&format!("G{k}"), &e, cylinder(2, [x, 30.0, 0.0], 5.0, len, 12));
+        b.mesh(
+            &format!("G{k}"),
+            &e,
+            cylinder(2, [x, 30.0, 0.0], 5.0, len, 12),
+        );
     }
     b.mesh("P1", "world", cylinder(1, [0.0, 0.0, 55.0], 5.0, 45.0, 10));
-    b.mesh("W", "world", cuboid([-80.0, 0.0, -75.0], [80.0, 40.0, -73.0]));
+    b.mesh(
+        "W",
+        "world",
+        cuboid([-80.0, 0.0, -75.0], [80.0, 40.0, -73.0]),
+    );
     let scan = scan_post(rng, [0.0, 0.0, -45.0], 6.0, 40.0, 3.0, 0.4);
     b.points("S", "world", scan);
 }
@@ -212,21 +266,70 @@ fn turrets(b: &mut Builder, rng: &mut impl Rng) {
 /// at exactly δ, some just inside, some just outside.
 fn plates(b: &mut Builder, rng: &mut impl Rng, delta: f32) {
     let gap = [delta, delta - 0.5, delta + 0.5, 2.0 * delta][rng.random_range(0..4)];
-    b.joint("a", "world", [0.0, 1.0, 0.0], [0.0, 0.0, 0.0], 0.0, 330.0, 30.0, true);
-    b.joint("b", "world", [0.0, 1.0, 0.0], [100.0, 0.0, 0.0], -90.0, 90.0, 15.0, false);
-    b.joint("c", "a", [0.0, 0.0, 1.0], [0.0, 30.0, 0.0], -45.0, 45.0, 45.0, false);
+    b.joint(
+        "a",
+        "world",
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0],
+        0.0,
+        330.0,
+        30.0,
+        true,
+    );
+    b.joint(
+        "b",
+        "world",
+        [0.0, 1.0, 0.0],
+        [100.0, 0.0, 0.0],
+        -90.0,
+        90.0,
+        15.0,
+        false,
+    );
+    b.joint(
+        "c",
+        "a",
+        [0.0, 0.0, 1.0],
+        [0.0, 30.0, 0.0],
+        -45.0,
+        45.0,
+        45.0,
+        false,
+    );
     // Plate A: 1 mm thick, spanning x ∈ [0, 80], its face at z = 0 … 1.
     b.mesh("A", "a", cuboid([0.0, 0.0, -1.0], [80.0, 40.0, 0.0]));
     // Plate B: parallel to A at the zero pose, separated by `gap` in z.
     b.mesh("B", "b", cuboid([20.0, 0.0, gap], [100.0, 40.0, gap + 1.0]));
     b.mesh("C", "c", cuboid([0.0, 30.0, -3.0], [60.0, 33.0, 3.0]));
-    b.mesh("F", "world", cuboid([-20.0, 0.0, 40.0 + gap], [120.0, 3.0, 41.0 + gap]));
+    b.mesh(
+        "F",
+        "world",
+        cuboid([-20.0, 0.0, 40.0 + gap], [120.0, 3.0, 41.0 + gap]),
+    );
 }
 
 /// A dense noisy scan (many duplicates) against an arm sweeping across it.
 fn scan(b: &mut Builder, rng: &mut impl Rng) {
-    b.joint("s", "world", [0.0, 1.0, 0.0], [0.0, 0.0, 0.0], 0.0, 350.0, 10.0, true);
-    b.joint("l", "s", [0.0, 0.0, 1.0], [0.0, 20.0, 0.0], -30.0, 30.0, 15.0, false);
+    b.joint(
+        "s",
+        "world",
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0],
+        0.0,
+        350.0,
+        10.0,
+        true,
+    );
+    b.joint(
+        "l",
+        "s",
+        [0.0, 0.0, 1.0],
+        [0.0, 20.0, 0.0],
+        -30.0,
+        30.0,
+        15.0,
+        false,
+    );
     b.mesh("Arm", "l", cuboid([0.0, 17.0, -4.0], [90.0, 23.0, 4.0]));
     let post = scan_post(rng, [60.0, 0.0, 0.0], 8.0, 30.0, 2.0, 0.6);
     b.points("Scan", "world", post);
@@ -234,17 +337,49 @@ fn scan(b: &mut Builder, rng: &mut impl Rng) {
     b.points("Scan2", "world", post2);
 }
 
-/// Coaxial and anti-parallel cylinders: a shaft turning inside a sleeve (aligned axes), and
-/// two equal arms on one axis landing on mirror-symmetric poses.
+/// Coaxial and anti-parallel cylinders: a faceted shaft turning inside a faceted sleeve whose
+/// radial gap is exactly δ (or 0.3 mm more), so vertex-to-facet distances cross δ as the grid
+/// turns the shaft; a key on the shaft against a fixed stop; a paddle grazing the stop at 0°.
 fn coaxial(b: &mut Builder, rng: &mut impl Rng, delta: f32) {
-    let clearance = [delta, delta + 0.3, delta - 0.3][rng.random_range(0..3)];
-    b.joint("r", "world", [1.0, 0.0, 0.0], [0.0, 0.0, 0.0], 0.0, 345.0, 15.0, true);
-    b.joint("p", "world", [0.0, 1.0, 0.0], [0.0, 0.0, 0.0], -40.0, 40.0, 20.0, false);
-    b.joint("q", "p", [0.0, 1.0, 0.0], [0.0, 0.0, 0.0], -40.0, 40.0, 20.0, false);
-    b.mesh("Shaft", "r", cylinder(0, [-60.0, 0.0, 0.0], 10.0, 120.0, 16));
-    b.mesh("Sleeve", "world", cylinder(0, [-30.0, 0.0, 0.0], 10.0 + clearance + 1.5, 60.0, 16));
-    b.mesh("Arm1", "p", cylinder(2, [0.0, 25.0, 0.0], 5.0, 70.0, 10));
-    b.mesh("Arm2", "q", cylinder(2, [0.0, 25.0 + 10.0 + clearance, 0.0], 5.0, 70.0, 10));
+    let clearance = [delta, delta + 0.3][rng.random_range(0..2)];
+    b.joint(
+        "r",
+        "world",
+        [1.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0],
+        0.0,
+        345.0,
+        15.0,
+        true,
+    );
+    b.joint(
+        "p",
+        "world",
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0],
+        -40.0,
+        40.0,
+        20.0,
+        false,
+    );
+    b.mesh("Shaft", "r", cylinder(0, [-40.0, 0.0, 0.0], 10.0, 80.0, 16));
+    b.mesh(
+        "Sleeve",
+        "world",
+        cylinder(0, [-50.0, 0.0, 0.0], 10.0 + clearance, 100.0, 16),
+    );
+    b.mesh("Key", "r", cuboid([55.0, -3.0, 0.0], [65.0, 3.0, 30.0]));
+    b.mesh(
+        "Stop",
+        "world",
+        cuboid([50.0, 20.0, 5.0], [70.0, 35.0, 25.0]),
+    );
+    // A paddle on a vertical axis whose face grazes the stop at exactly δ at 0°.
+    b.mesh(
+        "Paddle",
+        "p",
+        cuboid([70.0 + delta, 20.0, -20.0], [75.0 + delta, 35.0, 40.0]),
+    );
 }
 
 /// Write scene `kind` with `seed` into `dir`; returns the scene file.
