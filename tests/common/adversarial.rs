@@ -337,11 +337,12 @@ fn scan(b: &mut Builder, rng: &mut impl Rng) {
     b.points("Scan2", "world", post2);
 }
 
-/// Coaxial and anti-parallel cylinders: a faceted shaft turning inside a faceted sleeve whose
-/// radial gap is exactly δ (or 0.3 mm more), so vertex-to-facet distances cross δ as the grid
-/// turns the shaft; a key on the shaft against a fixed stop; a paddle grazing the stop at 0°.
+/// Coaxial cylinders: a faceted shaft turning inside a faceted sleeve just over δ away (their
+/// capsules are collinear); a key on the shaft against a fixed stop; a paddle grazing the stop at 0°.
 fn coaxial(b: &mut Builder, rng: &mut impl Rng, delta: f32) {
-    let clearance = [delta, delta + 0.3][rng.random_range(0..2)];
+    // The radial gap stays above δ (faceted surfaces put vertex-to-facet distances below a
+    // gap of exactly δ at every angle); the capsules are collinear, the hard case for culls.
+    let clearance = delta + [2.0, 3.0][rng.random_range(0..2)];
     b.joint(
         "r",
         "world",
