@@ -641,3 +641,31 @@ fn failed_writes_leave_nothing_and_name_the_final_path() {
     assert!(e.contains("symbolic link"), "{e}");
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "new\n");
 }
+
+#[test]
+fn drive_outputs_are_checked_before_the_simulation_and_speeds_are_bounded() {
+    let s = Sandbox::new();
+    let scen = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/adjoining.toml"),
+    )
+    .unwrap();
+    std::fs::write(s.w().join("run.toml"), scen).unwrap();
+    refused(
+        &s,
+        &["drive", "run.toml", "-o", "run.toml"],
+        "same file as the input",
+    );
+    refused(
+        &s,
+        &["drive", "run.toml", "-o", "a.csv", "--plot", "a.csv"],
+        "",
+    );
+    s.cspace("f.cspace", small_axes(), "arm");
+    refused(
+        &s,
+        &[
+            "plan", "f.cspace", "--start", "0,0", "--target", "90,10", "--speed", "1e-320",
+        ],
+        "--speed",
+    );
+}

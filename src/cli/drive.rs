@@ -44,6 +44,22 @@ fn write_row(w: &mut dyn Write, r: &Row) -> std::io::Result<()> {
 
 pub fn run(a: Args) -> Result<u8> {
     let sc = Scenario::load(&a.scenario)?;
+    // Outputs checked before the simulation: not an input, not a folder/device/FIFO/symlink,
+    // not the same file twice (contract §2).
+    let mut inputs: Vec<&std::path::Path> = vec![&a.scenario];
+    if let Some(m) = &sc.master {
+        inputs.push(&m.cspace);
+    }
+    let outs: Vec<&std::path::Path> = a
+        .output
+        .iter()
+        .chain(a.plot.iter())
+        .map(|p| p.as_path())
+        .collect();
+    for o in &outs {
+        crate::output::check_output(o, &inputs)?;
+    }
+    crate::output::check_distinct(&outs)?;
     let opts = RunOptions {
         guard: !a.thesis_only,
     };

@@ -8,13 +8,18 @@ use super::path::Path;
 use crate::cspace::Grid;
 use crate::error::{Error, Result};
 
-/// Check `--speed`: finite and > 0.
+/// Slowest and fastest `--speed` accepted [deg/s]: times stay finite and meaningful for any
+/// path a grid holds (a subnormal speed made every time `inf`).
+pub const SPEED_RANGE: (f64, f64) = (1e-6, 1e9);
+
+/// Check `--speed`: finite and within [`SPEED_RANGE`].
 pub fn check_speed(speed: f64) -> Result<()> {
-    if speed.is_finite() && speed > 0.0 {
+    if speed.is_finite() && (SPEED_RANGE.0..=SPEED_RANGE.1).contains(&speed) {
         Ok(())
     } else {
         Err(Error::input(format!(
-            "--speed: {speed} must be a finite speed > 0 (deg/s)"
+            "--speed: {speed} must be a speed from {:e} to {:e} deg/s",
+            SPEED_RANGE.0, SPEED_RANGE.1
         )))
     }
 }
