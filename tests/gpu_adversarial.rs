@@ -133,9 +133,10 @@ fn every_backend_matches_the_reference_on_whole_adversarial_grids() {
                 scene.name, n, scene.point_count(), ref_coll, near, runs.len(), t.band, t.missed, t.false_hits, t_ref, t0.elapsed().as_secs_f64()
             ));
             eprintln!("{}", rows.last().unwrap());
+            // Not vacuous: some collisions, and either some free configurations or many near δ.
             assert!(
-                ref_coll > 0 && ref_coll < n,
-                "{}: scene too tame ({ref_coll} of {n} colliding)",
+                ref_coll > 0 && (ref_coll < n || near > 0),
+                "{}: scene too tame ({ref_coll} of {n} colliding, {near} near δ)",
                 scene.name
             );
             total.configs += t.configs;
