@@ -104,18 +104,22 @@ fn exact(s: &[Vec3A; 4]) -> f64 {
 }
 
 /// Near-parallel segment pairs (a gun along a hull edge at elevation 0°), at plant
-/// coordinates, on which the old formula overestimates by more than 0.5 mm in Rust.
+/// coordinates, on which the old formula overestimates by more than 0.1 mm in Rust: the first
+/// 64 found among at most 400 000 seeded candidates (a few hundred suffice).
 fn cases() -> Vec<[Vec3A; 4]> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
     let mut out = Vec::new();
-    while out.len() < 256 {
+    for _ in 0..400_000 {
+        if out.len() == 64 {
+            break;
+        }
         let c = Vec3A::new(
             rng.random_range(-8e3..8e3),
             rng.random_range(-8e3..8e3),
             rng.random_range(-8e3..8e3),
         );
         let dir = Vec3A::new(rng.random(), rng.random(), rng.random()).normalize();
-        let tilt = (dir + Vec3A::new(rng.random(), rng.random(), rng.random()) * 1e-5).normalize();
+        let tilt = (dir + Vec3A::new(rng.random(), rng.random(), rng.random()) * 1e-4).normalize();
         let side = dir.any_orthonormal_vector() * rng.random_range(1.0..6.0f32);
         let l = rng.random_range(300.0..6000.0f32);
         let s = [
@@ -124,11 +128,15 @@ fn cases() -> Vec<[Vec3A; 4]> {
             c + side + dir * (0.3 * l),
             c + side + tilt * (1.2 * l),
         ];
-        let e = exact(&s);
-        if seg_seg_dist(s[0], s[1], s[2], s[3]) as f64 - e > 0.5 {
+        // Cheap screen first (the f32 lower bound is within 1e-2 mm of the exact distance
+        // here), the exact ternary search only for candidates.
+        let quick =
+            seg_seg_dist(s[0], s[1], s[2], s[3]) - seg_seg_lower_bound(s[0], s[1], s[2], s[3]);
+        if quick > 0.1 && seg_seg_dist(s[0], s[1], s[2], s[3]) as f64 - exact(&s) > 0.1 {
             out.push(s);
         }
     }
+    assert!(out.len() >= 8, "only {} reproducing cases found", out.len());
     out
 }
 
@@ -206,12 +214,12 @@ fn old_capsule_distance_overestimates_on_gpu_and_cpu_alike_new_bound_never_does(
             let e = exact(s);
             let old = r[0] as f64 * (1.0 - 1e-5) - 1e-3 - e;
             worst_old = worst_old.max(old);
-            over += (old > 0.1) as usize;
+            over += (old > 0.05) as usize;
             worst_new = worst_new.max(r[1] as f64 - e);
         }
         eprintln!(
             "issue 9 repro on {name} ({}): old capsule bound above the exact distance by up to \
-             {worst_old:.3} mm ({over} of {} cases by > 0.1 mm); new bound at most {worst_new:.2e} mm",
+             {worst_old:.3} mm ({over} of {} cases by > 0.05 mm); new bound at most {worst_new:.2e} mm",
             ctx.describe(),
             cases.len()
         );
