@@ -317,6 +317,12 @@ fn forward_kinematics_matches_the_urdf_composition() {
     for case in 0..cases(30) {
         let n = rng.random_range(1..=7);
         let (joints, bt, brpy) = random_robot(&mut rng, tmp.path(), n);
+        if joints.iter().all(|j| j.axis_index.is_none()) {
+            // No C-space axis at all: such a scene is refused (contract §1), nothing to compare.
+            let e = Scene::load(&tmp.path().join("scene.toml")).expect_err("no axis");
+            assert!(e.to_string().contains("at least one axis"), "{e}");
+            continue;
+        }
         let scene = Scene::load(&tmp.path().join("scene.toml")).unwrap();
         let base = Tf::origin(bt, brpy * (std::f64::consts::PI / 180.0));
         let axis_joint: Vec<usize> = (0..n).filter(|&k| joints[k].axis_index.is_some()).collect();
