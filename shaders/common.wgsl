@@ -52,9 +52,9 @@ struct PairParams {
     cap_a: Capsule,
     cap_b: Capsule,
     debug: u32,         // 1: count traversal steps and stack high-water into the stats words
+    row0: u32,          // stage `cull`: first row ia of its invocations
+    blocks: u32,        // stage `cull`: B-blocks of CULL_BLOCK columns per row
     pad0: u32,
-    pad1: u32,
-    pad2: u32,
 }
 
 // Keep in sync with src/build/mod.rs (CODE_*) and src/build/query.rs (BAND_MM, STACK).
@@ -65,17 +65,27 @@ const BAND_MM: f32 = 1e-3;
 const STACK: u32 = 96u;
 // Keep in sync with `gpu::GPU_LEAF_SIZE` (tests/gpu_shaders.rs checks).
 const LEAF_SIZE: u32 = 8u;
-// Codes are packed 4 bits per configuration, 8 configurations per u32 word.
-const CODES_PER_WORD: u32 = 8u;
-// Stats words after a tile's code words (keep in sync with `gpu::pair_query::Stats`):
-// [0] invocations whose traversal would have overflowed its stack or was cut short by the
-// implementation (always counted: a fault),
-// [1] stack high-water, [2] most node-pair steps of one invocation, [3] all steps (debug only).
-const STAT_OVERFLOW: u32 = 0u;
-const STAT_STACK_HW: u32 = 1u;
-const STAT_MAX_STEPS: u32 = 2u;
-const STAT_STEPS: u32 = 3u;
-const STATS_WORDS: u32 = 4u;
+// The `work` buffer of a tile (keep in sync with `gpu::pair_query::Stats` and
+// `gpu::structs`): STATS_WORDS stats words, then one entry per survivor of stage `cull`, its
+// tile-local configuration in the low 24 bits; stage `pair_query` adds the code at CODE_SHIFT.
+// Stats: [0] survivors (always), [1] traversals that overflowed their stack or were cut short
+// by the implementation (always: a fault); debug only: [2] stack high-water, [3] most
+// node-pair steps of one traversal, [4] all steps, [5] B-blocks tested, [6] B-blocks culled
+// whole, [7] lane-steps: per 8-lane group, 8 × its longest traversal (active-lane fraction =
+// steps / lane-steps).
+const STAT_SURVIVORS: u32 = 0u;
+const STAT_OVERFLOW: u32 = 1u;
+const STAT_STACK_HW: u32 = 2u;
+const STAT_MAX_STEPS: u32 = 3u;
+const STAT_STEPS: u32 = 4u;
+const STAT_BLOCKS: u32 = 5u;
+const STAT_BLOCKS_CULLED: u32 = 6u;
+const STAT_LANE_STEPS: u32 = 7u;
+const STATS_WORDS: u32 = 8u;
+const LOCAL_MASK: u32 = 0x00ffffffu;
+const CODE_SHIFT: u32 = 28u;
+// Columns per B-block of stage `cull` (keep in sync with `gpu::structs::CULL_BLOCK`).
+const CULL_BLOCK: u32 = 64u;
 
 fn pose_point(t: Pose, p: vec3<f32>) -> vec3<f32> {
     return t.x.xyz * p.x + t.y.xyz * p.y + t.z.xyz * p.z + t.t.xyz;

@@ -1,17 +1,19 @@
-// Stage `pair_query`: one invocation per configuration (ia, ib) of a pair table tile.
-// Cheapest first, as the CPU backend (`src/build/cpu.rs`, `eval_pair`): world root spheres,
-// then world capsules, then the relative transform T = pb_inv[ib] * pa[ia] and the exact dual
-// sphere-tree traversal of `src/build/query.rs` (thesis Eq. 2.16 over the sample points).
-// CPU twin: `src/gpu/twin_pair_query.rs`. Needs `common.wgsl` prepended.
+// Stage `pair_query` (issue 10), the second of a tile's two stages: one invocation per
+// survivor of stage `cull` (`shaders/cull.wgsl`), so every lane does a traversal and no lane
+// idles on a configuration the bounds already settled. The relative transform
+// T = pb_inv[ib] * pa[ia] and the exact dual sphere-tree traversal of `src/build/query.rs`
+// (thesis Eq. 2.16 over the sample points). CPU twin: `src/gpu/twin_pair_query.rs`. Needs
+// `common.wgsl` prepended.
 //
-// Two entry points: `threshold_main` (occupancy only: codes) and `min_distance_main`
-// (codes and f32 clearance). Codes go 4 bits per configuration into u32 words (atomicOr).
+// Two entry points: `threshold_main` (occupancy only: codes) and `min_distance_main` (codes
+// and f32 clearance). A survivor's code goes into the top bits of its own `work` entry, its
+// clearance into `clearance[i]`: the host reads back only the survivors.
 
 @group(0) @binding(0) var<uniform> P: PairParams;
 @group(0) @binding(1) var<storage, read> nodes: array<Node>;
 @group(0) @binding(2) var<storage, read> points: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read> poses: array<Pose>;
-@group(0) @binding(4) var<storage, read_write> codes: array<atomic<u32>>;
+@group(0) @binding(4) var<storage, read_write> work: array<atomic<u32>>;
 @group(0) @binding(5) var<storage, read_write> clearance: array<f32>;
 
 
@@ -208,23 +210,7 @@ fn code_of_distance(d: f32, thr: f32) -> u32 {
     return c;
 }
 
-// True when the root spheres or the capsules prove the pair farther apart than `reach`
-// (both bounds conservative in f32: `common.wgsl`, twins in `capsule`).
-fn culled(ia: u32, ib: u32) -> bool {
-    let pa = poses[P.pose_a + ia];
-    let pb = poses[P.pose_b + ib];
-    let ra = node_a(0u);
-    let rb = node_b(0u);
-    let wa = pose_point(pa, ra.center);
-    let wb = pose_point(pb, rb.center);
-    let ls = sphere_lower_bound(wa, ra.radius, wb, rb.radius);
-    let lc = capsule_lower_bound(
-        pose_point(pa, P.cap_a.p0), pose_point(pa, P.cap_a.p1), P.cap_a.radius,
-        pose_point(pb, P.cap_b.p0), pose_point(pb, P.cap_b.p1), P.cap_b.radius);
-    return ls > P.reach || lc > P.reach;
-}
-
-// The tile-local configuration of this invocation (2-D dispatch when > 65535 groups).
+// The survivor of this invocation (2-D dispatch when > 65535 groups).
 fn local_index(gid: vec3<u32>) -> u32 {
     return gid.x + gid.y * P.row_pitch;
 }
@@ -237,54 +223,68 @@ fn slack_of(ia: u32, ib: u32) -> f32 {
     return pose_slack(poses[P.pose_a + ia].t.xyz, poses[P.pose_b_inv + ib].t.xyz);
 }
 
-fn put_code(lin: u32, c: u32) {
-    if c != 0u {
-        atomicOr(&codes[lin / CODES_PER_WORD], c << ((lin % CODES_PER_WORD) * 4u));
-    }
-}
-
-// The stats words follow the tile's code words.
 fn put_stats(r: Trav) {
-    let base = (P.len + CODES_PER_WORD - 1u) / CODES_PER_WORD;
     if r.overflow || r.truncated {
-        atomicAdd(&codes[base + STAT_OVERFLOW], 1u);
+        atomicAdd(&work[STAT_OVERFLOW], 1u);
     }
     if P.debug != 0u {
-        atomicMax(&codes[base + STAT_STACK_HW], r.high_water);
-        atomicMax(&codes[base + STAT_MAX_STEPS], r.steps);
-        atomicAdd(&codes[base + STAT_STEPS], r.steps);
+        atomicMax(&work[STAT_STACK_HW], r.high_water);
+        atomicMax(&work[STAT_MAX_STEPS], r.steps);
+        atomicAdd(&work[STAT_STEPS], r.steps);
     }
 }
 
-@compute @workgroup_size(64)
-fn threshold_main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let lin = local_index(gid);
-    if lin < P.len {
-        let k = P.start + lin;
-        let ia = k / P.nb;
-        let ib = k % P.nb;
-        if !culled(ia, ib) {
-            let r = threshold(relative(ia, ib), slack_of(ia, ib), P.thr);
-            put_code(lin, r.code);
-            put_stats(r);
+// Longest traversal per group of 8 lanes (one 256-bit SIMD batch of llvmpipe), debug only.
+var<workgroup> group_steps: array<atomic<u32>, 8>;
+
+// Debug: add 8 × the longest traversal of each 8-lane group to the lane-steps word, so
+// steps / lane-steps is the fraction of lanes busy during the traversal stage. `P.debug` is
+// uniform, so the barrier is in uniform control flow.
+fn lane_stats(li: u32, steps: u32) {
+    if P.debug != 0u {
+        atomicMax(&group_steps[li / 8u], steps);
+        workgroupBarrier();
+        if li % 8u == 0u {
+            atomicAdd(&work[STAT_LANE_STEPS], 8u * atomicLoad(&group_steps[li / 8u]));
         }
     }
 }
 
+// Configuration (ia, ib) of survivor entry `v`.
+fn config_of(v: u32) -> vec2<u32> {
+    let k = P.start + (v & LOCAL_MASK);
+    return vec2<u32>(k / P.nb, k % P.nb);
+}
+
 @compute @workgroup_size(64)
-fn min_distance_main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let lin = local_index(gid);
-    if lin < P.len {
-        let k = P.start + lin;
-        let ia = k / P.nb;
-        let ib = k % P.nb;
-        if culled(ia, ib) {
-            clearance[lin] = P.cap;
-        } else {
-            let r = min_distance(relative(ia, ib), slack_of(ia, ib), P.query_cap);
-            put_code(lin, code_of_distance(r.dist, P.thr));
-            clearance[lin] = min(r.dist, P.cap);
-            put_stats(r);
-        }
+fn threshold_main(@builtin(global_invocation_id) gid: vec3<u32>,
+                  @builtin(local_invocation_index) li: u32) {
+    let i = local_index(gid);
+    var steps = 0u;
+    if i < P.len {
+        let v = atomicLoad(&work[STATS_WORDS + i]);
+        let c = config_of(v);
+        let r = threshold(relative(c.x, c.y), slack_of(c.x, c.y), P.thr);
+        atomicStore(&work[STATS_WORDS + i], v | (r.code << CODE_SHIFT));
+        put_stats(r);
+        steps = r.steps;
     }
+    lane_stats(li, steps);
+}
+
+@compute @workgroup_size(64)
+fn min_distance_main(@builtin(global_invocation_id) gid: vec3<u32>,
+                     @builtin(local_invocation_index) li: u32) {
+    let i = local_index(gid);
+    var steps = 0u;
+    if i < P.len {
+        let v = atomicLoad(&work[STATS_WORDS + i]);
+        let c = config_of(v);
+        let r = min_distance(relative(c.x, c.y), slack_of(c.x, c.y), P.query_cap);
+        atomicStore(&work[STATS_WORDS + i], v | (code_of_distance(r.dist, P.thr) << CODE_SHIFT));
+        clearance[i] = min(r.dist, P.cap);
+        put_stats(r);
+        steps = r.steps;
+    }
+    lane_stats(li, steps);
 }

@@ -108,6 +108,7 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
         Mode::Threshold
     };
     let (mut scattered, mut reduced) = (0, 0);
+    let mut cull_differ = (0usize, 0usize);
     let prep = cpu::Prepared::with_leaf(scene, confmap::gpu::GPU_LEAF_SIZE);
     let pack = ScenePack::new(&prep);
     let max = pair_query::max_tile(ctx, mode);
@@ -125,6 +126,39 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
                 ..plan.params
             };
             let t = twin_pair_query::run_tile(&prep.trees, &plan, &p, mode);
+            // Stage `cull` against its twin: every configuration the twin's traversal found
+            // near (a code, or clearance below the cap) survived on the GPU, and the two
+            // survivor sets differ at most where f32 bounds sit on the cull radius.
+            let gs: std::collections::HashSet<u32> = g.survivors.iter().copied().collect();
+            for lin in 0..len {
+                let near = t.code(lin) != 0
+                    || t.clearance
+                        .as_ref()
+                        .is_some_and(|c| c[lin] < plan.params.cap);
+                assert!(
+                    !near || gs.contains(&(lin as u32)),
+                    "{}: stage cull dropped pair {}-{} config {} (code {}, twin survivors {})",
+                    scene.name,
+                    job.a,
+                    job.b,
+                    start + lin,
+                    t.code(lin),
+                    t.survivors.len()
+                );
+            }
+            let ts: std::collections::HashSet<u32> = t.survivors.iter().copied().collect();
+            let differ = gs.symmetric_difference(&ts).count();
+            assert!(
+                differ <= 2 + t.survivors.len() / 1000,
+                "{}: pair {}-{}: {differ} survivors differ from the twin's ({} vs {})",
+                scene.name,
+                job.a,
+                job.b,
+                g.survivors.len(),
+                t.survivors.len()
+            );
+            cull_differ.0 += differ;
+            cull_differ.1 += t.survivors.len();
             for lin in 0..len {
                 let (a, b) = (g.code(lin), t.code(lin));
                 if !(in_band(a) || in_band(b)) {
@@ -144,6 +178,10 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
             }
         }
     }
+    eprintln!(
+        "{}: stage cull: {} of {} twin survivors differ from the GPU's",
+        scene.name, cull_differ.0, cull_differ.1
+    );
     (scattered, reduced)
 }
 

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-const STAGES: &[&str] = &["pair_query"];
+const STAGES: &[&str] = &["cull", "pair_query"];
 
 fn source(stage: &str) -> String {
     let common = std::fs::read_to_string("shaders/common.wgsl").unwrap();
@@ -42,10 +42,7 @@ fn every_stage_validates() {
 
 #[test]
 fn a_broken_shader_fails_validation() {
-    let src = source("pair_query").replace(
-        "fn put_code(lin: u32, c: u32)",
-        "fn put_code(lin: u32, c: f32)",
-    );
+    let src = source("pair_query").replace("fn config_of(v: u32)", "fn config_of(v: f32)");
     assert!(validate(&src).is_err(), "a type error must be caught");
     let src = source("pair_query").replace("let d0 = ", "let target = ");
     assert!(validate(&src).is_err(), "`target` is reserved in WGSL");
@@ -121,6 +118,8 @@ fn constants_match_rust() {
             "STATS_WORDS",
             confmap::gpu::structs::STATS_WORDS.to_string(),
         ),
+        ("CULL_BLOCK", confmap::gpu::structs::CULL_BLOCK.to_string()),
+        ("CODE_SHIFT", confmap::gpu::structs::CODE_SHIFT.to_string()),
     ];
     for (name, v) in want {
         let line = format!("const {name}: u32 = {v}u;");

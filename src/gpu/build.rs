@@ -58,18 +58,33 @@ pub fn pair_tables(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Resu
             codes: vec![0u8; n],
             clearance: cap.map(|c| vec![c; n]),
         };
+        let mut stats = pair_query::Stats::default();
         for (start, len) in pair_query::tiles(n, max_tile) {
             let out = kernel.run_tile(start, len)?;
+            stats.merge(&out.stats);
             scatter_tile(plan, start, len, &out, &mut table);
             pb.inc(len as u64);
         }
         if build::trace() {
             eprintln!(
-                "trace: gpu pair {}-{} on {} configs: {:.3} s",
+                "trace: gpu pair {}-{} on {} configs: {:.3} s; cull {:.3} s, {} of {} B-blocks \
+                 culled whole, {} survivors; traversal {:.3} s, {} steps (max {}, stack {}), \
+                 active lanes {}",
                 scene.bodies[plan.a].name,
                 scene.bodies[plan.b].name,
                 n,
-                t1.elapsed().as_secs_f64()
+                t1.elapsed().as_secs_f64(),
+                stats.cull_s,
+                stats.blocks_culled,
+                stats.blocks,
+                stats.survivors,
+                stats.query_s,
+                stats.steps,
+                stats.max_steps,
+                stats.stack_high_water,
+                stats
+                    .active_lanes()
+                    .map_or("-".to_string(), |f| format!("{:.1} %", 100.0 * f)),
             );
         }
         tables.push(table);

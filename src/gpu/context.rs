@@ -18,38 +18,59 @@ pub enum Require {
 }
 
 /// The compute stages, each a file in `shaders/` with `common.wgsl` prepended.
-pub const STAGES: &[(&str, &str)] =
-    &[("pair_query", include_str!("../../shaders/pair_query.wgsl"))];
+pub const STAGES: &[(&str, &str)] = &[
+    ("cull", include_str!("../../shaders/cull.wgsl")),
+    ("pair_query", include_str!("../../shaders/pair_query.wgsl")),
+];
 
 /// Shared structs and helpers, prepended to every stage.
 pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
 
-/// Shader module and the two pipelines (auto layout: one bind group per entry point).
+/// The pipelines of the entry points `entries` of one stage's full source (auto layout: one
+/// bind group per entry point).
 fn compile(
+    device: &wgpu::Device,
+    stage: &str,
+    src: &str,
+    entries: &[&str],
+) -> std::result::Result<Vec<wgpu::ComputePipeline>, String> {
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(stage),
+        source: wgpu::ShaderSource::Wgsl(src.into()),
+    });
+    let pipelines = entries
+        .iter()
+        .map(|entry| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: None,
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        })
+        .collect();
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(format!("shader {stage}.wgsl rejected: {e}"));
+    }
+    Ok(pipelines)
+}
+
+/// `pair_query`'s two entry points from `src`.
+fn compile_query(
     device: &wgpu::Device,
     src: &str,
 ) -> std::result::Result<(wgpu::ComputePipeline, wgpu::ComputePipeline), String> {
-    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("pair_query.wgsl"),
-        source: wgpu::ShaderSource::Wgsl(src.into()),
-    });
-    let pipeline = |entry: &str| {
-        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(entry),
-            layout: None,
-            module: &module,
-            entry_point: Some(entry),
-            compilation_options: Default::default(),
-            cache: None,
-        })
-    };
-    let t = pipeline("threshold_main");
-    let m = pipeline("min_distance_main");
-    if let Some(e) = pollster::block_on(scope.pop()) {
-        return Err(format!("shader pair_query.wgsl rejected: {e}"));
-    }
-    Ok((t, m))
+    let mut p = compile(
+        device,
+        "pair_query",
+        src,
+        &["threshold_main", "min_distance_main"],
+    )?;
+    let m = p.pop().expect("two entry points");
+    Ok((p.pop().expect("two entry points"), m))
 }
 
 /// The full WGSL source of a stage (WGSL has no includes).
@@ -68,6 +89,9 @@ pub struct GpuContext {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub info: wgpu::AdapterInfo,
+    /// Stage `cull` (`shaders/cull.wgsl`).
+    pub cull_pipeline: wgpu::ComputePipeline,
+    /// Stage `pair_query`'s entry points.
     pub threshold_pipeline: wgpu::ComputePipeline,
     pub min_distance_pipeline: wgpu::ComputePipeline,
     /// Largest storage binding [bytes] (`max_storage_buffer_binding_size`, capped by
@@ -162,9 +186,14 @@ impl GpuContext {
                 g.get_or_insert_with(|| format!("GPU device lost ({reason:?}): {msg}"));
             });
         }
+        let rejected = |e: String| Error::runtime(format!("GPU adapter {}: {e}", info.name));
         let src = shader_source("pair_query").expect("stage exists");
-        let (threshold_pipeline, min_distance_pipeline) = compile(&device, &src)
-            .map_err(|e| Error::runtime(format!("GPU adapter {}: {e}", info.name)))?;
+        let (threshold_pipeline, min_distance_pipeline) =
+            compile_query(&device, &src).map_err(rejected)?;
+        let src = shader_source("cull").expect("stage exists");
+        let cull_pipeline = compile(&device, "cull", &src, &["cull_main"])
+            .map_err(rejected)?
+            .remove(0);
         let max_binding =
             (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
         Ok(GpuContext {
@@ -174,6 +203,7 @@ impl GpuContext {
             queue,
             max_groups_x: limits.max_compute_workgroups_per_dimension,
             info,
+            cull_pipeline,
             threshold_pipeline,
             min_distance_pipeline,
             max_binding,
@@ -182,10 +212,10 @@ impl GpuContext {
         })
     }
 
-    /// Replace the kernels with ones compiled from `src` (the whole stage, `common.wgsl`
-    /// included): for driver experiments and reproducers (`examples/kernel_probe.rs`).
+    /// Replace stage `pair_query`'s kernels with ones compiled from `src` (the whole stage,
+    /// `common.wgsl` included): for driver experiments (`examples/kernel_probe.rs`).
     pub fn recompile(&mut self, src: &str) -> Result<()> {
-        let (t, m) = compile(&self.device, src)
+        let (t, m) = compile_query(&self.device, src)
             .map_err(|e| Error::runtime(format!("GPU adapter {}: {e}", self.info.name)))?;
         self.threshold_pipeline = t;
         self.min_distance_pipeline = m;

@@ -1,10 +1,12 @@
 //! GPU backend (issue 3): WGSL compute kernels through wgpu, bit-compatible with the `cpu`
 //! backend outside the ±`BAND_MM` band around δ.
 //!
-//! Pipeline: `context` (device setup, built once) → `pack` (trees, pair decomposition and
-//! chain poses, shared with the CPU) → `pair_query` (the kernel `shaders/pair_query.wgsl`,
-//! tiled; CPU twin `twin_pair_query`) → `build` (pair tables, folded on the CPU by
-//! `build::finish`). `bench` times it against the `cpu` backend.
+//! Pipeline: `context` (device setup, built once) → `pack` (trees, pair decomposition, chain
+//! poses and the culls' world points, shared with the CPU) → per tile of a pair table two
+//! stages, `shaders/cull.wgsl` (bounds and compaction; CPU twin `twin_cull`) and
+//! `shaders/pair_query.wgsl` (one traversal per survivor; CPU twin `twin_pair_query`), hosted
+//! by `pair_query` → `build` (pair tables, folded on the CPU by `build::finish`). `bench`
+//! times it against the `cpu` backend, stage by stage.
 
 pub mod bench;
 pub mod build;
@@ -12,6 +14,7 @@ pub mod context;
 pub mod pack;
 pub mod pair_query;
 pub mod structs;
+pub mod twin_cull;
 pub mod twin_pair_query;
 
 pub use build::build_gpu;

@@ -13,7 +13,7 @@ use crate::build::sphere_tree::Node;
 use crate::math::Iso;
 use crate::scene::Scene;
 
-use super::structs::{GpuPose, PairParams};
+use super::structs::{GpuPose, PairParams, CULL_BLOCK};
 
 /// All bodies' trees, concatenated; node links and leaf ranges stay body-local.
 pub struct ScenePack {
@@ -55,8 +55,53 @@ pub struct PairPlan {
     /// Where configuration `(ia, ib)` goes in the table over `joints`; `None` when it is
     /// `ia * nb + ib` (A's joints all before B's).
     pub scatter: Option<(Vec<usize>, Vec<usize>)>,
-    /// Everything but the tile fields (`start`, `len`, `row_pitch`).
+    /// Stage `cull`'s inputs (`shaders/cull.wgsl`): per pose of A then B, the world root
+    /// centre with the root radius in `w`, and the world capsule end points; then per B-block
+    /// of `CULL_BLOCK` columns its representative root centre with root radius plus spread,
+    /// and its representative capsule with the capsule spread in `w`. See [`cull_data`].
+    pub cull: Vec<[f32; 4]>,
+    /// Everything but the tile fields (`start`, `len`, `row_pitch`, `row0`).
     pub params: PairParams,
+}
+
+/// Stage `cull`'s inputs for chains A (poses `pa`) and B (`pb`): the world points the `cpu`
+/// backend's culls use (`cpu::eval_pair`: `transform_point3a` of the root centre, capsule
+/// end points by `Capsule::transformed`), identical f32 values, and per B-block of
+/// `CULL_BLOCK` consecutive columns the middle pose's points with the block's spread: the
+/// largest distance [mm] of any pose's root centre (capsule end point) from the middle one's,
+/// in f64 from those f32 values, rounded up by 1e-6 relative plus 1e-3 mm so the f32 sums of
+/// `cull.wgsl` never shrink a bound.
+pub fn cull_data(prep: &Prepared, a: usize, b: usize, pa: &[Iso], pb: &[Iso]) -> Vec<[f32; 4]> {
+    use crate::math::Vec3A;
+    let mut out = Vec::with_capacity(3 * (pa.len() + pb.len()) + 3 * pb.len().div_ceil(CULL_BLOCK));
+    let world = |body: usize, t: &Iso| {
+        let root = prep.trees[body].root();
+        let c = t.transform_point3a(Vec3A::from_array(root.center));
+        let (p0, p1) = prep.capsules[body].transformed(t);
+        (c, root.radius, p0, p1)
+    };
+    let v4 = |v: Vec3A, w: f32| [v.x, v.y, v.z, w];
+    for (body, poses) in [(a, pa), (b, pb)] {
+        for t in poses {
+            let (c, r, p0, p1) = world(body, t);
+            out.extend([v4(c, r), v4(p0, 0.0), v4(p1, 0.0)]);
+        }
+    }
+    let wb: Vec<_> = pb.iter().map(|t| world(b, t)).collect();
+    for blk in wb.chunks(CULL_BLOCK) {
+        let (c, r, p0, p1) = blk[blk.len() / 2];
+        let spread = |f: &dyn Fn(&(Vec3A, f32, Vec3A, Vec3A)) -> Vec3A, rep: Vec3A| {
+            let s = blk
+                .iter()
+                .map(|w| (f(w).as_dvec3() - rep.as_dvec3()).length())
+                .fold(0.0, f64::max);
+            (s * (1.0 + 1e-6) + 1e-6 * rep.as_dvec3().length() + 1e-3) as f32
+        };
+        let s_sphere = spread(&|w| w.0, c);
+        let s_capsule = spread(&|w| w.2, p0).max(spread(&|w| w.3, p1));
+        out.extend([v4(c, r + s_sphere), v4(p0, s_capsule), v4(p1, 0.0)]);
+    }
+    out
 }
 
 impl PairPlan {
@@ -115,7 +160,11 @@ impl PairPlan {
             na,
             nb,
             scatter: (!contiguous).then_some((off_a, off_b)),
-            params,
+            cull: cull_data(prep, job.a, job.b, &pa, &pb),
+            params: PairParams {
+                blocks: nb.div_ceil(CULL_BLOCK) as u32,
+                ..params
+            },
         }
     }
 

@@ -1,12 +1,16 @@
-//! Host side of `shaders/pair_query.wgsl` (CPU twin: `twin_pair_query`): one pair table,
-//! cut into tiles so no binding exceeds the adapter's `max_storage_buffer_binding_size`,
-//! each tile dispatched in 2-D when it needs more than `max_groups_x` workgroups.
+//! Host side of a pair table's two stages (issue 10): `shaders/cull.wgsl` (CPU twin
+//! `twin_cull`) proves configurations free by bounds, whole B-blocks at once, and compacts
+//! the rest into a survivor list; `shaders/pair_query.wgsl` (CPU twin `twin_pair_query`)
+//! runs one traversal per survivor, so no lane idles on a settled configuration. The table is
+//! cut into tiles so no binding exceeds the adapter's `max_storage_buffer_binding_size`; each
+//! stage dispatches in 2-D when it needs more than `max_groups_x` workgroups. Only the
+//! survivor count (between the stages) and the survivors' results come back.
 
 use crate::error::{Error, Result};
 
 use super::context::GpuContext;
 use super::pack::{PairPlan, ScenePack};
-use super::structs::{PairParams, CODES_PER_WORD, STATS_WORDS, WORKGROUP};
+use super::structs::{PairParams, CODES_PER_WORD, CODE_SHIFT, LOCAL_BITS, STATS_WORDS, WORKGROUP};
 
 /// Which entry point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -18,46 +22,80 @@ pub enum Mode {
 }
 
 /// One tile's results: codes packed 4 bits per configuration (8 per word), and the f32
-/// clearance per configuration in `MinDistance` mode.
+/// clearance per configuration in `MinDistance` mode (the host expands the survivors'
+/// results: configurations stage `cull` settled have code 0 and clearance `cap`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TileOut {
     pub codes: Vec<u32>,
     pub clearance: Option<Vec<f32>>,
+    /// Stage `cull`'s survivors, tile-local, ascending (the GPU's list is in any order).
+    pub survivors: Vec<u32>,
     pub stats: Stats,
 }
 
-/// What the traversals of a tile cost (the stats words after its codes, `common.wgsl`).
-/// `overflow` is always counted; the rest only when the kernel runs with `debug` set
+/// What a tile's stages did (the stats words at the head of `work`, `common.wgsl`), and how
+/// long each stage took on the host's clock (submit to read-back). `survivors` and
+/// `overflow` are always counted; the rest only when the kernels run with `debug` set
 /// ([`PairKernel::debug`]), else zero.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Stats {
-    /// Invocations whose traversal overflowed its stack or was cut short by the driver (a
-    /// fault: never dropped).
-    pub overflow: u32,
-    /// Deepest stack of any invocation (entries); must stay below `STACK`.
+    /// Configurations given to stage `cull`.
+    pub configs: u64,
+    /// Configurations stage `cull` left for the traversal stage.
+    pub survivors: u64,
+    /// Traversals that overflowed their stack or were cut short by the driver (a fault:
+    /// never dropped).
+    pub overflow: u64,
+    /// Deepest stack of any traversal (entries); must stay below `STACK`.
     pub stack_high_water: u32,
-    /// Most node-pair steps of one invocation.
+    /// Most node-pair steps of one traversal.
     pub max_steps: u32,
-    /// All node-pair steps (wraps at 2³²; debug figures only).
-    pub steps: u32,
+    /// All node-pair steps.
+    pub steps: u64,
+    /// B-blocks stage `cull` tested, and those it culled whole.
+    pub blocks: u64,
+    pub blocks_culled: u64,
+    /// Per 8-lane group, 8 × its longest traversal, summed: `steps / lane_steps` is the
+    /// fraction of lanes busy in the traversal stage.
+    pub lane_steps: u64,
+    /// Seconds in stage `cull` and in stage `pair_query` (host clock, read-back included).
+    pub cull_s: f64,
+    pub query_s: f64,
 }
 
 impl Stats {
     fn from_words(w: &[u32]) -> Stats {
         Stats {
-            overflow: w[0],
-            stack_high_water: w[1],
-            max_steps: w[2],
-            steps: w[3],
+            survivors: w[0] as u64,
+            overflow: w[1] as u64,
+            stack_high_water: w[2],
+            max_steps: w[3],
+            steps: w[4] as u64,
+            blocks: w[5] as u64,
+            blocks_culled: w[6] as u64,
+            lane_steps: w[7] as u64,
+            ..Default::default()
         }
     }
 
     /// Fold another tile's stats into these.
     pub fn merge(&mut self, o: &Stats) {
+        self.configs += o.configs;
+        self.survivors += o.survivors;
         self.overflow += o.overflow;
         self.stack_high_water = self.stack_high_water.max(o.stack_high_water);
         self.max_steps = self.max_steps.max(o.max_steps);
-        self.steps = self.steps.wrapping_add(o.steps);
+        self.steps += o.steps;
+        self.blocks += o.blocks;
+        self.blocks_culled += o.blocks_culled;
+        self.lane_steps += o.lane_steps;
+        self.cull_s += o.cull_s;
+        self.query_s += o.query_s;
+    }
+
+    /// Fraction of lanes busy in the traversal stage (debug runs; `None` without data).
+    pub fn active_lanes(&self) -> Option<f64> {
+        (self.lane_steps > 0).then(|| self.steps as f64 / self.lane_steps as f64)
     }
 }
 
@@ -76,17 +114,16 @@ pub fn tiles(n: usize, max: usize) -> Vec<(usize, usize)> {
     (0..n).step_by(step).map(|s| (s, step.min(n - s))).collect()
 }
 
-/// The longest tile the context allows in `mode`.
-pub fn max_tile(ctx: &GpuContext, mode: Mode) -> usize {
-    let by_binding = match mode {
-        Mode::MinDistance => ctx.max_binding / 4,
-        Mode::Threshold => ctx.max_binding.saturating_mul(CODES_PER_WORD as u64 / 4),
-    };
+/// The longest tile the context allows (the same in both modes).
+pub fn max_tile(ctx: &GpuContext, _mode: Mode) -> usize {
+    // `work` holds a u32 per survivor (and `clearance` an f32): at most one per configuration.
+    let by_binding = ctx.max_binding / 4 - STATS_WORDS as u64;
     // One dispatch covers at most max_groups_x² workgroups.
     let by_dispatch = (ctx.max_groups_x as u64).pow(2) * WORKGROUP as u64;
     (ctx.tile_configs as u64)
         .min(by_binding)
         .min(by_dispatch)
+        .min(1 << LOCAL_BITS)
         .max(64) as usize
 }
 
@@ -102,9 +139,10 @@ pub struct Buffers {
     nodes: wgpu::Buffer,
     points: wgpu::Buffer,
     params: wgpu::Buffer,
-    codes: wgpu::Buffer,
+    /// Stats words, then the survivor list (`common.wgsl`).
+    work: wgpu::Buffer,
     clearance: wgpu::Buffer,
-    codes_staging: wgpu::Buffer,
+    work_staging: wgpu::Buffer,
     clearance_staging: wgpu::Buffer,
 }
 
@@ -112,7 +150,7 @@ impl Buffers {
     /// Upload the packed trees; size the tile buffers for tiles of `max_tile` configurations.
     pub fn new(ctx: &GpuContext, pack: &ScenePack, max_tile: usize, mode: Mode) -> Result<Buffers> {
         use wgpu::BufferUsages as U;
-        let code_bytes = ((max_tile.div_ceil(CODES_PER_WORD) + STATS_WORDS) * 4) as u64;
+        let work_bytes = ((max_tile + STATS_WORDS) * 4) as u64;
         let clr_bytes = if mode == Mode::MinDistance {
             max_tile as u64 * 4
         } else {
@@ -126,9 +164,9 @@ impl Buffers {
                 std::mem::size_of::<PairParams>() as u64,
                 U::UNIFORM | U::COPY_DST,
             )?,
-            codes: ctx.buffer("codes", code_bytes, U::STORAGE | U::COPY_SRC | U::COPY_DST)?,
+            work: ctx.buffer("work", work_bytes, U::STORAGE | U::COPY_SRC | U::COPY_DST)?,
             clearance: ctx.buffer("clearance", clr_bytes, U::STORAGE | U::COPY_SRC)?,
-            codes_staging: ctx.buffer("codes staging", code_bytes, U::MAP_READ | U::COPY_DST)?,
+            work_staging: ctx.buffer("work staging", work_bytes, U::MAP_READ | U::COPY_DST)?,
             clearance_staging: ctx.buffer(
                 "clearance staging",
                 clr_bytes,
@@ -138,15 +176,18 @@ impl Buffers {
     }
 }
 
-/// One pair's kernel: its poses uploaded and its bind group made.
+/// One pair's kernels: its poses and cull data uploaded and both stages' bind groups made.
 pub struct PairKernel<'a> {
     ctx: &'a GpuContext,
     bufs: &'a Buffers,
     plan: &'a PairPlan,
     mode: Mode,
-    bind_group: wgpu::BindGroup,
+    cull_group: wgpu::BindGroup,
+    query_group: wgpu::BindGroup,
+    query_pipeline: wgpu::ComputePipeline,
     _poses: wgpu::Buffer,
-    /// Count steps and stack high-water marks (slower: atomics per invocation).
+    _cull: wgpu::Buffer,
+    /// Count steps, blocks, lanes and stack high-water marks (slower: atomics per invocation).
     pub debug: bool,
 }
 
@@ -164,6 +205,7 @@ impl<'a> PairKernel<'a> {
             )));
         }
         let poses = ctx.upload("poses", bytemuck::cast_slice(&plan.poses))?;
+        let cull = ctx.upload("cull", bytemuck::cast_slice(&plan.cull))?;
         let pipeline = match mode {
             Mode::Threshold => &ctx.threshold_pipeline,
             Mode::MinDistance => &ctx.min_distance_pipeline,
@@ -173,64 +215,171 @@ impl<'a> PairKernel<'a> {
             entry(1, &bufs.nodes),
             entry(2, &bufs.points),
             entry(3, &poses),
-            entry(4, &bufs.codes),
+            entry(4, &bufs.work),
         ];
         if mode == Mode::MinDistance {
             entries.push(entry(5, &bufs.clearance));
         }
-        // Bind group: the auto layout of the entry point holds only the bindings it uses.
-        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        // Bind groups: the auto layout of an entry point holds only the bindings it uses.
+        let query_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("pair_query"),
             layout: &pipeline.get_bind_group_layout(0),
             entries: &entries,
+        });
+        let cull_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("cull"),
+            layout: &ctx.cull_pipeline.get_bind_group_layout(0),
+            entries: &[
+                entry(0, &bufs.params),
+                entry(1, &cull),
+                entry(2, &bufs.work),
+            ],
         });
         Ok(PairKernel {
             ctx,
             bufs,
             plan,
             mode,
-            bind_group,
+            cull_group,
+            query_group,
+            query_pipeline: pipeline.clone(),
             _poses: poses,
+            _cull: cull,
             debug: crate::build::trace(),
         })
     }
 
-    /// Run configurations `start .. start + len` of the pair table.
-    pub fn run_tile(&self, start: usize, len: usize) -> Result<TileOut> {
+    fn dispatch(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        group: &wgpu::BindGroup,
+        params: PairParams,
+        n: usize,
+        clear: bool,
+    ) {
         let ctx = self.ctx;
-        let (gx, gy) = dispatch_size(len, ctx.max_groups_x);
+        let (gx, gy) = dispatch_size(n, ctx.max_groups_x);
         let params = PairParams {
-            start: start as u32,
-            len: len as u32,
             row_pitch: gx * WORKGROUP,
             debug: self.debug as u32,
-            ..self.plan.params
+            ..params
         };
         ctx.queue
             .write_buffer(&self.bufs.params, 0, bytemuck::bytes_of(&params));
-        let code_words = len.div_ceil(CODES_PER_WORD);
-        let code_bytes = ((code_words + STATS_WORDS) * 4) as u64;
-        let clr_bytes = len as u64 * 4;
-        // Encoder: clear the code words, dispatch, copy results to the staging buffers.
         let mut enc = ctx.device.create_command_encoder(&Default::default());
-        enc.clear_buffer(&self.bufs.codes, 0, Some(code_bytes.next_multiple_of(4)));
+        if clear {
+            enc.clear_buffer(&self.bufs.work, 0, Some((STATS_WORDS * 4) as u64));
+        }
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("pair_query"),
+                label: pipeline_label(clear),
                 timestamp_writes: None,
             });
-            pass.set_pipeline(match self.mode {
-                Mode::Threshold => &ctx.threshold_pipeline,
-                Mode::MinDistance => &ctx.min_distance_pipeline,
-            });
-            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, group, &[]);
             pass.dispatch_workgroups(gx, gy, 1);
         }
         ctx.queue.submit([enc.finish()]);
-        let words = ctx.read_back(&self.bufs.codes, &self.bufs.codes_staging, code_bytes)?;
-        let mut codes: Vec<u32> = bytemuck::pod_collect_to_vec(&words[..code_bytes as usize]);
-        let stats = Stats::from_words(&codes[code_words..]);
-        codes.truncate(code_words);
+    }
+
+    /// Run configurations `start .. start + len` of the pair table through both stages.
+    pub fn run_tile(&self, start: usize, len: usize) -> Result<TileOut> {
+        let ctx = self.ctx;
+        let nb = self.plan.nb.max(1);
+        let mut codes = vec![0u32; len.div_ceil(CODES_PER_WORD)];
+        let cap = self.plan.params.cap;
+        let mut clearance = (self.mode == Mode::MinDistance).then(|| vec![cap; len]);
+        if len == 0 {
+            return Ok(TileOut {
+                codes,
+                clearance,
+                survivors: Vec::new(),
+                stats: Stats::default(),
+            });
+        }
+        // Stage `cull`: one invocation per (row, B-block) the tile touches.
+        let t0 = std::time::Instant::now();
+        let (row0, row1) = (start / nb, (start + len - 1) / nb + 1);
+        let blocks = self.plan.params.blocks as usize;
+        let p = PairParams {
+            start: start as u32,
+            len: len as u32,
+            row0: row0 as u32,
+            ..self.plan.params
+        };
+        self.dispatch(
+            &ctx.cull_pipeline,
+            &self.cull_group,
+            p,
+            (row1 - row0) * blocks,
+            true,
+        );
+        let head = ctx.read_back(
+            &self.bufs.work,
+            &self.bufs.work_staging,
+            (STATS_WORDS * 4) as u64,
+        )?;
+        let head: Vec<u32> = bytemuck::pod_collect_to_vec(&head[..STATS_WORDS * 4]);
+        let n = head[0] as usize;
+        if n > len {
+            return Err(Error::runtime(format!(
+                "GPU {}: stage cull reported {n} survivors of a {len}-configuration tile",
+                ctx.describe()
+            )));
+        }
+        let cull_s = t0.elapsed().as_secs_f64();
+        // Stage `pair_query`: one invocation per survivor.
+        let t1 = std::time::Instant::now();
+        let mut stats = Stats::from_words(&head);
+        let mut survivors = Vec::with_capacity(n);
+        if n > 0 {
+            let pipeline = &self.query_pipeline;
+            self.dispatch(
+                pipeline,
+                &self.query_group,
+                PairParams {
+                    start: start as u32,
+                    len: n as u32,
+                    ..self.plan.params
+                },
+                n,
+                false,
+            );
+            let bytes = ((STATS_WORDS + n) * 4) as u64;
+            let w = ctx.read_back(&self.bufs.work, &self.bufs.work_staging, bytes)?;
+            let w: Vec<u32> = bytemuck::pod_collect_to_vec(&w[..bytes as usize]);
+            stats = Stats::from_words(&w);
+            let d = match self.mode {
+                Mode::Threshold => None,
+                Mode::MinDistance => {
+                    let b = ctx.read_back(
+                        &self.bufs.clearance,
+                        &self.bufs.clearance_staging,
+                        n as u64 * 4,
+                    )?;
+                    Some(bytemuck::pod_collect_to_vec::<u8, f32>(&b[..n * 4]))
+                }
+            };
+            let mask = (1u32 << LOCAL_BITS) - 1;
+            for (i, &v) in w[STATS_WORDS..].iter().enumerate() {
+                let lin = (v & mask) as usize;
+                if lin >= len {
+                    return Err(Error::runtime(format!(
+                        "GPU {}: survivor entry {v:#x} outside its tile of {len}",
+                        ctx.describe()
+                    )));
+                }
+                survivors.push(lin as u32);
+                codes[lin / CODES_PER_WORD] |= (v >> CODE_SHIFT) << ((lin % CODES_PER_WORD) * 4);
+                if let (Some(c), Some(d)) = (clearance.as_mut(), d.as_ref()) {
+                    c[lin] = d[i];
+                }
+            }
+        }
+        survivors.sort_unstable();
+        stats.configs = len as u64;
+        stats.cull_s = cull_s;
+        stats.query_s = t1.elapsed().as_secs_f64();
         if stats.overflow > 0 {
             // Unreachable for trees of median splits (depth bound in `sphere_tree`); if it
             // ever happens the tile's bits are incomplete, so the build must fail, not lie.
@@ -245,23 +394,17 @@ impl<'a> PairKernel<'a> {
                 crate::build::query::STACK
             )));
         }
-        let clearance = match self.mode {
-            Mode::Threshold => None,
-            Mode::MinDistance => {
-                let b = ctx.read_back(
-                    &self.bufs.clearance,
-                    &self.bufs.clearance_staging,
-                    clr_bytes,
-                )?;
-                Some(bytemuck::pod_collect_to_vec(&b[..clr_bytes as usize]))
-            }
-        };
         Ok(TileOut {
             codes,
             clearance,
+            survivors,
             stats,
         })
     }
+}
+
+fn pipeline_label(cull: bool) -> Option<&'static str> {
+    Some(if cull { "cull" } else { "pair_query" })
 }
 
 fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {

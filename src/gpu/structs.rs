@@ -72,15 +72,26 @@ pub struct PairParams {
     pub cap_b: Capsule,
     /// 1: count traversal steps and the stack high-water mark into the stats words.
     pub debug: u32,
-    pub _pad: [u32; 3],
+    /// Stage `cull`: first row `ia` of its invocations, and B-blocks per row
+    /// (`nb.div_ceil(CULL_BLOCK)`); invocation `(ia − row0) · blocks + j` tests block `j`.
+    pub row0: u32,
+    pub blocks: u32,
+    pub _pad: u32,
 }
 
 /// Invocations per workgroup; keep in sync with `@workgroup_size` in `shaders/pair_query.wgsl`.
 pub const WORKGROUP: u32 = 64;
-/// Codes per u32 word (4 bits each); keep in sync with `CODES_PER_WORD` in `common.wgsl`.
+/// Codes per u32 word (4 bits each) of a tile's dense codes (`pair_query::TileOut`, host side).
 pub const CODES_PER_WORD: usize = 8;
-/// u32 stats words after a tile's code words; keep in sync with `STATS_WORDS` in `common.wgsl`.
-pub const STATS_WORDS: usize = 4;
+/// u32 stats words at the head of the `work` buffer; keep in sync with `STATS_WORDS` in
+/// `common.wgsl`.
+pub const STATS_WORDS: usize = 8;
+/// Columns `ib` per B-block of stage `cull`; keep in sync with `CULL_BLOCK` in `common.wgsl`.
+pub const CULL_BLOCK: usize = 64;
+/// Survivor entries hold the tile-local configuration in their low 24 bits and the code in
+/// the top 4 (`common.wgsl`: `LOCAL_MASK`, `CODE_SHIFT`): tiles are at most 2²⁴ long.
+pub const LOCAL_BITS: u32 = 24;
+pub const CODE_SHIFT: u32 = 28;
 
 #[cfg(test)]
 mod tests {

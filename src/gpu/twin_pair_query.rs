@@ -71,6 +71,7 @@ pub fn run_tile(trees: &[SphereTree], plan: &PairPlan, p: &PairParams, mode: Mod
     TileOut {
         codes,
         clearance,
+        survivors: super::twin_cull::survivors(plan, p).0,
         stats: Default::default(),
     }
 }

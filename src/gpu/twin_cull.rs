@@ -1,0 +1,53 @@
+//! CPU twin of stage `cull` (`shaders/cull.wgsl`): the same inputs (`PairPlan::cull`,
+//! `PairParams`) and the same steps per (row, B-block): the block bound, then the per-pose
+//! bounds. Returns the survivors (tile-local configurations, ascending) and the blocks culled
+//! whole; the kernel's list holds the same set in any order.
+
+use crate::build::capsule;
+use crate::math::Vec3A;
+
+use super::pack::PairPlan;
+use super::structs::{PairParams, CULL_BLOCK};
+
+/// `far` of `cull.wgsl`: entry `a` of A against entry `b` of B.
+fn far(c: &[[f32; 4]], p: &PairParams, a: usize, b: usize) -> bool {
+    let v = |i: usize| Vec3A::new(c[i][0], c[i][1], c[i][2]);
+    capsule::sphere_lower_bound(v(a), c[a][3], v(b), c[b][3]) > p.reach
+        || capsule::lower_bound(
+            (v(a + 1), v(a + 2)),
+            p.cap_a.radius,
+            (v(b + 1), v(b + 2)),
+            p.cap_b.radius + c[b + 1][3],
+        ) > p.reach
+}
+
+/// Survivors of the tile `p.start .. p.start + p.len`, and the number of B-blocks culled whole.
+pub fn survivors(plan: &PairPlan, p: &PairParams) -> (Vec<u32>, usize) {
+    let (na, nb) = (p.na as usize, p.nb as usize);
+    let (start, end) = (p.start as usize, (p.start + p.len) as usize);
+    let mut out = Vec::new();
+    let mut culled = 0;
+    if start >= end || nb == 0 {
+        return (out, culled);
+    }
+    for row in start / nb..=(end - 1) / nb {
+        for j in 0..nb.div_ceil(CULL_BLOCK) {
+            let first = row * nb;
+            let lo = start.max(first + j * CULL_BLOCK);
+            let hi = end.min(first + ((j + 1) * CULL_BLOCK).min(nb));
+            if lo >= hi {
+                continue;
+            }
+            if far(&plan.cull, p, 3 * row, 3 * (na + nb + j)) {
+                culled += 1;
+                continue;
+            }
+            for k in lo..hi {
+                if !far(&plan.cull, p, 3 * row, 3 * (na + k - first)) {
+                    out.push((k - start) as u32);
+                }
+            }
+        }
+    }
+    (out, culled)
+}
