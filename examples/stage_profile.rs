@@ -28,6 +28,7 @@ fn main() {
             (0u64, 0u64, 0u64, 0u64, 0u64, 0u64, 0u64);
         let mut hist = [0u64; 12];
         let mut hint_hits = 0u64;
+        let mut hit_steps = 0u64;
         for ia in 0..p.na {
             let mut hint = [0u32; 2];
             for ib in 0..p.nb {
@@ -103,6 +104,9 @@ fn main() {
                     }
                 }
                 hits += hit as u64;
+                if hit {
+                    hit_steps += s;
+                }
                 steps += s;
                 leaves += l;
                 maxs = maxs.max(s);
@@ -115,6 +119,11 @@ fn main() {
             100.0 * surv as f64 / plan.len() as f64, hits, hint_hits, steps,
             steps as f64 / surv.max(1) as f64, maxs, leaves, leaves as f64 / surv.max(1) as f64
         );
-        println!("  steps log2 histogram: {:?}", hist);
+        println!(
+            "  steps log2 histogram: {:?}; steps of deep hits {} ({:.1}/hit)",
+            hist,
+            hit_steps,
+            hit_steps as f64 / hits.max(1) as f64
+        );
     }
 }

@@ -109,26 +109,51 @@ pub fn run(a: Args) -> Result<u8> {
     Ok(0)
 }
 
-/// `gpu` vs `cpu` on the 5° scene and W1 in the same run, with the adapter's name.
+/// `gpu` vs `cpu` on the 5° scene and W1 in the same run, on each software or `WGPU_BACKEND`
+/// adapter, with per-stage figures (issue 10).
 #[cfg(feature = "gpu")]
 fn gpu_suite() -> Result<Value> {
     eprintln!(
         "bench: gpu vs cpu (occupancy) on {:?}",
         crate::gpu::bench::SCENES
     );
-    let v = crate::gpu::bench::run(None, crate::gpu::bench::SCENES, false)?;
-    eprintln!(
-        "  adapter: {} ({})",
-        v["adapter"]["name"], v["adapter"]["backend"]
-    );
-    for r in v["scenes"].as_array().into_iter().flatten() {
-        let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
-        eprintln!(
-            "  {}: {} configurations, gpu {:.3} s ({:.3e}/s), cpu {:.3} s ({:.3e}/s), gpu/cpu {:.3}, bits differing {}",
-            r["scene"], r["configs"], f("gpu_seconds"), f("gpu_configs_per_s"), f("cpu_seconds"), f("cpu_configs_per_s"), f("gpu_over_cpu"), r["bits_differing"]
-        );
+    let mut runs = Vec::new();
+    let mut last_err = None;
+    for ctx in crate::gpu::bench::contexts() {
+        let ctx = match ctx {
+            Ok(c) => c,
+            Err(e) => {
+                eprintln!("  (skipped an adapter: {e})");
+                last_err = Some(e);
+                continue;
+            }
+        };
+        let v = crate::gpu::bench::run(Some(&ctx), crate::gpu::bench::SCENES, false)?;
+        eprintln!("  adapter: {}", ctx.describe());
+        for r in v["scenes"].as_array().into_iter().flatten() {
+            let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+            eprintln!(
+                "  {}: {} configurations, gpu {:.3} s ({:.3e}/s), cpu {:.3} s ({:.3e}/s), gpu/cpu {:.3}, bits differing {}",
+                r["scene"], r["configs"], f("gpu_seconds"), f("gpu_configs_per_s"), f("cpu_seconds"), f("cpu_configs_per_s"), f("gpu_over_cpu"), r["bits_differing"]
+            );
+            let (c, t) = (&r["stages"]["cull"], &r["stages"]["traversal"]);
+            eprintln!(
+                "    stage cull: {} configurations in, {} of {} B-blocks culled whole, {} survivors out, {:.3} s",
+                c["configs_in"], c["b_blocks_culled_whole"], c["b_blocks_tested"], c["survivors_out"], c["seconds"].as_f64().unwrap_or(f64::NAN)
+            );
+            eprintln!(
+                "    stage traversal: {} survivors in, {} node-pair steps, active lanes {}, {:.3} s",
+                t["survivors_in"], t["node_pair_steps"],
+                t["active_lane_fraction"].as_f64().map_or("-".into(), |x| format!("{:.1} %", 100.0 * x)),
+                t["seconds"].as_f64().unwrap_or(f64::NAN)
+            );
+        }
+        runs.push(v);
     }
-    Ok(v)
+    if runs.is_empty() {
+        return Err(last_err.unwrap_or_else(|| Error::runtime("bench --suite gpu: no adapter")));
+    }
+    Ok(Value::Array(runs))
 }
 
 #[cfg(not(feature = "gpu"))]

@@ -1,5 +1,6 @@
 //! `gpu` vs `cpu` in the same run on the same scenes: configurations per second, with the
-//! adapter's name. Wired into `confmap bench` by the lead.
+//! adapter's name, and per stage (issue 10) what went in and out, the work and the seconds.
+//! Wired into `confmap bench --suite gpu`.
 
 use std::path::Path;
 use std::time::Instant;
@@ -46,6 +47,10 @@ pub fn run(ctx: Option<&GpuContext>, scenes: &[&str], clearance: bool) -> Result
         let differ = (0..n)
             .filter(|&i| cpu.occupancy.get(i) != gpu.occupancy.get(i))
             .count();
+        // Stage figures: seconds from a plain run, counts from a debug run (its atomics
+        // slow the kernels, so its seconds are not the build's).
+        let (_, plain) = super::build::pair_tables_stats(&scene, &opts, ctx, false)?;
+        let (_, dbg) = super::build::pair_tables_stats(&scene, &opts, ctx, true)?;
         rows.push(json!({
             "scene": path,
             "configs": n,
@@ -58,12 +63,49 @@ pub fn run(ctx: Option<&GpuContext>, scenes: &[&str], clearance: bool) -> Result
             "bits_differing": differ,
             "band_cpu": cpu.band,
             "band_gpu": gpu.band,
+            "stages": stages_json(&plain, &dbg),
         }));
     }
     Ok(json!({
         "adapter": ctx.adapter_json(),
+        "adapter_label": ctx.describe(),
         "cpu_threads": rayon::current_num_threads(),
         "gpu_setup_seconds": setup_s,
         "scenes": rows,
     }))
+}
+
+/// Per stage: configurations in, survivors out, work, seconds (`plain`), and from the debug
+/// run (`dbg`) the blocks, traversal steps and the active-lane fraction.
+pub fn stages_json(plain: &super::pair_query::Stats, dbg: &super::pair_query::Stats) -> Value {
+    json!({
+        "cull": {
+            "configs_in": plain.configs,
+            "b_blocks_tested": dbg.blocks,
+            "b_blocks_culled_whole": dbg.blocks_culled,
+            "survivors_out": plain.survivors,
+            "seconds": plain.cull_s,
+        },
+        "traversal": {
+            "survivors_in": plain.survivors,
+            "node_pair_steps": dbg.steps,
+            "max_steps": dbg.max_steps,
+            "stack_high_water": dbg.stack_high_water,
+            "active_lane_fraction": dbg.active_lanes(),
+            "seconds": plain.query_s,
+        },
+    })
+}
+
+/// The adapters `bench --suite gpu` runs on: the one `WGPU_BACKEND` names when it is set,
+/// else each of Vulkan and GL that has an adapter (the two software adapters here), so
+/// both appear beside `cpu` in one run.
+pub fn contexts() -> Vec<Result<GpuContext>> {
+    if std::env::var_os("WGPU_BACKEND").is_some() {
+        return vec![GpuContext::new(Require::Any)];
+    }
+    [wgpu::Backends::VULKAN, wgpu::Backends::GL]
+        .into_iter()
+        .map(|b| GpuContext::with_backends(b, Require::Any))
+        .collect()
 }

@@ -30,6 +30,17 @@ pub fn build_gpu(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Result
 
 /// Every checked pair's table, computed on the GPU.
 pub fn pair_tables(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Result<Vec<PairTable>> {
+    Ok(pair_tables_stats(scene, opts, ctx, crate::build::trace())?.0)
+}
+
+/// [`pair_tables`], with the stages' figures summed over every pair and tile; `debug` counts
+/// steps, blocks and lanes too (slower: atomics per invocation).
+pub fn pair_tables_stats(
+    scene: &Scene,
+    opts: &BuildOptions,
+    ctx: &GpuContext,
+    debug: bool,
+) -> Result<(Vec<PairTable>, pair_query::Stats)> {
     let prep = Prepared::with_leaf(scene, super::GPU_LEAF_SIZE);
     let pack = ScenePack::new(&prep);
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
@@ -49,9 +60,11 @@ pub fn pair_tables(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Resu
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
     let mut tables = Vec::with_capacity(plans.len());
+    let mut total = pair_query::Stats::default();
     for plan in &plans {
         let t1 = Instant::now();
-        let kernel = PairKernel::new(ctx, &bufs, plan, mode)?;
+        let mut kernel = PairKernel::new(ctx, &bufs, plan, mode)?;
+        kernel.debug = debug;
         let n = plan.len();
         let mut table = PairTable {
             joints: plan.joints.clone(),
@@ -87,11 +100,12 @@ pub fn pair_tables(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Resu
                     .map_or("-".to_string(), |f| format!("{:.1} %", 100.0 * f)),
             );
         }
+        total.merge(&stats);
         tables.push(table);
     }
     pb.finish_and_clear();
     ctx.check()?;
-    Ok(tables)
+    Ok((tables, total))
 }
 
 /// Put a tile's results into the pair table (through the plan's scatter when A's joints do

@@ -88,17 +88,18 @@ pub fn cull_data(prep: &Prepared, a: usize, b: usize, pa: &[Iso], pb: &[Iso]) ->
         }
     }
     let wb: Vec<_> = pb.iter().map(|t| world(b, t)).collect();
+    // Largest distance of `pts` from `rep`, rounded up (see above).
+    let spread = |pts: &mut dyn Iterator<Item = Vec3A>, rep: Vec3A| {
+        let s = pts
+            .map(|p| (p.as_dvec3() - rep.as_dvec3()).length())
+            .fold(0.0, f64::max);
+        (s * (1.0 + 1e-6) + 1e-6 * rep.as_dvec3().length() + 1e-3) as f32
+    };
     for blk in wb.chunks(CULL_BLOCK) {
         let (c, r, p0, p1) = blk[blk.len() / 2];
-        let spread = |f: &dyn Fn(&(Vec3A, f32, Vec3A, Vec3A)) -> Vec3A, rep: Vec3A| {
-            let s = blk
-                .iter()
-                .map(|w| (f(w).as_dvec3() - rep.as_dvec3()).length())
-                .fold(0.0, f64::max);
-            (s * (1.0 + 1e-6) + 1e-6 * rep.as_dvec3().length() + 1e-3) as f32
-        };
-        let s_sphere = spread(&|w| w.0, c);
-        let s_capsule = spread(&|w| w.2, p0).max(spread(&|w| w.3, p1));
+        let s_sphere = spread(&mut blk.iter().map(|w| w.0), c);
+        let s_capsule =
+            spread(&mut blk.iter().map(|w| w.2), p0).max(spread(&mut blk.iter().map(|w| w.3), p1));
         out.extend([v4(c, r + s_sphere), v4(p0, s_capsule), v4(p1, 0.0)]);
     }
     out

@@ -120,11 +120,8 @@ pub fn max_tile(ctx: &GpuContext, _mode: Mode) -> usize {
     let by_binding = ctx.max_binding / 4 - STATS_WORDS as u64;
     // One dispatch covers at most max_groups_x² workgroups.
     let by_dispatch = (ctx.max_groups_x as u64).pow(2) * WORKGROUP as u64;
-    (ctx.tile_configs as u64)
-        .min(by_binding)
-        .min(by_dispatch)
-        .min(1 << LOCAL_BITS)
-        .max(64) as usize
+    let most = by_binding.min(by_dispatch).min(1 << LOCAL_BITS);
+    (ctx.tile_configs as u64).clamp(64, most.max(64)) as usize
 }
 
 /// Workgroup counts `(x, y)` for `len` invocations.
