@@ -84,8 +84,10 @@ const STAT_LANE_STEPS: u32 = 7u;
 const STATS_WORDS: u32 = 8u;
 const LOCAL_MASK: u32 = 0x00ffffffu;
 const CODE_SHIFT: u32 = 28u;
-// Columns per B-block of stage `cull` (keep in sync with `gpu::structs::CULL_BLOCK`).
+// Columns per B-block of stage `cull`, and per sub-block (keep in sync with
+// `gpu::structs::CULL_BLOCK`, `CULL_SUB`).
 const CULL_BLOCK: u32 = 64u;
+const CULL_SUB: u32 = 8u;
 
 fn pose_point(t: Pose, p: vec3<f32>) -> vec3<f32> {
     return t.x.xyz * p.x + t.y.xyz * p.y + t.z.xyz * p.z + t.t.xyz;

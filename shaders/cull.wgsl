@@ -10,12 +10,14 @@
 //    the representative capsule inflated by the block's spread (every point of a block
 //    pose's segment lies within the spread of the representative segment's point with the
 //    same parameter, so the segment distance drops by at most the spread);
-// 2. per configuration of a block that is not culled whole: root spheres, then capsules.
+// 2. the same per sub-block of CULL_SUB columns of a block not culled whole;
+// 3. per configuration of a sub-block not culled whole: root spheres, then capsules.
 // A survivor is appended with one atomicAdd; the list's order does not matter.
 
 @group(0) @binding(0) var<uniform> P: PairParams;
 // Per pose of A then B: [root centre, root radius], [capsule p0], [capsule p1] (world, f32);
-// then per B-block: [centre, root radius + spread], [p0, capsule spread], [p1].
+// then per B-block: [centre, root radius + spread], [p0, capsule spread], [p1], followed by the
+// same three for each of its CULL_BLOCK / CULL_SUB sub-blocks.
 @group(0) @binding(1) var<storage, read> cull: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read_write> work: array<atomic<u32>>;
 
@@ -42,7 +44,7 @@ fn cull_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let hi = min(P.start + P.len, first + min((j + 1u) * CULL_BLOCK, P.nb));
     if row < P.na && lo < hi {
         let a = 3u * row;
-        let blk = 3u * (P.na + P.nb + j);
+        let blk = 3u * (P.na + P.nb) + 3u * (1u + CULL_BLOCK / CULL_SUB) * j;
         let whole = far(a, blk);
         if P.debug != 0u {
             atomicAdd(&work[STAT_BLOCKS], 1u);
@@ -51,12 +53,19 @@ fn cull_main(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
         }
         if !whole {
-            // At most CULL_BLOCK iterations: far below Mesa's loop limit (docs/gpu.md).
-            for (var k = lo; k < hi; k++) {
-                if !far(a, 3u * (P.na + k - first)) {
-                    let slot = atomicAdd(&work[STAT_SURVIVORS], 1u);
-                    if slot + STATS_WORDS < arrayLength(&work) {
-                        atomicStore(&work[STATS_WORDS + slot], k - P.start);
+            // At most CULL_BLOCK / CULL_SUB + CULL_BLOCK iterations in all: far below Mesa's
+            // loop limit (docs/gpu.md).
+            for (var sub = 0u; sub < CULL_BLOCK / CULL_SUB; sub++) {
+                let s0 = max(lo, first + j * CULL_BLOCK + sub * CULL_SUB);
+                let s1 = min(hi, first + j * CULL_BLOCK + (sub + 1u) * CULL_SUB);
+                if s0 < s1 && !far(a, blk + 3u * (1u + sub)) {
+                    for (var k = s0; k < s1; k++) {
+                        if !far(a, 3u * (P.na + k - first)) {
+                            let slot = atomicAdd(&work[STAT_SURVIVORS], 1u);
+                            if slot + STATS_WORDS < arrayLength(&work) {
+                                atomicStore(&work[STATS_WORDS + slot], k - P.start);
+                            }
+                        }
                     }
                 }
             }

@@ -119,6 +119,7 @@ fn constants_match_rust() {
             confmap::gpu::structs::STATS_WORDS.to_string(),
         ),
         ("CULL_BLOCK", confmap::gpu::structs::CULL_BLOCK.to_string()),
+        ("CULL_SUB", confmap::gpu::structs::CULL_SUB.to_string()),
         ("CODE_SHIFT", confmap::gpu::structs::CODE_SHIFT.to_string()),
     ];
     for (name, v) in want {

@@ -13,7 +13,7 @@ use crate::build::sphere_tree::Node;
 use crate::math::Iso;
 use crate::scene::Scene;
 
-use super::structs::{GpuPose, PairParams, CULL_BLOCK};
+use super::structs::{GpuPose, PairParams, CULL_BLOCK, CULL_SUB};
 
 /// All bodies' trees, concatenated; node links and leaf ranges stay body-local.
 pub struct ScenePack {
@@ -67,13 +67,16 @@ pub struct PairPlan {
 /// Stage `cull`'s inputs for chains A (poses `pa`) and B (`pb`): the world points the `cpu`
 /// backend's culls use (`cpu::eval_pair`: `transform_point3a` of the root centre, capsule
 /// end points by `Capsule::transformed`), identical f32 values, and per B-block of
-/// `CULL_BLOCK` consecutive columns the middle pose's points with the block's spread: the
+/// `CULL_BLOCK` consecutive columns, then per sub-block of `CULL_SUB` of them, the middle
+/// pose's points with the block's spread: the
 /// largest distance [mm] of any pose's root centre (capsule end point) from the middle one's,
 /// in f64 from those f32 values, rounded up by 1e-6 relative plus 1e-3 mm so the f32 sums of
 /// `cull.wgsl` never shrink a bound.
 pub fn cull_data(prep: &Prepared, a: usize, b: usize, pa: &[Iso], pb: &[Iso]) -> Vec<[f32; 4]> {
     use crate::math::Vec3A;
-    let mut out = Vec::with_capacity(3 * (pa.len() + pb.len()) + 3 * pb.len().div_ceil(CULL_BLOCK));
+    let per_block = 3 * (1 + CULL_BLOCK / CULL_SUB);
+    let mut out =
+        Vec::with_capacity(3 * (pa.len() + pb.len()) + per_block * pb.len().div_ceil(CULL_BLOCK));
     let world = |body: usize, t: &Iso| {
         let root = prep.trees[body].root();
         let c = t.transform_point3a(Vec3A::from_array(root.center));
@@ -95,12 +98,22 @@ pub fn cull_data(prep: &Prepared, a: usize, b: usize, pa: &[Iso], pb: &[Iso]) ->
             .fold(0.0, f64::max);
         (s * (1.0 + 1e-6) + 1e-6 * rep.as_dvec3().length() + 1e-3) as f32
     };
-    for blk in wb.chunks(CULL_BLOCK) {
+    // A block's (or sub-block's) representative points and spreads, padded to
+    // CULL_BLOCK / CULL_SUB sub-blocks per block (a short last block repeats its last
+    // sub-block; the kernel never reads past the columns it has).
+    let bound = |blk: &[(Vec3A, f32, Vec3A, Vec3A)]| {
         let (c, r, p0, p1) = blk[blk.len() / 2];
         let s_sphere = spread(&mut blk.iter().map(|w| w.0), c);
         let s_capsule =
             spread(&mut blk.iter().map(|w| w.2), p0).max(spread(&mut blk.iter().map(|w| w.3), p1));
-        out.extend([v4(c, r + s_sphere), v4(p0, s_capsule), v4(p1, 0.0)]);
+        [v4(c, r + s_sphere), v4(p0, s_capsule), v4(p1, 0.0)]
+    };
+    for blk in wb.chunks(CULL_BLOCK) {
+        out.extend(bound(blk));
+        let subs: Vec<_> = blk.chunks(CULL_SUB).collect();
+        for k in 0..CULL_BLOCK / CULL_SUB {
+            out.extend(bound(subs[k.min(subs.len() - 1)]));
+        }
     }
     out
 }

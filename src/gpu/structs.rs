@@ -86,8 +86,10 @@ pub const CODES_PER_WORD: usize = 8;
 /// u32 stats words at the head of the `work` buffer; keep in sync with `STATS_WORDS` in
 /// `common.wgsl`.
 pub const STATS_WORDS: usize = 8;
-/// Columns `ib` per B-block of stage `cull`; keep in sync with `CULL_BLOCK` in `common.wgsl`.
+/// Columns `ib` per B-block of stage `cull`, and per sub-block (`CULL_BLOCK / CULL_SUB` of them
+/// per block); keep in sync with `CULL_BLOCK`, `CULL_SUB` in `common.wgsl`.
 pub const CULL_BLOCK: usize = 64;
+pub const CULL_SUB: usize = 8;
 /// Survivor entries hold the tile-local configuration in their low 24 bits and the code in
 /// the top 4 (`common.wgsl`: `LOCAL_MASK`, `CODE_SHIFT`): tiles are at most 2²⁴ long.
 pub const LOCAL_BITS: u32 = 24;

@@ -1,13 +1,13 @@
 //! CPU twin of stage `cull` (`shaders/cull.wgsl`): the same inputs (`PairPlan::cull`,
-//! `PairParams`) and the same steps per (row, B-block): the block bound, then the per-pose
-//! bounds. Returns the survivors (tile-local configurations, ascending) and the blocks culled
+//! `PairParams`) and the same steps per (row, B-block): the block bound, the sub-block
+//! bounds, then the per-pose bounds. Returns the survivors (tile-local configurations, ascending) and the blocks culled
 //! whole; the kernel's list holds the same set in any order.
 
 use crate::build::capsule;
 use crate::math::Vec3A;
 
 use super::pack::PairPlan;
-use super::structs::{PairParams, CULL_BLOCK};
+use super::structs::{PairParams, CULL_BLOCK, CULL_SUB};
 
 /// `far` of `cull.wgsl`: entry `a` of A against entry `b` of B.
 fn far(c: &[[f32; 4]], p: &PairParams, a: usize, b: usize) -> bool {
@@ -38,13 +38,21 @@ pub fn survivors(plan: &PairPlan, p: &PairParams) -> (Vec<u32>, usize) {
             if lo >= hi {
                 continue;
             }
-            if far(&plan.cull, p, 3 * row, 3 * (na + nb + j)) {
+            let blk = 3 * (na + nb) + 3 * (1 + CULL_BLOCK / CULL_SUB) * j;
+            if far(&plan.cull, p, 3 * row, blk) {
                 culled += 1;
                 continue;
             }
-            for k in lo..hi {
-                if !far(&plan.cull, p, 3 * row, 3 * (na + k - first)) {
-                    out.push((k - start) as u32);
+            for sub in 0..CULL_BLOCK / CULL_SUB {
+                let s0 = lo.max(first + j * CULL_BLOCK + sub * CULL_SUB);
+                let s1 = hi.min(first + j * CULL_BLOCK + (sub + 1) * CULL_SUB);
+                if s0 >= s1 || far(&plan.cull, p, 3 * row, blk + 3 * (1 + sub)) {
+                    continue;
+                }
+                for k in s0..s1 {
+                    if !far(&plan.cull, p, 3 * row, 3 * (na + k - first)) {
+                        out.push((k - start) as u32);
+                    }
                 }
             }
         }
