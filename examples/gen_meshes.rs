@@ -426,6 +426,11 @@ fn main() {
         ),
         (
             "double_turret",
+            "scene_0p5deg.toml",
+            double_turret(0.5, "double-turret-0p5deg"),
+        ),
+        (
+            "double_turret",
             "scene_urdf.toml",
             double_turret_urdf_scene(2.0, "double-turret-urdf"),
         ),

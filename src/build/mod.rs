@@ -14,6 +14,7 @@ pub mod pairs;
 pub mod query;
 pub mod reference;
 pub mod shard;
+pub mod slab;
 pub mod sphere_tree;
 
 use std::time::Instant;
@@ -168,6 +169,28 @@ pub fn check_memory(
             }
         ),
         memory_needed(scene, opts),
+    )
+}
+
+/// [`check_memory`] for a build in slabs of `rows` first-axis values ([`slab::memory_needed`]).
+pub fn check_memory_slabbed(
+    scene_path: &std::path::Path,
+    scene: &Scene,
+    opts: &BuildOptions,
+    rows: usize,
+) -> Result<()> {
+    let n: f64 = scene.axes().iter().map(|a| a.count as f64).product();
+    crate::resources::check_memory(
+        &format!(
+            "{}: building the grid of {n:.4e} configurations in slabs of {rows}{}",
+            scene_path.display(),
+            if opts.clearance {
+                " with clearance (2 bytes a configuration)"
+            } else {
+                ""
+            }
+        ),
+        slab::memory_needed(scene, opts, rows),
     )
 }
 

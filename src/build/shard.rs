@@ -71,16 +71,8 @@ impl Shard {
                 self.index, self.count, full.name, full.count, self.count, full.count
             )));
         }
-        let sub = Axis {
-            name: full.name.clone(),
-            min: full.value(lo),
-            step: full.step,
-            count: hi - lo,
-            wrap: false,
-        };
-        if let Some(j) =
-            (0..sub.count).find(|&j| sub.value(j).to_bits() != full.value(lo + j).to_bits())
-        {
+        let sub = range_axis(full, lo, hi);
+        if let Some(j) = first_inexact(full, &sub, lo) {
             return Err(Error::input(format!(
                 "--shard {}/{}: axis `{}` (min {}, step {}): the value at index {} is {} when the grid restarts at index {lo}, {} unsharded; \
                  this grid cannot be split bit-exactly (use a step and min that are exact in binary, e.g. 0.5, 1, 2, 5)",
@@ -106,6 +98,24 @@ impl Shard {
         s.joints[0].axis = sub;
         Ok(s)
     }
+}
+
+/// Values `lo .. hi` of `full` as an axis of their own (never wrapping); check it with
+/// [`first_inexact`] (shards and build slabs both cut the first axis this way).
+pub fn range_axis(full: &Axis, lo: usize, hi: usize) -> Axis {
+    Axis {
+        name: full.name.clone(),
+        min: full.value(lo),
+        step: full.step,
+        count: hi - lo,
+        wrap: false,
+    }
+}
+
+/// The first index `j` where `sub` (values `lo ..` of `full`) gives another `f64` than `full`
+/// at `lo + j`, if any.
+pub fn first_inexact(full: &Axis, sub: &Axis, lo: usize) -> Option<usize> {
+    (0..sub.count).find(|&j| sub.value(j).to_bits() != full.value(lo + j).to_bits())
 }
 
 /// A shard together with the unsharded first axis it splits.

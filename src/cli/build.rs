@@ -42,6 +42,11 @@ pub struct Args {
     /// `confmap merge` joins the shards.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
+    /// Evaluate the grid K first-axis values at a time, folding each slab into the bits as it
+    /// is done: `auto` (slabs above 2^32 configurations), `off`, or K. Default: `CONFMAP_SLAB`,
+    /// else auto.
+    #[arg(long, value_name = "K|auto|off")]
+    pub slab: Option<String>,
 }
 
 impl Default for Args {
@@ -55,6 +60,7 @@ impl Default for Args {
             cross_check: None,
             json: false,
             shard: None,
+            slab: None,
         }
     }
 }
@@ -62,6 +68,7 @@ impl Default for Args {
 pub fn run(a: Args) -> Result<u8> {
     let backend: Backend = a.backend.parse()?;
     let shard: Option<build::shard::Shard> = a.shard.as_deref().map(str::parse).transpose()?;
+    let slab_mode = build::slab::SlabMode::from_option(a.slab.as_deref())?;
     let scene_path = a
         .scene
         .clone()
@@ -125,8 +132,22 @@ pub fn run(a: Args) -> Result<u8> {
             sc.axes().iter().map(|x| x.count).product::<usize>(),
             out.display()
         );
-        build::check_memory(&scene_path, sc, &opts)?;
-        let mut res = run_backend(sc, backend, &opts)?;
+        let slab_rows = slab_mode.rows(sc, &opts);
+        let mut res = match slab_rows {
+            None => {
+                build::check_memory(&scene_path, sc, &opts)?;
+                run_backend(sc, backend, &opts)?
+            }
+            Some(rows) => {
+                let slabs = sc.joints[0].axis.count.div_ceil(rows);
+                eprintln!(
+                    "build: {slabs} slabs of {rows} `{}` values (--slab; the bits are folded slab by slab)",
+                    crate::term::esc(&sc.joints[0].axis.name)
+                );
+                build::check_memory_slabbed(&scene_path, sc, &opts, rows)?;
+                build::slab::build_slabbed(sc, &opts, rows, |s, o| run_backend(s, backend, o))?
+            }
+        };
         let samples =
             a.cross_check
                 .unwrap_or(if backend == Backend::Auto && res.backend == "gpu" {

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use serde_json::json;
 
 use crate::cspace::CSpaceFile;
-use crate::error::{write_atomic, Error, Result};
+use crate::error::{write_atomic, write_atomic_with, Error, Result};
 use crate::export;
 
 /// Output format.
@@ -160,7 +160,13 @@ pub fn run(a: Args) -> Result<u8> {
         }
     }
     let file = CSpaceFile::read(&a.file)?;
+    if a.format == Format::C {
+        export::c::check_size(&a.file, file.configs())?;
+    }
     check_export_memory(&a, &file)?;
+    // npy: occupancy.npy and clearance.npy are streamed after the checks below (10 GB
+    // unpacked at 0.5°), axes.json goes with the in-memory outputs.
+    let mut streamed: Vec<(PathBuf, u64)> = Vec::new();
     let mut panels = Vec::new();
     // Everything is rendered into memory first: an error leaves nothing behind.
     let outputs: Vec<(PathBuf, Vec<u8>)> = match a.format {
@@ -174,14 +180,14 @@ pub fn run(a: Args) -> Result<u8> {
             ]
         }
         Format::Npy => {
-            let (occ, clr, axes) = export::npy::npy_exports(&file);
-            let mut v = vec![(a.output.join("occupancy.npy"), occ)];
+            let (occ, clr) = export::npy::npy_sizes(&file);
+            streamed.push((a.output.join("occupancy.npy"), occ));
             if let Some(c) = clr {
-                v.push((a.output.join("clearance.npy"), c));
+                streamed.push((a.output.join("clearance.npy"), c));
             }
+            let axes = export::npy::axes_json(&file);
             let text = serde_json::to_string_pretty(&axes).expect("json") + "\n";
-            v.push((a.output.join("axes.json"), text.into_bytes()));
-            v
+            vec![(a.output.join("axes.json"), text.into_bytes())]
         }
         Format::Png => {
             if a.output.is_dir() {
@@ -234,7 +240,7 @@ pub fn run(a: Args) -> Result<u8> {
             let n_o = a.max_obstacles.unwrap_or(6);
             let atlas = export::rects::build_atlas(&file, &roles, n_o, limits, &|| pb.inc(1))?;
             pb.finish_and_clear();
-            let crc = crc32fast::hash(&file.occupancy.to_le_bytes());
+            let crc = file.occupancy.crc32();
             let (h, c) = atlas.c_sources(&file, &prefix, crc)?;
             vec![
                 (a.output.join(format!("{prefix}.bin")), atlas.to_bytes(crc)),
@@ -244,19 +250,31 @@ pub fn run(a: Args) -> Result<u8> {
         }
     };
     check_output_dir(&a.output, a.format)?;
+    for (k, (p, _)) in streamed.iter().enumerate() {
+        let n = file.configs() as u64;
+        let pb = crate::cli::progress(n, p.file_name().and_then(|f| f.to_str()).unwrap_or("npy"));
+        let r = write_atomic_with(p, |w| match k {
+            0 => export::npy::write_occupancy_npy(&file, w, &pb),
+            _ => export::npy::write_clearance_npy(&file, w, &pb),
+        });
+        pb.finish_and_clear();
+        r?;
+    }
     for (p, bytes) in &outputs {
         write_atomic(p, bytes)?;
     }
-    let files: Vec<String> = outputs
+    let files: Vec<String> = streamed
         .iter()
         .map(|(p, _)| p.display().to_string())
+        .chain(outputs.iter().map(|(p, _)| p.display().to_string()))
         .collect();
     if a.json {
         let mut v = json!({
             "format": format!("{:?}", a.format).to_lowercase(),
             "input": a.file.display().to_string(),
             "files": files,
-            "bytes": outputs.iter().map(|(_, b)| b.len()).sum::<usize>(),
+            "bytes": outputs.iter().map(|(_, b)| b.len() as u64).sum::<u64>()
+                + streamed.iter().map(|(_, b)| b).sum::<u64>(),
         });
         if a.format == Format::Png {
             v["panels"] = json!(panels);
@@ -276,8 +294,8 @@ fn check_export_memory(a: &Args, file: &CSpaceFile) -> Result<()> {
     use crate::resources::{check_memory, estimate};
     let n = file.configs() as u64;
     let need = match a.format {
-        // Unpacked u8 occupancy and f16 clearance, each built then copied into its .npy.
-        Format::Npy => estimate(n, 2.0 + if file.clearance.is_some() { 4.0 } else { 0.0 }, 0),
+        // Streamed in pieces of 8 Mi configurations (export::npy), whatever the grid.
+        Format::Npy => 64 << 20,
         // About 12 characters per 32-bit word of C text (20 per 64-bit word).
         Format::C => estimate(n, 0.75, 1 << 20),
         Format::Png => 0,

@@ -85,6 +85,12 @@ impl Bitmap {
         }
     }
 
+    /// IEEE CRC-32 of the little-endian bytes (the file's `occupancy` section), computed in
+    /// place: no copy of the bits.
+    pub fn crc32(&self) -> u32 {
+        super::file::crc32_words(&self.words)
+    }
+
     /// Little-endian bytes, as stored in the file.
     pub fn to_le_bytes(&self) -> Vec<u8> {
         let mut out = Vec::with_capacity(self.words.len() * 8);

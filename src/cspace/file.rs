@@ -111,63 +111,97 @@ impl CSpaceFile {
     /// Serialize: fills `header.sections` with offsets, sizes and CRCs, and ends the header
     /// with `"header_crc32":"XXXXXXXX"` (contract §2).
     pub fn to_bytes(&mut self) -> Vec<u8> {
-        let occ = self.occupancy.to_le_bytes();
+        let mut out = Vec::with_capacity(self.file_len() as usize);
+        self.write_to(&mut out, &indicatif::ProgressBar::hidden())
+            .expect("writing to memory");
+        out
+    }
+
+    /// Bytes of the serialized file (the header as it will be written).
+    fn file_len(&mut self) -> u64 {
+        let (json, occ_bytes, clr_off) = self.layout();
+        let data_start = align64(16 + json.len() as u64);
+        data_start
+            + match &self.clearance {
+                Some(c) => clr_off + 2 * c.len() as u64,
+                None => occ_bytes,
+            }
+    }
+
+    /// Fill `header.sections` (CRCs computed over the sections in place, no copy) and return
+    /// the header JSON, the occupancy bytes and the clearance offset.
+    fn layout(&mut self) -> (Vec<u8>, u64, u64) {
+        let occ_bytes = 8 * self.occupancy.words().len() as u64;
         let mut sections = Map::new();
         sections.insert(
             "occupancy".into(),
             serde_json::to_value(SectionInfo {
                 offset: 0,
-                bytes: occ.len() as u64,
+                bytes: occ_bytes,
                 dtype: "bits-u64le".into(),
-                crc32: crc32fast::hash(&occ),
+                crc32: self.occupancy.crc32(),
             })
             .unwrap(),
         );
-        let clr: Option<Vec<u8>> = self
-            .clearance
-            .as_ref()
-            .map(|c| bytemuck::cast_slice::<f16, u8>(c).to_vec());
-        let clr_off = align64(occ.len() as u64);
-        if let Some(c) = &clr {
+        let clr_off = align64(occ_bytes);
+        if let Some(c) = &self.clearance {
             sections.insert(
                 "clearance".into(),
                 serde_json::to_value(SectionInfo {
                     offset: clr_off,
-                    bytes: c.len() as u64,
+                    bytes: 2 * c.len() as u64,
                     dtype: "f16le".into(),
-                    crc32: crc32fast::hash(c),
+                    crc32: crc32_f16(c),
                 })
                 .unwrap(),
             );
         }
         self.header.sections = sections;
         self.header.extra.remove(HEADER_CRC_KEY);
-        let json = header_json_with_crc(&self.header);
-        let data_start = align64(16 + json.len() as u64) as usize;
-        let total = data_start
-            + clr
-                .as_ref()
-                .map_or(occ.len(), |c| clr_off as usize + c.len());
-        let mut out = Vec::with_capacity(total);
-        out.extend_from_slice(MAGIC);
-        out.extend_from_slice(&(json.len() as u64).to_le_bytes());
-        out.extend_from_slice(&json);
-        out.resize(data_start, 0);
-        out.extend_from_slice(&occ);
-        if let Some(c) = &clr {
-            out.resize(data_start + clr_off as usize, 0);
-            out.extend_from_slice(c);
-        }
-        out
+        (header_json_with_crc(&self.header), occ_bytes, clr_off)
     }
 
-    /// Write atomically (temporary file + rename).
+    /// Stream the file to `w`: the sections go out in pieces straight from the bitmap and the
+    /// clearance, so writing a 1.3 GB grid holds no second copy of it. `progress` advances by
+    /// bytes.
+    pub fn write_to(
+        &mut self,
+        w: &mut impl std::io::Write,
+        progress: &indicatif::ProgressBar,
+    ) -> std::io::Result<()> {
+        let (json, occ_bytes, clr_off) = self.layout();
+        let data_start = align64(16 + json.len() as u64);
+        w.write_all(MAGIC)?;
+        w.write_all(&(json.len() as u64).to_le_bytes())?;
+        w.write_all(&json)?;
+        w.write_all(&vec![0u8; (data_start - 16 - json.len() as u64) as usize])?;
+        for_le_chunks(self.occupancy.words(), |b| {
+            progress.inc(b.len() as u64);
+            w.write_all(b)
+        })?;
+        if let Some(c) = &self.clearance {
+            w.write_all(&vec![0u8; (clr_off - occ_bytes) as usize])?;
+            for part in c.chunks(IO_CHUNK / 2) {
+                let b: Vec<u8> = part.iter().flat_map(|v| v.to_le_bytes()).collect();
+                progress.inc(b.len() as u64);
+                w.write_all(&b)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Write atomically (temporary file + rename), streaming (see [`CSpaceFile::write_to`]);
+    /// files from [`WRITE_BAR_MIN`] bytes show a `write` progress bar.
     pub fn write(&mut self, path: &Path) -> Result<()> {
-        let bytes = self.to_bytes();
-        write_atomic_with(path, |w| {
-            use std::io::Write;
-            w.write_all(&bytes)
-        })
+        let len = self.file_len();
+        let pb = if len >= WRITE_BAR_MIN {
+            crate::progress::bar(len, "write")
+        } else {
+            indicatif::ProgressBar::hidden()
+        };
+        let r = write_atomic_with(path, |w| self.write_to(w, &pb));
+        pb.finish_and_clear();
+        r
     }
 
     /// Read and verify a file; errors name the file. Reads no more than it has validated: the
@@ -194,13 +228,27 @@ impl CSpaceFile {
         let (header, lay) = parse_header(&json, 16 + n, len).map_err(ctx)?;
         check_memory(
             &format!("{}: a grid of {} configurations", path.display(), lay.count),
-            estimate(lay.end - lay.data_start, 2.0, 0)
-                .saturating_add(estimate(lay.count, 0.125, 0)),
+            estimate(lay.end - lay.data_start, 1.0, 0),
         )?;
-        f.seek(SeekFrom::Start(lay.data_start)).map_err(io)?;
-        let mut data = vec![0u8; (lay.end - lay.data_start) as usize];
-        f.read_exact(&mut data).map_err(io)?;
-        decode(header, &lay, &data).map_err(ctx)
+        // Each section is read straight into its final vector (no byte copy beside it: a
+        // 0.5° double turret is 1.3 GB of bits).
+        let occ_path = lay.data_start + lay.occ.offset;
+        f.seek(SeekFrom::Start(occ_path)).map_err(io)?;
+        let mut words = vec![0u64; (lay.occ.bytes / 8) as usize];
+        read_le_words(&mut f, &mut words).map_err(io)?;
+        check_crc("occupancy", &lay.occ, crc32_words(&words)).map_err(ctx)?;
+        let clearance = match &lay.clr {
+            None => None,
+            Some(s) => {
+                f.seek(SeekFrom::Start(lay.data_start + s.offset))
+                    .map_err(io)?;
+                let mut c = vec![f16::ZERO; (s.bytes / 2) as usize];
+                read_le_f16(&mut f, &mut c).map_err(io)?;
+                check_crc("clearance", s, crc32_f16(&c)).map_err(ctx)?;
+                Some(c)
+            }
+        };
+        assemble(header, &lay, words, clearance).map_err(ctx)
     }
 
     /// Parse and verify bytes: magic, version, header (and its `header_crc32` when present),
@@ -459,7 +507,6 @@ fn parse_header(json: &[u8], json_end: u64, len: u64) -> Result<(Header, Layout)
 
 /// Check the sections' CRCs and decode them; `data` holds bytes `data_start..end`.
 fn decode(header: Header, lay: &Layout, data: &[u8]) -> Result<CSpaceFile> {
-    let bad = |m: String| Error::input(m);
     check_memory(
         &format!("a grid of {} configurations", lay.count),
         estimate(
@@ -471,13 +518,7 @@ fn decode(header: Header, lay: &Layout, data: &[u8]) -> Result<CSpaceFile> {
     let bytes_of = |name: &str, s: &SectionInfo| -> Result<&[u8]> {
         let a = s.offset as usize;
         let d = &data[a..a + s.bytes as usize];
-        let crc = crc32fast::hash(d);
-        if crc != s.crc32 {
-            return Err(bad(format!(
-                "section `{name}`: CRC-32 mismatch (header {:#010x}, data {crc:#010x}): file is corrupted",
-                s.crc32
-            )));
-        }
+        check_crc(name, s, crc32fast::hash(d))?;
         Ok(d)
     };
     let occ = bytes_of("occupancy", &lay.occ)?;
@@ -485,32 +526,121 @@ fn decode(header: Header, lay: &Layout, data: &[u8]) -> Result<CSpaceFile> {
         .chunks_exact(8)
         .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
         .collect();
-    let occupancy = Bitmap::from_words(words, lay.count as usize)
-        .map_err(|e| bad(format!("section `occupancy`: {e}")))?;
     let clearance = match &lay.clr {
         None => None,
-        Some(s) => {
-            let c: Vec<f16> = bytes_of("clearance", s)?
+        Some(s) => Some(
+            bytes_of("clearance", s)?
                 .chunks_exact(2)
                 .map(|b| f16::from_le_bytes([b[0], b[1]]))
-                .collect();
-            // A writer stores distances saturated at the cap: never NaN, inf or negative.
-            if let Some(i) = c.iter().position(|v| !(v.is_finite() && v.to_f32() >= 0.0)) {
-                let g = Grid::new(header.axes.clone());
-                return Err(bad(format!(
-                    "section `clearance`: configuration {i} (grid {:?}) holds {}; clearances are finite and >= 0 mm: file is corrupted",
-                    g.unindex(i),
-                    c[i]
-                )));
-            }
-            Some(c)
-        }
+                .collect(),
+        ),
     };
+    assemble(header, lay, words, clearance)
+}
+
+/// Refuse a section whose bytes give CRC-32 `crc` instead of the header's.
+fn check_crc(name: &str, s: &SectionInfo, crc: u32) -> Result<()> {
+    if crc != s.crc32 {
+        return Err(Error::input(format!(
+            "section `{name}`: CRC-32 mismatch (header {:#010x}, data {crc:#010x}): file is corrupted",
+            s.crc32
+        )));
+    }
+    Ok(())
+}
+
+/// The file from CRC-checked sections: trailing bits 0, clearances finite and ≥ 0.
+fn assemble(
+    header: Header,
+    lay: &Layout,
+    words: Vec<u64>,
+    clearance: Option<Vec<f16>>,
+) -> Result<CSpaceFile> {
+    let bad = |m: String| Error::input(m);
+    let occupancy = Bitmap::from_words(words, lay.count as usize)
+        .map_err(|e| bad(format!("section `occupancy`: {e}")))?;
+    if let Some(c) = &clearance {
+        // A writer stores distances saturated at the cap: never NaN, inf or negative.
+        if let Some(i) = c.iter().position(|v| !(v.is_finite() && v.to_f32() >= 0.0)) {
+            let g = Grid::new(header.axes.clone());
+            return Err(bad(format!(
+                "section `clearance`: configuration {i} (grid {:?}) holds {}; clearances are finite and >= 0 mm: file is corrupted",
+                g.unindex(i),
+                c[i]
+            )));
+        }
+    }
     Ok(CSpaceFile {
         header,
         occupancy,
         clearance,
     })
+}
+
+/// Bytes per piece when streaming sections to and from disk.
+const IO_CHUNK: usize = 8 << 20;
+
+/// Files from this size show a progress bar while written [bytes].
+pub const WRITE_BAR_MIN: u64 = 256 << 20;
+
+/// Call `f` on the little-endian bytes of `words`, [`IO_CHUNK`] bytes at a time (on a
+/// little-endian machine the words' own memory, no copy).
+pub fn for_le_chunks<E>(
+    words: &[u64],
+    mut f: impl FnMut(&[u8]) -> std::result::Result<(), E>,
+) -> std::result::Result<(), E> {
+    for part in words.chunks(IO_CHUNK / 8) {
+        if cfg!(target_endian = "little") {
+            f(bytemuck::cast_slice(part))?;
+        } else {
+            let b: Vec<u8> = part.iter().flat_map(|w| w.to_le_bytes()).collect();
+            f(&b)?;
+        }
+    }
+    Ok(())
+}
+
+/// CRC-32 of the little-endian bytes of `words` (the occupancy section), without a copy.
+pub fn crc32_words(words: &[u64]) -> u32 {
+    let mut h = crc32fast::Hasher::new();
+    let _ = for_le_chunks::<()>(words, |b| {
+        h.update(b);
+        Ok(())
+    });
+    h.finalize()
+}
+
+/// CRC-32 of the little-endian bytes of a clearance array.
+fn crc32_f16(c: &[f16]) -> u32 {
+    let mut h = crc32fast::Hasher::new();
+    for part in c.chunks(IO_CHUNK / 2) {
+        if cfg!(target_endian = "little") {
+            h.update(bytemuck::cast_slice(part));
+        } else {
+            let b: Vec<u8> = part.iter().flat_map(|v| v.to_le_bytes()).collect();
+            h.update(&b);
+        }
+    }
+    h.finalize()
+}
+
+/// Fill `words` from little-endian bytes read from `r`.
+fn read_le_words(r: &mut impl std::io::Read, words: &mut [u64]) -> std::io::Result<()> {
+    r.read_exact(bytemuck::cast_slice_mut(words))?;
+    if cfg!(target_endian = "big") {
+        words.iter_mut().for_each(|w| *w = u64::from_le(*w));
+    }
+    Ok(())
+}
+
+/// Fill `c` from little-endian halves read from `r`.
+fn read_le_f16(r: &mut impl std::io::Read, c: &mut [f16]) -> std::io::Result<()> {
+    r.read_exact(bytemuck::cast_slice_mut(c))?;
+    if cfg!(target_endian = "big") {
+        c.iter_mut()
+            .for_each(|v| *v = f16::from_bits(u16::from_le(v.to_bits())));
+    }
+    Ok(())
 }
 
 /// First multiple of 64 ≥ `x`.

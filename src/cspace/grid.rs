@@ -2,6 +2,10 @@
 
 use super::Axis;
 
+// Configuration indices are `usize` throughout (grid, bitmap, file, query, exports): grids past
+// 2³² (the 0.5° double turret has 1.03·10¹⁰ configurations) need it to be 64 bits wide.
+const _: () = assert!(usize::BITS >= 64, "confmap needs a 64-bit target");
+
 /// The axes of a C-space with their strides.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Grid {

@@ -16,6 +16,7 @@
 //! angles on a 1/64° lattice (the test checks both).
 
 use std::fmt::Write as _;
+use std::path::Path;
 
 use crate::cspace::axis::ANGLE_EPS;
 use crate::cspace::{Axis, CSpaceFile};
@@ -139,20 +140,32 @@ const C_KEYWORDS: &[&str] = &[
     "typeof_unqual",
 ];
 
+/// Most configurations the C export takes: its generated lookup indexes the bit table with a
+/// `uint32_t`, and a C array initialiser of 2³² bits is already 1.5 GB of source text.
+pub const MAX_C_CONFIGS: u64 = u32::MAX as u64;
+
+/// Refuse (exit 2) a grid of `configs` configurations above [`MAX_C_CONFIGS`], naming `file`
+/// and the limit, before any text is generated.
+pub fn check_size(file: &Path, configs: usize) -> Result<()> {
+    if configs as u64 > MAX_C_CONFIGS {
+        return Err(Error::input(format!(
+            "{}: {configs} configurations do not fit the 32-bit index of the C export (at most {MAX_C_CONFIGS} = 2^32 - 1); \
+             use --format npy, which takes any grid",
+            file.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Header and source text for `file`: (`NAME.h`, `NAME.c`).
 pub fn c_sources(file: &CSpaceFile, prefix: &str, word: Word) -> Result<(String, String)> {
     check_prefix(prefix)?;
     let axes = &file.header.axes;
     let configs = file.configs();
-    if configs as u64 > u32::MAX as u64 {
-        return Err(Error::input(format!(
-            "{configs} configurations do not fit the 32-bit index of the C export (at most {})",
-            u32::MAX
-        )));
-    }
+    check_size(Path::new("the C-space"), configs)?;
     let n = prefix;
     let up = prefix.to_ascii_uppercase();
-    let crc = crc32fast::hash(&file.occupancy.to_le_bytes());
+    let crc = file.occupancy.crc32();
     let bits = word.bits();
     let words = (configs as u64).div_ceil(bits as u64);
     let wty = if bits == 32 { "uint32_t" } else { "uint64_t" };

@@ -12,8 +12,15 @@ use crate::error::{Error, Result};
 pub const MAGIC: &[u8; 6] = b"\x93NUMPY";
 
 /// A complete `.npy` v1.0 file: header for `descr`/`shape` followed by `data`.
-/// The header is padded with spaces to a multiple of 64 bytes and ends in `\n`, as numpy does.
 pub fn npy_bytes(descr: &str, shape: &[usize], data: &[u8]) -> Vec<u8> {
+    let mut out = npy_header(descr, shape);
+    out.extend_from_slice(data);
+    out
+}
+
+/// The `.npy` v1.0 header for `descr`/`shape` (the data follows it). Padded with spaces to a
+/// multiple of 64 bytes and ending in `\n`, as numpy does.
+pub fn npy_header(descr: &str, shape: &[usize]) -> Vec<u8> {
     let shape_s = match shape.len() {
         1 => format!("({},)", shape[0]),
         _ => format!(
@@ -29,12 +36,11 @@ pub fn npy_bytes(descr: &str, shape: &[usize], data: &[u8]) -> Vec<u8> {
     let unpadded = MAGIC.len() + 2 + 2 + dict.len() + 1;
     dict.push_str(&" ".repeat(unpadded.next_multiple_of(64) - unpadded));
     dict.push('\n');
-    let mut out = Vec::with_capacity(10 + dict.len() + data.len());
+    let mut out = Vec::with_capacity(10 + dict.len());
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&[1, 0]);
     out.extend_from_slice(&(dict.len() as u16).to_le_bytes());
     out.extend_from_slice(dict.as_bytes());
-    out.extend_from_slice(data);
     out
 }
 
@@ -113,29 +119,73 @@ pub fn parse_npy_header(bytes: &[u8]) -> Result<NpyHeader> {
     })
 }
 
-/// The three outputs: (`occupancy.npy`, `clearance.npy` if the file has clearance, `axes.json`).
-pub fn npy_exports(file: &CSpaceFile) -> (Vec<u8>, Option<Vec<u8>>, Value) {
+/// Configurations unpacked per piece while streaming `occupancy.npy`.
+const PIECE: usize = 1 << 23;
+
+/// Bytes of `occupancy.npy` and (when the file has clearance) `clearance.npy`.
+pub fn npy_sizes(file: &CSpaceFile) -> (u64, Option<u64>) {
     let shape: Vec<usize> = file.header.axes.iter().map(|a| a.count).collect();
+    let n = file.configs() as u64;
+    let occ = npy_header("|u1", &shape).len() as u64 + n;
+    let clr = file
+        .clearance
+        .as_ref()
+        .map(|_| npy_header("<f2", &shape).len() as u64 + 2 * n);
+    (occ, clr)
+}
+
+/// Stream `occupancy.npy` (unpacked `|u1`, 1 = collision) to `w`, [`PIECE`] configurations at
+/// a time: memory stays at the bits, whatever the grid (a 0.5° double turret unpacks to
+/// 10 GB). `progress` advances by configurations.
+pub fn write_occupancy_npy(
+    file: &CSpaceFile,
+    w: &mut impl std::io::Write,
+    progress: &indicatif::ProgressBar,
+) -> std::io::Result<()> {
+    let shape: Vec<usize> = file.header.axes.iter().map(|a| a.count).collect();
+    w.write_all(&npy_header("|u1", &shape))?;
     let n = file.configs();
-    let mut occ = vec![0u8; n];
-    for (w, &word) in file.occupancy.words().iter().enumerate() {
-        if word == 0 {
-            continue;
-        }
-        for b in 0..64 {
-            let i = w * 64 + b;
-            if i < n && (word >> b) & 1 == 1 {
-                occ[i] = 1;
+    let words = file.occupancy.words();
+    let mut buf = vec![0u8; PIECE];
+    for (p, ws) in words.chunks(PIECE / 64).enumerate() {
+        let i0 = p * PIECE;
+        let len = PIECE.min(n - i0);
+        for (k, &word) in ws.iter().enumerate() {
+            let out = &mut buf[k * 64..(k * 64 + 64).min(len)];
+            for (b, o) in out.iter_mut().enumerate() {
+                *o = ((word >> b) & 1) as u8;
             }
         }
+        w.write_all(&buf[..len])?;
+        progress.inc(len as u64);
     }
-    let occ_npy = npy_bytes("|u1", &shape, &occ);
-    let clr_npy = file.clearance.as_ref().map(|c| {
-        let bytes: Vec<u8> = c.iter().flat_map(|v| v.to_le_bytes()).collect();
-        npy_bytes("<f2", &shape, &bytes)
-    });
+    Ok(())
+}
+
+/// Stream `clearance.npy` (`<f2`, mm) to `w`; nothing when the file has no clearance.
+pub fn write_clearance_npy(
+    file: &CSpaceFile,
+    w: &mut impl std::io::Write,
+    progress: &indicatif::ProgressBar,
+) -> std::io::Result<()> {
+    let Some(c) = &file.clearance else {
+        return Ok(());
+    };
+    let shape: Vec<usize> = file.header.axes.iter().map(|a| a.count).collect();
+    w.write_all(&npy_header("<f2", &shape))?;
+    for part in c.chunks(PIECE) {
+        let bytes: Vec<u8> = part.iter().flat_map(|v| v.to_le_bytes()).collect();
+        w.write_all(&bytes)?;
+        progress.inc(part.len() as u64);
+    }
+    Ok(())
+}
+
+/// `axes.json`: what the `.npy` files hold and how to index them.
+pub fn axes_json(file: &CSpaceFile) -> Value {
+    let shape: Vec<usize> = file.header.axes.iter().map(|a| a.count).collect();
     let h = &file.header;
-    let axes = json!({
+    json!({
         "scene": h.scene,
         "scene_sha256": h.scene_sha256,
         "safe_distance": h.safe_distance,
@@ -147,11 +197,24 @@ pub fn npy_exports(file: &CSpaceFile) -> (Vec<u8>, Option<Vec<u8>>, Value) {
         "axes": h.axes,
         "values": "axis k, index i: min + i*step [deg]",
         "occupancy": {"file": "occupancy.npy", "dtype": "uint8", "meaning": "1 = collision",
-                      "crc32_cspace_section": crc32fast::hash(&file.occupancy.to_le_bytes())},
-        "clearance": clr_npy.as_ref().map(|_| json!({"file": "clearance.npy", "dtype": "float16", "unit": "mm",
+                      "crc32_cspace_section": file.occupancy.crc32()},
+        "clearance": file.clearance.as_ref().map(|_| json!({"file": "clearance.npy", "dtype": "float16", "unit": "mm",
                       "saturates_at": h.clearance_cap})),
+    })
+}
+
+/// The three outputs in memory: (`occupancy.npy`, `clearance.npy` if the file has clearance,
+/// `axes.json`). Small grids only; `export` streams them ([`write_occupancy_npy`]).
+pub fn npy_exports(file: &CSpaceFile) -> (Vec<u8>, Option<Vec<u8>>, Value) {
+    let hidden = indicatif::ProgressBar::hidden();
+    let mut occ = Vec::new();
+    write_occupancy_npy(file, &mut occ, &hidden).expect("in memory");
+    let clr = file.clearance.as_ref().map(|_| {
+        let mut c = Vec::new();
+        write_clearance_npy(file, &mut c, &hidden).expect("in memory");
+        c
     });
-    (occ_npy, clr_npy, axes)
+    (occ, clr, axes_json(file))
 }
 
 #[cfg(test)]

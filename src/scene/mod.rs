@@ -26,8 +26,10 @@ pub use kinematics::Joint;
 /// Largest scene file accepted [bytes].
 pub const MAX_SCENE_BYTES: u64 = 16 << 20;
 
-/// Largest grid a build accepts: the clearance array alone is 6 bytes a configuration in memory.
-pub const MAX_CONFIGS: u64 = 1 << 32;
+/// Largest grid a scene may declare (as the `.cspace` reader): indices are 64-bit throughout,
+/// and grids past 2³² are built in slabs ([`crate::build::slab`]); what a machine can hold is
+/// decided by the memory budget ([`crate::build::check_memory`]), not here.
+pub const MAX_CONFIGS: u64 = 1 << 40;
 
 /// A body: a point cloud in world coordinates at the zero pose, carried by a joint or fixed.
 #[derive(Clone, Debug)]
@@ -242,7 +244,7 @@ fn build_scene(
         .unwrap_or(u64::MAX);
     if total > MAX_CONFIGS {
         return Err(err(format!(
-            "the grid has {total} configurations, more than the {MAX_CONFIGS} a build can hold in memory"
+            "the grid has {total} configurations, more than the {MAX_CONFIGS} (2^40) a scene may have"
         )));
     }
     // Bodies: read every mesh and cloud first, estimate the sampling, then sample.
