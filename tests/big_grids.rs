@@ -233,14 +233,17 @@ fn slab_builds_are_bit_identical_to_whole_builds() {
         // 72 t1 values: one value a slab, slabs that cut words anywhere (7 × 16 200 is not a
         // multiple of 64), and a last slab shorter than the rest.
         for rows in [1usize, 7, 50] {
-            let s = slab::build_slabbed(&sc, &opts, rows, |s, o| Ok(build::build_cpu(s, o)))
-                .unwrap();
+            let s =
+                slab::build_slabbed(&sc, &opts, rows, |s, o| Ok(build::build_cpu(s, o))).unwrap();
             assert!(
                 s.occupancy == whole.occupancy,
                 "rows {rows}, {opts:?}: bits differ"
             );
             assert_eq!(s.band, whole.band);
-            assert_eq!(s.clearance, whole.clearance, "rows {rows}: clearance differs");
+            assert_eq!(
+                s.clearance, whole.clearance,
+                "rows {rows}: clearance differs"
+            );
         }
     }
 }
@@ -275,7 +278,16 @@ fn cli_slab_option_and_env_give_the_same_file() {
     // A bad value is bad usage.
     let x = d.path().join("x.cspace");
     let (code, _, err) = confmap(
-        &["build", scene, "--backend", "cpu", "--slab", "many", "-o", x.to_str().unwrap()],
+        &[
+            "build",
+            scene,
+            "--backend",
+            "cpu",
+            "--slab",
+            "many",
+            "-o",
+            x.to_str().unwrap(),
+        ],
         &[],
     );
     assert_eq!(code, 2, "{err}");
@@ -292,7 +304,10 @@ fn cli_slab_option_and_env_give_the_same_file() {
         &[("CONFMAP_SLAB", "many")],
     );
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("CONFMAP_SLAB") && err.contains("many"), "{err}");
+    assert!(
+        err.contains("CONFMAP_SLAB") && err.contains("many"),
+        "{err}"
+    );
     assert!(!d.path().join("x.cspace").exists());
 }
 
@@ -305,7 +320,11 @@ fn an_inexact_first_axis_is_refused_in_slabs() {
         .replace("../parts/", &format!("{}/", parts.display()))
         // t1 (the first joint) on a 0.1° grid: min + i·0.1 restarted at a slab's first index
         // rounds differently somewhere.
-        .replacen("max = 355.0\nstep = 5.0\nwrap = true", "max = 359.9\nstep = 0.1\nwrap = true", 1);
+        .replacen(
+            "max = 355.0\nstep = 5.0\nwrap = true",
+            "max = 359.9\nstep = 0.1\nwrap = true",
+            1,
+        );
     assert!(text.contains("step = 0.1"));
     let p = d.path().join("scene.toml");
     std::fs::write(&p, text).unwrap();

@@ -142,14 +142,26 @@ pub fn write_occupancy_npy(
     w: &mut impl std::io::Write,
     progress: &indicatif::ProgressBar,
 ) -> std::io::Result<()> {
+    write_occupancy_pieces(file, w, progress, PIECE)
+}
+
+/// [`write_occupancy_npy`] in pieces of `piece` configurations (a multiple of 64; tests use
+/// small ones).
+fn write_occupancy_pieces(
+    file: &CSpaceFile,
+    w: &mut impl std::io::Write,
+    progress: &indicatif::ProgressBar,
+    piece: usize,
+) -> std::io::Result<()> {
+    debug_assert!(piece % 64 == 0 && piece > 0);
     let shape: Vec<usize> = file.header.axes.iter().map(|a| a.count).collect();
     w.write_all(&npy_header("|u1", &shape))?;
     let n = file.configs();
     let words = file.occupancy.words();
-    let mut buf = vec![0u8; PIECE];
-    for (p, ws) in words.chunks(PIECE / 64).enumerate() {
-        let i0 = p * PIECE;
-        let len = PIECE.min(n - i0);
+    let mut buf = vec![0u8; piece.min(n.next_multiple_of(64))];
+    for (p, ws) in words.chunks(piece / 64).enumerate() {
+        let i0 = p * piece;
+        let len = piece.min(n - i0);
         for (k, &word) in ws.iter().enumerate() {
             let out = &mut buf[k * 64..(k * 64 + 64).min(len)];
             for (b, o) in out.iter_mut().enumerate() {
@@ -220,6 +232,49 @@ pub fn npy_exports(file: &CSpaceFile) -> (Vec<u8>, Option<Vec<u8>>, Value) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn streamed_occupancy_matches_bit_by_bit() {
+        use crate::cspace::{Axis, Bitmap};
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x6e9);
+        for (a, b) in [(1usize, 1usize), (3, 21), (7, 64), (13, 77)] {
+            let n = a * b;
+            let mut bits = Bitmap::new(n);
+            for i in 0..n {
+                bits.set(i, rng.random_bool(0.3));
+            }
+            let ax = |name: &str, count| Axis {
+                name: name.into(),
+                min: 0.0,
+                step: 1.0,
+                count,
+                wrap: false,
+            };
+            let f = CSpaceFile::new(
+                "t",
+                "",
+                5.0,
+                None,
+                100.0,
+                vec![ax("a", a), ax("b", b)],
+                bits.clone(),
+                None,
+            );
+            for piece in [64usize, 128, 1 << 23] {
+                let mut out = Vec::new();
+                write_occupancy_pieces(&f, &mut out, &indicatif::ProgressBar::hidden(), piece)
+                    .unwrap();
+                let h = parse_npy_header(&out).unwrap();
+                assert_eq!(h.shape, vec![a, b]);
+                let data = &out[h.data_start..];
+                assert!(
+                    (0..n).all(|i| data[i] == bits.get(i) as u8),
+                    "n {n} piece {piece}"
+                );
+            }
+        }
+    }
     #[test]
     fn header_round_trip() {
         for shape in [
