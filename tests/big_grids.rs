@@ -349,3 +349,41 @@ fn an_inexact_first_axis_is_refused_in_slabs() {
     );
     assert!(!out.exists());
 }
+
+/// W6 itself (minutes, 1.5 GiB): `cargo test --release --test big_grids -- --ignored`.
+#[test]
+#[ignore = "builds the 0.5° double turret: about 2 minutes on 2 cores, 1.5 GiB"]
+fn w6_builds_in_slabs() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("w6.cspace");
+    let (code, stdout, err) = confmap(
+        &[
+            "build",
+            "meshes/double_turret/scene_0p5deg.toml",
+            "--backend",
+            "cpu",
+            "--json",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("40 slabs of 18 `t1` values"), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["configs"], 10_306_310_400u64);
+    let (code, q, err) = confmap(
+        &[
+            "query",
+            out.to_str().unwrap(),
+            "--at",
+            "40,-10,160,16",
+            "--json",
+        ],
+        &[],
+    );
+    assert_eq!(code, 0, "{err}");
+    // A thesis case-study configuration (Eq. 3.16) is free at 0.5° too.
+    let q: serde_json::Value = serde_json::from_str(&q).unwrap();
+    assert_eq!(q["collision"], false);
+}

@@ -153,7 +153,7 @@ fn write_occupancy_pieces(
     progress: &indicatif::ProgressBar,
     piece: usize,
 ) -> std::io::Result<()> {
-    debug_assert!(piece % 64 == 0 && piece > 0);
+    debug_assert!(piece.is_multiple_of(64) && piece > 0);
     let shape: Vec<usize> = file.header.axes.iter().map(|a| a.count).collect();
     w.write_all(&npy_header("|u1", &shape))?;
     let n = file.configs();
