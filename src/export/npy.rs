@@ -104,7 +104,10 @@ pub fn parse_npy_header(bytes: &[u8]) -> Result<NpyHeader> {
         "<f2" => 2,
         d => return Err(bad(&format!("unsupported descr {d}"))),
     };
-    let want = shape.iter().product::<usize>() * item;
+    let want = shape
+        .iter()
+        .try_fold(item, |a: usize, &s| a.checked_mul(s))
+        .ok_or_else(|| bad("shape overflows"))?;
     if bytes.len() - end != want {
         return Err(bad(&format!(
             "data is {} bytes, shape needs {want}",
