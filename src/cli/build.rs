@@ -145,7 +145,13 @@ pub fn run(a: Args) -> Result<u8> {
                     crate::term::esc(&sc.joints[0].axis.name)
                 );
                 build::check_memory_slabbed(&scene_path, sc, &opts, rows)?;
-                build::slab::build_slabbed(sc, &opts, rows, |s, o| run_backend(s, backend, o))?
+                // The backend's choice is said once, for the first slab.
+                let mut first = true;
+                build::slab::build_slabbed(sc, &opts, rows, |s, o| {
+                    let r = run_backend_saying(s, backend, o, first);
+                    first = false;
+                    r
+                })?
             }
         };
         let samples =
@@ -243,21 +249,37 @@ fn group_output(out: Option<&Path>, scene: &str, group: &str) -> PathBuf {
 
 /// Run the chosen backend (auto: a hardware GPU if there is one, else the CPU, saying which).
 pub fn run_backend(scene: &Scene, backend: Backend, opts: &BuildOptions) -> Result<BuildOutput> {
+    run_backend_saying(scene, backend, opts, true)
+}
+
+/// [`run_backend`]; `say`: print which backend runs (off for every slab but the first).
+fn run_backend_saying(
+    scene: &Scene,
+    backend: Backend,
+    opts: &BuildOptions,
+    say: bool,
+) -> Result<BuildOutput> {
     match backend {
         Backend::Cpu => Ok(build::build_cpu(scene, opts)),
         Backend::Reference => {
-            eprintln!("build: the reference backend is the thesis algorithm as written: very slow on large grids");
+            if say {
+                eprintln!("build: the reference backend is the thesis algorithm as written: very slow on large grids");
+            }
             Ok(build::reference::build_reference(scene, opts))
         }
-        Backend::Gpu => gpu_backend(scene, opts, false),
-        Backend::Auto => gpu_backend(scene, opts, true),
+        Backend::Gpu => gpu_backend(scene, opts, false, say),
+        Backend::Auto => gpu_backend(scene, opts, true, say),
     }
 }
 
 #[cfg(not(feature = "gpu"))]
-fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool) -> Result<BuildOutput> {
+fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool, say: bool) -> Result<BuildOutput> {
     if auto {
-        eprintln!("build: backend auto → cpu (this binary was built without the `gpu` feature)");
+        if say {
+            eprintln!(
+                "build: backend auto → cpu (this binary was built without the `gpu` feature)"
+            );
+        }
         Ok(build::build_cpu(scene, opts))
     } else {
         Err(Error::runtime(
@@ -267,7 +289,7 @@ fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool) -> Result<BuildOu
 }
 
 #[cfg(feature = "gpu")]
-fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool) -> Result<BuildOutput> {
+fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool, say: bool) -> Result<BuildOutput> {
     use crate::gpu::{GpuContext, Require};
     use std::sync::{Mutex, OnceLock};
     // Built once per process: groups of a multi-turret scene reuse the device and pipelines.
@@ -285,15 +307,16 @@ fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool) -> Result<BuildOu
     let ctx = match guard.as_ref().expect("set above") {
         Ok(c) => c,
         Err(msg) if auto => {
-            eprintln!("build: backend auto → cpu ({msg})");
+            if say {
+                eprintln!("build: backend auto → cpu ({msg})");
+            }
             return Ok(build::build_cpu(scene, opts));
         }
         Err(msg) => return Err(Error::runtime(format!("--backend gpu: {msg}"))),
     };
-    if auto {
-        eprintln!("build: backend auto → gpu on {}", ctx.describe());
-    } else {
-        eprintln!("build: backend gpu on {}", ctx.describe());
+    if say {
+        let how = if auto { "auto → gpu" } else { "gpu" };
+        eprintln!("build: backend {how} on {}", ctx.describe());
     }
     match crate::gpu::build_gpu(scene, opts, ctx) {
         Ok(r) => Ok(r),
