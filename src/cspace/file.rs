@@ -111,20 +111,21 @@ impl CSpaceFile {
     /// Serialize: fills `header.sections` with offsets, sizes and CRCs, and ends the header
     /// with `"header_crc32":"XXXXXXXX"` (contract §2).
     pub fn to_bytes(&mut self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(self.file_len() as usize);
-        self.write_to(&mut out, &indicatif::ProgressBar::hidden())
+        let lay = self.layout();
+        let mut out = Vec::with_capacity(self.file_len(&lay) as usize);
+        self.write_laid_out(&mut out, &indicatif::ProgressBar::hidden(), lay)
             .expect("writing to memory");
         out
     }
 
-    /// Bytes of the serialized file (the header as it will be written).
-    fn file_len(&mut self) -> u64 {
-        let (json, occ_bytes, clr_off) = self.layout();
+    /// Bytes of the serialized file with header and offsets `lay` (from [`Self::layout`]).
+    fn file_len(&self, lay: &(Vec<u8>, u64, u64)) -> u64 {
+        let (json, occ_bytes, clr_off) = lay;
         let data_start = align64(16 + json.len() as u64);
         data_start
             + match &self.clearance {
                 Some(c) => clr_off + 2 * c.len() as u64,
-                None => occ_bytes,
+                None => *occ_bytes,
             }
     }
 
@@ -169,7 +170,17 @@ impl CSpaceFile {
         w: &mut impl std::io::Write,
         progress: &indicatif::ProgressBar,
     ) -> std::io::Result<()> {
-        let (json, occ_bytes, clr_off) = self.layout();
+        let lay = self.layout();
+        self.write_laid_out(w, progress, lay)
+    }
+
+    /// [`Self::write_to`] with the header already laid out (the CRCs are computed once).
+    fn write_laid_out(
+        &self,
+        w: &mut impl std::io::Write,
+        progress: &indicatif::ProgressBar,
+        (json, occ_bytes, clr_off): (Vec<u8>, u64, u64),
+    ) -> std::io::Result<()> {
         let data_start = align64(16 + json.len() as u64);
         w.write_all(MAGIC)?;
         w.write_all(&(json.len() as u64).to_le_bytes())?;
@@ -182,9 +193,13 @@ impl CSpaceFile {
         if let Some(c) = &self.clearance {
             w.write_all(&vec![0u8; (clr_off - occ_bytes) as usize])?;
             for part in c.chunks(IO_CHUNK / 2) {
-                let b: Vec<u8> = part.iter().flat_map(|v| v.to_le_bytes()).collect();
-                progress.inc(b.len() as u64);
-                w.write_all(&b)?;
+                progress.inc(2 * part.len() as u64);
+                if cfg!(target_endian = "little") {
+                    w.write_all(bytemuck::cast_slice(part))?;
+                } else {
+                    let b: Vec<u8> = part.iter().flat_map(|v| v.to_le_bytes()).collect();
+                    w.write_all(&b)?;
+                }
             }
         }
         Ok(())
@@ -193,13 +208,14 @@ impl CSpaceFile {
     /// Write atomically (temporary file + rename), streaming (see [`CSpaceFile::write_to`]);
     /// files from [`WRITE_BAR_MIN`] bytes show a `write` progress bar.
     pub fn write(&mut self, path: &Path) -> Result<()> {
-        let len = self.file_len();
+        let lay = self.layout();
+        let len = self.file_len(&lay);
         let pb = if len >= WRITE_BAR_MIN {
             crate::progress::bar(len, "write")
         } else {
             indicatif::ProgressBar::hidden()
         };
-        let r = write_atomic_with(path, |w| self.write_to(w, &pb));
+        let r = write_atomic_with(path, |w| self.write_laid_out(w, &pb, lay));
         pb.finish_and_clear();
         r
     }
