@@ -244,6 +244,13 @@ fn slab_builds_are_bit_identical_to_whole_builds() {
                 s.clearance, whole.clearance,
                 "rows {rows}: clearance differs"
             );
+            // The cpu evaluator that reuses the pairs without t1 across slabs.
+            let c = slab::build_slabbed(&sc, &opts, rows, slab::cpu_eval(&sc, &opts)).unwrap();
+            assert!(
+                c.occupancy == whole.occupancy,
+                "cpu_eval rows {rows}: bits differ"
+            );
+            assert_eq!((c.band, &c.clearance), (whole.band, &whole.clearance));
         }
     }
 }

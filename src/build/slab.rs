@@ -15,7 +15,7 @@ use std::time::Instant;
 use half::f16;
 
 use super::shard::{first_inexact, range_axis};
-use super::{BuildOptions, BuildOutput};
+use super::{cpu, BuildOptions, BuildOutput, PairTable};
 use crate::cspace::Bitmap;
 use crate::error::{Error, Result};
 use crate::scene::Scene;
@@ -200,4 +200,32 @@ pub fn build_slabbed(
         backend,
         adapter,
     })
+}
+
+/// A slab evaluator for the `cpu` backend that computes the pairs without the first joint (a
+/// turret against the obstacles: their sub-grids are the same in every slab) once, on
+/// `scene`, and reuses them in every slab; the rest as [`super::build_cpu`] on the slab. The
+/// fold is order-independent (OR, min), so the bits are [`super::build_cpu`]'s.
+pub fn cpu_eval(
+    scene: &Scene,
+    opts: &BuildOptions,
+) -> impl FnMut(&Scene, &BuildOptions) -> Result<BuildOutput> {
+    let cap = opts.clearance.then_some(scene.clearance_cap as f32);
+    let prep = cpu::Prepared::new(scene);
+    let fixed: Vec<PairTable> = super::jobs_for(scene, opts)
+        .iter()
+        .filter(|j| !j.joints.contains(&0))
+        .map(|j| cpu::eval_pair(scene, &prep, j, cap))
+        .collect();
+    move |sub: &Scene, o: &BuildOptions| {
+        let t0 = Instant::now();
+        let prep = cpu::Prepared::new(sub);
+        let mut tables: Vec<PairTable> = super::jobs_for(sub, o)
+            .iter()
+            .filter(|j| j.joints.contains(&0))
+            .map(|j| cpu::eval_pair(sub, &prep, j, cap))
+            .collect();
+        tables.extend(fixed.iter().cloned());
+        Ok(super::finish(sub, tables, cap, t0, "cpu", None))
+    }
 }

@@ -145,12 +145,21 @@ pub fn run(a: Args) -> Result<u8> {
                     crate::term::esc(&sc.joints[0].axis.name)
                 );
                 build::check_memory_slabbed(&scene_path, sc, &opts, rows)?;
-                // The backend's choice is said once, for the first slab.
+                // The backend's choice is said once, for the first slab; once the cpu runs
+                // (asked for, or auto without a GPU), its pairs without the first joint are
+                // computed once for all slabs.
                 let mut first = true;
+                let mut cpu = (backend == Backend::Cpu).then(|| build::slab::cpu_eval(sc, &opts));
                 build::slab::build_slabbed(sc, &opts, rows, |s, o| {
-                    let r = run_backend_saying(s, backend, o, first);
+                    if let Some(eval) = cpu.as_mut() {
+                        return eval(s, o);
+                    }
+                    let r = run_backend_saying(s, backend, o, first)?;
+                    if first && backend == Backend::Auto && r.backend == "cpu" {
+                        cpu = Some(build::slab::cpu_eval(sc, &opts));
+                    }
                     first = false;
-                    r
+                    Ok(r)
                 })?
             }
         };
