@@ -42,6 +42,11 @@ pub struct Args {
     /// `confmap merge` joins the shards.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
+    /// Evaluate the grid K first-axis values at a time, folding each slab into the bits as it
+    /// is done: `auto` (slabs above 2^32 configurations), `off`, or K. Default: `CONFMAP_SLAB`,
+    /// else auto.
+    #[arg(long, value_name = "K|auto|off")]
+    pub slab: Option<String>,
 }
 
 impl Default for Args {
@@ -55,6 +60,7 @@ impl Default for Args {
             cross_check: None,
             json: false,
             shard: None,
+            slab: None,
         }
     }
 }
@@ -62,6 +68,7 @@ impl Default for Args {
 pub fn run(a: Args) -> Result<u8> {
     let backend: Backend = a.backend.parse()?;
     let shard: Option<build::shard::Shard> = a.shard.as_deref().map(str::parse).transpose()?;
+    let slab_mode = build::slab::SlabMode::from_option(a.slab.as_deref())?;
     let scene_path = a
         .scene
         .clone()
@@ -125,8 +132,37 @@ pub fn run(a: Args) -> Result<u8> {
             sc.axes().iter().map(|x| x.count).product::<usize>(),
             out.display()
         );
-        build::check_memory(&scene_path, sc, &opts)?;
-        let mut res = run_backend(sc, backend, &opts)?;
+        let slab_rows = slab_mode.rows(sc, &opts);
+        let mut res = match slab_rows {
+            None => {
+                build::check_memory(&scene_path, sc, &opts)?;
+                run_backend(sc, backend, &opts)?
+            }
+            Some(rows) => {
+                let slabs = sc.joints[0].axis.count.div_ceil(rows);
+                eprintln!(
+                    "build: {slabs} slabs of {rows} `{}` values (--slab; the bits are folded slab by slab)",
+                    crate::term::esc(&sc.joints[0].axis.name)
+                );
+                build::check_memory_slabbed(&scene_path, sc, &opts, rows)?;
+                // The backend's choice is said once, for the first slab; once the cpu runs
+                // (asked for, or auto without a GPU), its pairs without the first joint are
+                // computed once for all slabs.
+                let mut first = true;
+                let mut cpu = (backend == Backend::Cpu).then(|| build::slab::cpu_eval(sc, &opts));
+                build::slab::build_slabbed(sc, &opts, rows, |s, o| {
+                    if let Some(eval) = cpu.as_mut() {
+                        return eval(s, o);
+                    }
+                    let r = run_backend_saying(s, backend, o, first)?;
+                    if first && backend == Backend::Auto && r.backend == "cpu" {
+                        cpu = Some(build::slab::cpu_eval(sc, &opts));
+                    }
+                    first = false;
+                    Ok(r)
+                })?
+            }
+        };
         let samples =
             a.cross_check
                 .unwrap_or(if backend == Backend::Auto && res.backend == "gpu" {
@@ -222,21 +258,37 @@ fn group_output(out: Option<&Path>, scene: &str, group: &str) -> PathBuf {
 
 /// Run the chosen backend (auto: a hardware GPU if there is one, else the CPU, saying which).
 pub fn run_backend(scene: &Scene, backend: Backend, opts: &BuildOptions) -> Result<BuildOutput> {
+    run_backend_saying(scene, backend, opts, true)
+}
+
+/// [`run_backend`]; `say`: print which backend runs (off for every slab but the first).
+fn run_backend_saying(
+    scene: &Scene,
+    backend: Backend,
+    opts: &BuildOptions,
+    say: bool,
+) -> Result<BuildOutput> {
     match backend {
         Backend::Cpu => Ok(build::build_cpu(scene, opts)),
         Backend::Reference => {
-            eprintln!("build: the reference backend is the thesis algorithm as written: very slow on large grids");
+            if say {
+                eprintln!("build: the reference backend is the thesis algorithm as written: very slow on large grids");
+            }
             Ok(build::reference::build_reference(scene, opts))
         }
-        Backend::Gpu => gpu_backend(scene, opts, false),
-        Backend::Auto => gpu_backend(scene, opts, true),
+        Backend::Gpu => gpu_backend(scene, opts, false, say),
+        Backend::Auto => gpu_backend(scene, opts, true, say),
     }
 }
 
 #[cfg(not(feature = "gpu"))]
-fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool) -> Result<BuildOutput> {
+fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool, say: bool) -> Result<BuildOutput> {
     if auto {
-        eprintln!("build: backend auto → cpu (this binary was built without the `gpu` feature)");
+        if say {
+            eprintln!(
+                "build: backend auto → cpu (this binary was built without the `gpu` feature)"
+            );
+        }
         Ok(build::build_cpu(scene, opts))
     } else {
         Err(Error::runtime(
@@ -246,7 +298,7 @@ fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool) -> Result<BuildOu
 }
 
 #[cfg(feature = "gpu")]
-fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool) -> Result<BuildOutput> {
+fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool, say: bool) -> Result<BuildOutput> {
     use crate::gpu::{GpuContext, Require};
     use std::sync::{Mutex, OnceLock};
     // Built once per process: groups of a multi-turret scene reuse the device and pipelines.
@@ -264,15 +316,16 @@ fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool) -> Result<BuildOu
     let ctx = match guard.as_ref().expect("set above") {
         Ok(c) => c,
         Err(msg) if auto => {
-            eprintln!("build: backend auto → cpu ({msg})");
+            if say {
+                eprintln!("build: backend auto → cpu ({msg})");
+            }
             return Ok(build::build_cpu(scene, opts));
         }
         Err(msg) => return Err(Error::runtime(format!("--backend gpu: {msg}"))),
     };
-    if auto {
-        eprintln!("build: backend auto → gpu on {}", ctx.describe());
-    } else {
-        eprintln!("build: backend gpu on {}", ctx.describe());
+    if say {
+        let how = if auto { "auto → gpu" } else { "gpu" };
+        eprintln!("build: backend {how} on {}", ctx.describe());
     }
     match crate::gpu::build_gpu(scene, opts, ctx) {
         Ok(r) => Ok(r),
