@@ -31,7 +31,7 @@ struct Pose {
     t: vec4<f32>,
 }
 
-// Keep in sync with `PairParams` in src/gpu/structs.rs (144 bytes).
+// Keep in sync with `PairParams` in src/gpu/structs.rs (160 bytes).
 struct PairParams {
     na: u32,            // configurations of chain A (rows)
     nb: u32,            // configurations of chain B (columns)
@@ -54,6 +54,10 @@ struct PairParams {
     debug: u32,         // 1: count traversal steps and stack high-water into the stats words
     row0: u32,          // stage `cull`: first row ia of its invocations
     blocks: u32,        // stage `cull`: B-blocks of CULL_BLOCK columns per row
+    item_base: u32,     // stage `pair_query`: queue item q is survivor item_base + q ...
+    list_off: u32,      // ... or, when non-zero, the survivor index at work[list_off + q]
+    budget: u32,        // stage `pair_query`: steps after which a lane takes no new survivor
+    unfinished_off: u32,// stage `pair_query`: where cut-short traversals' survivors go
     pad0: u32,
 }
 
@@ -68,11 +72,12 @@ const LEAF_SIZE: u32 = 8u;
 // The `work` buffer of a tile (keep in sync with `gpu::pair_query::Stats` and
 // `gpu::structs`): STATS_WORDS stats words, then one entry per survivor of stage `cull`, its
 // tile-local configuration in the low 24 bits; stage `pair_query` adds the code at CODE_SHIFT.
-// Stats: [0] survivors (always), [1] traversals that overflowed their stack or were cut short
-// by the implementation (always: a fault); debug only: [2] stack high-water, [3] most
-// node-pair steps of one traversal, [4] all steps, [5] B-blocks tested, [6] B-blocks culled
-// whole, [7] lane-steps: per 8-lane group, 8 × its longest traversal (active-lane fraction =
-// steps / lane-steps).
+// Stats: [0] survivors (always), [1] traversals that overflowed their stack (always: a
+// fault); debug only: [2] stack high-water, [3] most node-pair steps of one traversal, [4] all
+// steps, [5] B-blocks tested, [6] B-blocks culled whole, [7] lane-steps: per 8-lane group,
+// 8 × its busiest lane's steps (active-lane fraction = steps / lane-steps); always: [8] the
+// queue's next item, [9] traversals cut short by the implementation (their survivors listed
+// at P.unfinished_off), [10], [11] unused.
 const STAT_SURVIVORS: u32 = 0u;
 const STAT_OVERFLOW: u32 = 1u;
 const STAT_STACK_HW: u32 = 2u;
@@ -81,7 +86,9 @@ const STAT_STEPS: u32 = 4u;
 const STAT_BLOCKS: u32 = 5u;
 const STAT_BLOCKS_CULLED: u32 = 6u;
 const STAT_LANE_STEPS: u32 = 7u;
-const STATS_WORDS: u32 = 8u;
+const STAT_NEXT: u32 = 8u;
+const STAT_UNFINISHED: u32 = 9u;
+const STATS_WORDS: u32 = 12u;
 const LOCAL_MASK: u32 = 0x00ffffffu;
 const CODE_SHIFT: u32 = 28u;
 // Columns per B-block of stage `cull`, and per sub-block (keep in sync with

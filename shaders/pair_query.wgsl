@@ -1,6 +1,7 @@
-// Stage `pair_query` (issue 10), the second of a tile's two stages: one invocation per
-// survivor of stage `cull` (`shaders/cull.wgsl`), so every lane does a traversal and no lane
-// idles on a configuration the bounds already settled. The relative transform
+// Stage `pair_query` (issue 10), the second of a tile's two stages: persistent lanes take the
+// survivors of stage `cull` (`shaders/cull.wgsl`) from a queue, one after another, so every
+// lane traverses and none idles on a configuration the bounds settled or waits for the longest
+// traversal of its SIMD group. The relative transform
 // T = pb_inv[ib] * pa[ia] and the exact dual sphere-tree traversal of `src/build/query.rs`
 // (thesis Eq. 2.16 over the sample points). CPU twin: `src/gpu/twin_pair_query.rs`. Needs
 // `common.wgsl` prepended.
@@ -46,7 +47,7 @@ fn leaf_point(base: u32, n: Node, k: u32) -> vec3<f32> {
 // of B, written out for LEAF_SIZE = 8 with no loop: Mesa's gallivm (llvmpipe, lavapipe) ends
 // every loop of a shader after 65 535 iterations counted together (LP_MAX_TGSI_LOOP_ITERATIONS,
 // docs/gpu.md), so the only loop of a traversal is its node loop, one iteration a step, and a
-// traversal the limit cuts short is detected (`Trav.truncated`), never silently incomplete.
+// traversal the limit cuts short is detected (`put_unfinished`), never silently incomplete.
 fn leaf_min2(t: Pose, na: Node, nb: Node) -> f32 {
     let a0 = pose_point(t, leaf_point(P.point_a, na, 0u));
     let a1 = pose_point(t, leaf_point(P.point_a, na, 1u));
@@ -79,121 +80,29 @@ fn min8(a0: vec3<f32>, a1: vec3<f32>, a2: vec3<f32>, a3: vec3<f32>, a4: vec3<f32
                min(min(d2(a4, q), d2(a5, q)), min(d2(a6, q), d2(a7, q))));
 }
 
-// What a traversal found, and what it cost (the stats words).
-struct Trav {
-    code: u32,
-    dist: f32,
-    steps: u32,
-    high_water: u32,
-    overflow: bool,
-    // The node loop ended with work left and neither a hit nor an overflow: impossible on a
-    // conforming implementation, so the implementation cut the loop (Mesa's loop limit).
-    truncated: bool,
+
+// Survivor of queue item `q` of this round: the list's `P.item_base + q`, or the index the
+// round's list at `P.list_off` holds (a re-run of traversals cut short).
+fn survivor_of(q: u32) -> u32 {
+    if P.list_off != 0u {
+        return atomicLoad(&work[P.list_off + q]);
+    }
+    return P.item_base + q;
 }
 
-// Twin: `query::threshold` without the witness hint (the hint never changes a result), and
-// `cpu::classify` turning its `Contact` into code bits.
-//
-// Structured by construction (issue 9): one loop whose condition carries every exit (stack
-// empty, a deep hit, an overflow), fixed-trip leaf loops that only `break`, no `return` from
-// inside a loop, every array index provably in range (`sp + 2 <= STACK` is checked before a
-// push; an overflow stops the walk and is reported as a fault, never dropped).
-fn threshold(t: Pose, slack: f32, thr: f32) -> Trav {
-    let hi = thr + BAND_MM;
-    let lo = max(thr - BAND_MM, 0.0);
-    let lo2 = lo * lo;
-    let hi2 = hi * hi;
-    // Traversal stack of (node of A, node of B), body-local indices.
-    var stack: array<vec2<u32>, STACK>;
-    var near = 3.0e38;
-    var found_near = false;
-    var hit = false;
-    var r: Trav;
-    stack[0] = vec2<u32>(0u, 0u);
-    var sp = 1u;
-    r.high_water = 1u;
-    while sp > 0u && !hit && !r.overflow {
-        sp -= 1u;
-        r.steps += 1u;
-        let ia = stack[sp].x;
-        let ib = stack[sp].y;
-        let na = node_a(ia);
-        let nb = node_b(ib);
-        if lower_bound(t, na, nb, slack) <= hi {
-            if na.count > 0u && nb.count > 0u {
-                let m = leaf_min2(t, na, nb);
-                if m <= hi2 {
-                    hit = hit || m < lo2;
-                    near = min(near, m);
-                    found_near = true;
-                }
-            } else if sp + 2u <= STACK {
-                let sa = split_a(na, nb);
-                stack[sp] = select(vec2<u32>(ia, nb.right_or_first), vec2<u32>(na.right_or_first, ib), sa);
-                stack[sp + 1u] = select(vec2<u32>(ia, ib + 1u), vec2<u32>(ia + 1u, ib), sa);
-                sp += 2u;
-                r.high_water = max(r.high_water, sp);
-            } else {
-                r.overflow = true;
-            }
-        }
-    }
-    r.truncated = sp > 0u && !hit && !r.overflow;
-    r.code = 0u;
+// Twin: `cpu::classify` turning a finished threshold walk into code bits.
+fn threshold_code(hit: bool, found_near: bool, near: f32) -> u32 {
     if hit {
-        r.code = CODE_COLLIDE | CODE_DEEP;
-    } else if found_near {
-        let d = sqrt(near);
-        r.code = CODE_BAND;
-        if d <= thr {
-            r.code |= CODE_COLLIDE;
+        return CODE_COLLIDE | CODE_DEEP;
+    }
+    var c = 0u;
+    if found_near {
+        c = CODE_BAND;
+        if sqrt(near) <= P.thr {
+            c |= CODE_COLLIDE;
         }
     }
-    return r;
-}
-
-// Twin: `query::min_distance` without the witness hint: branch and bound, saturated at `cap`.
-// Structured as `threshold` (every exit in the loop condition, pushes checked against STACK).
-fn min_distance(t: Pose, slack: f32, cap: f32) -> Trav {
-    // Traversal stack of (node of A, node of B), body-local indices.
-    var stack: array<vec2<u32>, STACK>;
-    var best2 = cap * cap;
-    var best = sqrt(best2);
-    var r: Trav;
-    stack[0] = vec2<u32>(0u, 0u);
-    var sp = 1u;
-    r.high_water = 1u;
-    while sp > 0u && !r.overflow {
-        sp -= 1u;
-        r.steps += 1u;
-        let ia = stack[sp].x;
-        let ib = stack[sp].y;
-        let na = node_a(ia);
-        let nb = node_b(ib);
-        if lower_bound(t, na, nb, slack) < best {
-            if na.count > 0u && nb.count > 0u {
-                best2 = min(best2, leaf_min2(t, na, nb));
-                best = sqrt(best2);
-            } else if sp + 2u <= STACK {
-                // Visit the nearer child pair first so the bound tightens early (fewer steps).
-                let sa = split_a(na, nb);
-                let c0 = select(vec2<u32>(ia, ib + 1u), vec2<u32>(ia + 1u, ib), sa);
-                let c1 = select(vec2<u32>(ia, nb.right_or_first), vec2<u32>(na.right_or_first, ib), sa);
-                let d0 = lower_bound(t, node_a(c0.x), node_b(c0.y), slack);
-                let d1 = lower_bound(t, node_a(c1.x), node_b(c1.y), slack);
-                let near_first = d0 <= d1;
-                stack[sp] = select(c0, c1, near_first);
-                stack[sp + 1u] = select(c1, c0, near_first);
-                sp += 2u;
-                r.high_water = max(r.high_water, sp);
-            } else {
-                r.overflow = true;
-            }
-        }
-    }
-    r.truncated = sp > 0u && !r.overflow;
-    r.dist = best;
-    return r;
+    return c;
 }
 
 // Twin: `cpu::code_of_distance`.
@@ -210,11 +119,6 @@ fn code_of_distance(d: f32, thr: f32) -> u32 {
     return c;
 }
 
-// The survivor of this invocation (2-D dispatch when > 65535 groups).
-fn local_index(gid: vec3<u32>) -> u32 {
-    return gid.x + gid.y * P.row_pitch;
-}
-
 fn relative(ia: u32, ib: u32) -> Pose {
     return pose_mul(poses[P.pose_b_inv + ib], poses[P.pose_a + ia]);
 }
@@ -223,15 +127,22 @@ fn slack_of(ia: u32, ib: u32) -> f32 {
     return pose_slack(poses[P.pose_a + ia].t.xyz, poses[P.pose_b_inv + ib].t.xyz);
 }
 
-fn put_stats(r: Trav) {
-    if r.overflow || r.truncated {
+fn put_stats(overflow: bool, high_water: u32, steps: u32) {
+    if overflow {
         atomicAdd(&work[STAT_OVERFLOW], 1u);
     }
     if P.debug != 0u {
-        atomicMax(&work[STAT_STACK_HW], r.high_water);
-        atomicMax(&work[STAT_MAX_STEPS], r.steps);
-        atomicAdd(&work[STAT_STEPS], r.steps);
+        atomicMax(&work[STAT_STACK_HW], high_water);
+        atomicMax(&work[STAT_MAX_STEPS], steps);
+        atomicAdd(&work[STAT_STEPS], steps);
     }
+}
+
+// A traversal the implementation cut short (Mesa's loop limit, docs/gpu.md): its survivor goes
+// on the unfinished list for a round of one survivor per lane; cut short there, it is a fault.
+fn put_unfinished(i: u32) {
+    let slot = atomicAdd(&work[STAT_UNFINISHED], 1u);
+    atomicStore(&work[P.unfinished_off + slot], i);
 }
 
 // Longest traversal per group of 8 lanes (one 256-bit SIMD batch of llvmpipe), debug only.
@@ -256,35 +167,185 @@ fn config_of(v: u32) -> vec2<u32> {
     return vec2<u32>(k / P.nb, k % P.nb);
 }
 
+// Both entry points: persistent lanes (issue 10). A lane takes survivors from the round's
+// queue one after another until the queue is empty or it has run `P.budget` steps, so a lane
+// whose traversal ends early takes the next survivor instead of idling until the longest
+// traversal of its SIMD group ends. Each traversal is the twin of `query::threshold` /
+// `query::min_distance` (without the witness hint, which never changes a result), one
+// node-pair step per loop iteration, its state in plain locals (kept in registers).
+//
+// Structured by construction (issue 9): one loop whose condition carries every exit (queue
+// empty, budget spent), the leaf work written out, no `return` inside the loop, every push
+// checked against STACK (an overflow ends the walk as a fault). A conforming implementation
+// leaves the loop with no traversal in flight; a lane that still has one was cut short by the
+// implementation (`put_unfinished`).
+
 @compute @workgroup_size(64)
-fn threshold_main(@builtin(global_invocation_id) gid: vec3<u32>,
-                  @builtin(local_invocation_index) li: u32) {
-    let i = local_index(gid);
+fn threshold_main(@builtin(local_invocation_index) li: u32) {
+    let hi = P.thr + BAND_MM;
+    let lo = max(P.thr - BAND_MM, 0.0);
+    let lo2 = lo * lo;
+    let hi2 = hi * hi;
+    // Traversal stack: (node of A, node of B), body-local indices.
+    var stack: array<vec2<u32>, STACK>;
+    var have = false;
+    var alive = true;
+    var iters = 0u;
+    var i = 0u;
+    var v = 0u;
+    var t: Pose;
+    var slack = 0.0;
+    var sp = 0u;
     var steps = 0u;
-    if i < P.len {
-        let v = atomicLoad(&work[STATS_WORDS + i]);
-        let c = config_of(v);
-        let r = threshold(relative(c.x, c.y), slack_of(c.x, c.y), P.thr);
-        atomicStore(&work[STATS_WORDS + i], v | (r.code << CODE_SHIFT));
-        put_stats(r);
-        steps = r.steps;
+    var high_water = 0u;
+    var overflow = false;
+    var hit = false;
+    var found_near = false;
+    var near = 3.0e38;
+    while alive {
+        if !have {
+            // `>`: a budget of 0 still takes one survivor.
+            if iters > P.budget {
+                alive = false;
+            } else {
+                let q = atomicAdd(&work[STAT_NEXT], 1u);
+                if q >= P.len {
+                    alive = false;
+                } else {
+                    i = survivor_of(q);
+                    v = atomicLoad(&work[STATS_WORDS + i]);
+                    let c = config_of(v);
+                    t = relative(c.x, c.y);
+                    slack = slack_of(c.x, c.y);
+                    stack[0] = vec2<u32>(0u, 0u);
+                    sp = 1u;
+                    steps = 0u;
+                    high_water = 1u;
+                    overflow = false;
+                    hit = false;
+                    found_near = false;
+                    near = 3.0e38;
+                    have = true;
+                }
+            }
+        }
+        if have {
+            iters += 1u;
+            sp -= 1u;
+            steps += 1u;
+            let e = stack[sp];
+            let na = node_a(e.x);
+            let nb = node_b(e.y);
+            if lower_bound(t, na, nb, slack) <= hi {
+                if na.count > 0u && nb.count > 0u {
+                    let m = leaf_min2(t, na, nb);
+                    if m <= hi2 {
+                        hit = hit || m < lo2;
+                        near = min(near, m);
+                        found_near = true;
+                    }
+                } else if sp + 2u <= STACK {
+                    let sa = split_a(na, nb);
+                    stack[sp] = select(vec2<u32>(e.x, nb.right_or_first), vec2<u32>(na.right_or_first, e.y), sa);
+                    stack[sp + 1u] = select(vec2<u32>(e.x, e.y + 1u), vec2<u32>(e.x + 1u, e.y), sa);
+                    sp += 2u;
+                    high_water = max(high_water, sp);
+                } else {
+                    overflow = true;
+                }
+            }
+            if sp == 0u || hit || overflow {
+                atomicStore(&work[STATS_WORDS + i], v | (threshold_code(hit, found_near, near) << CODE_SHIFT));
+                put_stats(overflow, high_water, steps);
+                have = false;
+            }
+        }
     }
-    lane_stats(li, steps);
+    if have {
+        put_unfinished(i);
+    }
+    lane_stats(li, iters);
 }
 
 @compute @workgroup_size(64)
-fn min_distance_main(@builtin(global_invocation_id) gid: vec3<u32>,
-                     @builtin(local_invocation_index) li: u32) {
-    let i = local_index(gid);
+fn min_distance_main(@builtin(local_invocation_index) li: u32) {
+    // Traversal stack: (node of A, node of B), body-local indices.
+    var stack: array<vec2<u32>, STACK>;
+    var have = false;
+    var alive = true;
+    var iters = 0u;
+    var i = 0u;
+    var v = 0u;
+    var t: Pose;
+    var slack = 0.0;
+    var sp = 0u;
     var steps = 0u;
-    if i < P.len {
-        let v = atomicLoad(&work[STATS_WORDS + i]);
-        let c = config_of(v);
-        let r = min_distance(relative(c.x, c.y), slack_of(c.x, c.y), P.query_cap);
-        atomicStore(&work[STATS_WORDS + i], v | (code_of_distance(r.dist, P.thr) << CODE_SHIFT));
-        clearance[i] = min(r.dist, P.cap);
-        put_stats(r);
-        steps = r.steps;
+    var high_water = 0u;
+    var overflow = false;
+    var best2 = 0.0;
+    var best = 0.0;
+    while alive {
+        if !have {
+            if iters > P.budget {
+                alive = false;
+            } else {
+                let q = atomicAdd(&work[STAT_NEXT], 1u);
+                if q >= P.len {
+                    alive = false;
+                } else {
+                    i = survivor_of(q);
+                    v = atomicLoad(&work[STATS_WORDS + i]);
+                    let c = config_of(v);
+                    t = relative(c.x, c.y);
+                    slack = slack_of(c.x, c.y);
+                    stack[0] = vec2<u32>(0u, 0u);
+                    sp = 1u;
+                    steps = 0u;
+                    high_water = 1u;
+                    overflow = false;
+                    best2 = P.query_cap * P.query_cap;
+                    best = sqrt(best2);
+                    have = true;
+                }
+            }
+        }
+        if have {
+            iters += 1u;
+            sp -= 1u;
+            steps += 1u;
+            let e = stack[sp];
+            let na = node_a(e.x);
+            let nb = node_b(e.y);
+            if lower_bound(t, na, nb, slack) < best {
+                if na.count > 0u && nb.count > 0u {
+                    best2 = min(best2, leaf_min2(t, na, nb));
+                    best = sqrt(best2);
+                } else if sp + 2u <= STACK {
+                    // Visit the nearer child pair first so the bound tightens early.
+                    let sa = split_a(na, nb);
+                    let c0 = select(vec2<u32>(e.x, e.y + 1u), vec2<u32>(e.x + 1u, e.y), sa);
+                    let c1 = select(vec2<u32>(e.x, nb.right_or_first), vec2<u32>(na.right_or_first, e.y), sa);
+                    let d0 = lower_bound(t, node_a(c0.x), node_b(c0.y), slack);
+                    let d1 = lower_bound(t, node_a(c1.x), node_b(c1.y), slack);
+                    let near_first = d0 <= d1;
+                    stack[sp] = select(c0, c1, near_first);
+                    stack[sp + 1u] = select(c1, c0, near_first);
+                    sp += 2u;
+                    high_water = max(high_water, sp);
+                } else {
+                    overflow = true;
+                }
+            }
+            if sp == 0u || overflow {
+                atomicStore(&work[STATS_WORDS + i], v | (code_of_distance(best, P.thr) << CODE_SHIFT));
+                clearance[i] = min(best, P.cap);
+                put_stats(overflow, high_water, steps);
+                have = false;
+            }
+        }
     }
-    lane_stats(li, steps);
+    if have {
+        put_unfinished(i);
+    }
+    lane_stats(li, iters);
 }

@@ -58,7 +58,7 @@ fn shared_structs_match_rust() {
         ("Node", 32u32),
         ("Capsule", 32),
         ("Pose", 64),
-        ("PairParams", 144),
+        ("PairParams", 160),
     ];
     for (name, size) in want {
         let (h, _) = module
@@ -73,7 +73,7 @@ fn shared_structs_match_rust() {
         assert_eq!(std::mem::size_of::<confmap::gpu::structs::GpuPose>(), 64);
         assert_eq!(
             std::mem::size_of::<confmap::gpu::structs::PairParams>(),
-            144
+            160
         );
     }
     assert_eq!(std::mem::size_of::<confmap::build::sphere_tree::Node>(), 32);

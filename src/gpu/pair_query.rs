@@ -12,6 +12,20 @@ use super::context::GpuContext;
 use super::pack::{PairPlan, ScenePack};
 use super::structs::{PairParams, CODES_PER_WORD, CODE_SHIFT, LOCAL_BITS, STATS_WORDS, WORKGROUP};
 
+/// Stats words the host reads or sets (`common.wgsl`).
+const STAT_NEXT: usize = 8;
+const STAT_UNFINISHED: usize = 9;
+
+/// Node-pair steps after which a persistent lane of stage `pair_query` takes no new survivor:
+/// with one traversal of at most 65 535 − `BUDGET` steps in flight, a lane stays below Mesa's
+/// loop limit (docs/gpu.md); longer ones are cut short, listed and re-run alone.
+pub const BUDGET: u32 = 16384;
+/// Persistent lanes per round on software adapters (a few per SIMD lane of the CPU's cores: few
+/// enough that each takes many survivors, the point of persistence) and on GPUs (enough to
+/// fill one).
+pub const SOFTWARE_LANES: usize = 1024;
+pub const HARDWARE_LANES: usize = 1 << 17;
+
 /// Which entry point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
@@ -58,6 +72,9 @@ pub struct Stats {
     /// Per 8-lane group, 8 × its longest traversal, summed: `steps / lane_steps` is the
     /// fraction of lanes busy in the traversal stage.
     pub lane_steps: u64,
+    /// Rounds of persistent lanes, and traversals cut short by the driver and re-run alone.
+    pub rounds: u64,
+    pub rerun: u64,
     /// Seconds in stage `cull` and in stage `pair_query` (host clock, read-back included).
     pub cull_s: f64,
     pub query_s: f64,
@@ -89,6 +106,8 @@ impl Stats {
         self.blocks += o.blocks;
         self.blocks_culled += o.blocks_culled;
         self.lane_steps += o.lane_steps;
+        self.rounds += o.rounds;
+        self.rerun += o.rerun;
         self.cull_s += o.cull_s;
         self.query_s += o.query_s;
     }
@@ -116,8 +135,9 @@ pub fn tiles(n: usize, max: usize) -> Vec<(usize, usize)> {
 
 /// The longest tile the context allows (the same in both modes).
 pub fn max_tile(ctx: &GpuContext, _mode: Mode) -> usize {
-    // `work` holds a u32 per survivor (and `clearance` an f32): at most one per configuration.
-    let by_binding = ctx.max_binding / 4 - STATS_WORDS as u64;
+    // `work` holds the stats and three lists of at most one u32 per configuration (survivors,
+    // two of cut-short traversals); `clearance` an f32 per survivor.
+    let by_binding = (ctx.max_binding / 4 - STATS_WORDS as u64) / 3;
     // One dispatch covers at most max_groups_x² workgroups.
     let by_dispatch = (ctx.max_groups_x as u64).pow(2) * WORKGROUP as u64;
     let most = by_binding.min(by_dispatch).min(1 << LOCAL_BITS);
@@ -141,13 +161,16 @@ pub struct Buffers {
     clearance: wgpu::Buffer,
     work_staging: wgpu::Buffer,
     clearance_staging: wgpu::Buffer,
+    /// Survivors a tile can have (its longest length).
+    capacity: usize,
 }
 
 impl Buffers {
     /// Upload the packed trees; size the tile buffers for tiles of `max_tile` configurations.
     pub fn new(ctx: &GpuContext, pack: &ScenePack, max_tile: usize, mode: Mode) -> Result<Buffers> {
         use wgpu::BufferUsages as U;
-        let work_bytes = ((max_tile + STATS_WORDS) * 4) as u64;
+        // Stats, the survivor list, two lists of cut-short traversals.
+        let work_bytes = ((STATS_WORDS + 3 * max_tile) * 4) as u64;
         let clr_bytes = if mode == Mode::MinDistance {
             max_tile as u64 * 4
         } else {
@@ -169,6 +192,7 @@ impl Buffers {
                 clr_bytes,
                 U::MAP_READ | U::COPY_DST,
             )?,
+            capacity: max_tile,
         })
     }
 }
@@ -279,6 +303,21 @@ impl<'a> PairKernel<'a> {
         ctx.queue.submit([enc.finish()]);
     }
 
+    /// Set stats words before the next submit.
+    fn reset(&self, words: &[(usize, u32)]) {
+        for &(w, v) in words {
+            self.ctx
+                .queue
+                .write_buffer(&self.bufs.work, (w * 4) as u64, bytemuck::bytes_of(&v));
+        }
+    }
+
+    fn read_head(&self) -> Result<Vec<u32>> {
+        let bytes = (STATS_WORDS * 4) as u64;
+        let h = self.ctx.read_back(&self.bufs.work, &self.bufs.work_staging, bytes)?;
+        Ok(bytemuck::pod_collect_to_vec(&h[..STATS_WORDS * 4]))
+    }
+
     /// Run configurations `start .. start + len` of the pair table through both stages.
     pub fn run_tile(&self, start: usize, len: usize) -> Result<TileOut> {
         let ctx = self.ctx;
@@ -311,12 +350,7 @@ impl<'a> PairKernel<'a> {
             (row1 - row0) * blocks,
             true,
         );
-        let head = ctx.read_back(
-            &self.bufs.work,
-            &self.bufs.work_staging,
-            (STATS_WORDS * 4) as u64,
-        )?;
-        let head: Vec<u32> = bytemuck::pod_collect_to_vec(&head[..STATS_WORDS * 4]);
+        let head = self.read_head()?;
         let n = head[0] as usize;
         if n > len {
             return Err(Error::runtime(format!(
@@ -330,22 +364,75 @@ impl<'a> PairKernel<'a> {
         let mut stats = Stats::from_words(&head);
         let mut survivors = Vec::with_capacity(n);
         if n > 0 {
-            let pipeline = &self.query_pipeline;
-            self.dispatch(
-                pipeline,
-                &self.query_group,
-                PairParams {
-                    start: start as u32,
-                    len: n as u32,
-                    ..self.plan.params
-                },
-                n,
-                false,
-            );
+            // Persistent lanes in rounds: each round's lanes take survivors from the queue
+            // until it is empty or they have run `BUDGET` steps; the next round starts where
+            // the queue stopped. Traversals an implementation cut short (Mesa's loop limit)
+            // are listed and re-run one per lane; cut short alone, they are a fault.
+            let cap = self.bufs.capacity;
+            let (list_a, list_b) = ((STATS_WORDS + cap) as u32, (STATS_WORDS + 2 * cap) as u32);
+            let base = PairParams {
+                start: start as u32,
+                budget: BUDGET,
+                unfinished_off: list_a,
+                ..self.plan.params
+            };
+            let lanes = |items: usize| {
+                let most = if ctx.is_software() { SOFTWARE_LANES } else { HARDWARE_LANES };
+                items.min(most).next_multiple_of(WORKGROUP as usize)
+            };
+            let mut done = 0usize;
+            let mut head = vec![0u32; STATS_WORDS];
+            while done < n {
+                self.reset(&[(STAT_NEXT, 0)]);
+                let p = PairParams {
+                    item_base: done as u32,
+                    len: (n - done) as u32,
+                    ..base
+                };
+                self.dispatch(&self.query_pipeline, &self.query_group, p, lanes(n - done), false);
+                head = self.read_head()?;
+                let took = (head[STAT_NEXT] as usize).min(n - done);
+                if took == 0 {
+                    return Err(Error::runtime(format!(
+                        "GPU {}: stage pair_query took no survivor of the queue",
+                        ctx.describe()
+                    )));
+                }
+                done += took;
+                stats.rounds += 1;
+            }
+            let unfinished = head[STAT_UNFINISHED] as usize;
+            if unfinished > 0 {
+                self.reset(&[(STAT_NEXT, 0), (STAT_UNFINISHED, 0)]);
+                let p = PairParams {
+                    list_off: list_a,
+                    len: unfinished as u32,
+                    budget: 0,
+                    unfinished_off: list_b,
+                    ..base
+                };
+                self.dispatch(&self.query_pipeline, &self.query_group, p, unfinished.next_multiple_of(64), false);
+                let again = self.read_head()?;
+                stats.rounds += 1;
+                if again[STAT_UNFINISHED] > 0 {
+                    return Err(Error::runtime(format!(
+                        "GPU {}: {} traversals of pair table configurations {start}..{} were cut \
+                         short by the driver even alone (Mesa's llvmpipe/lavapipe stop every \
+                         shader loop after 65535 iterations); the result would be incomplete, so \
+                         nothing is written. Use --backend cpu",
+                        ctx.describe(),
+                        again[STAT_UNFINISHED],
+                        start + len
+                    )));
+                }
+            }
+            stats.rerun = unfinished as u64;
             let bytes = ((STATS_WORDS + n) * 4) as u64;
             let w = ctx.read_back(&self.bufs.work, &self.bufs.work_staging, bytes)?;
             let w: Vec<u32> = bytemuck::pod_collect_to_vec(&w[..bytes as usize]);
+            let (rounds, rerun) = (stats.rounds, stats.rerun);
             stats = Stats::from_words(&w);
+            (stats.rounds, stats.rerun) = (rounds, rerun);
             let d = match self.mode {
                 Mode::Threshold => None,
                 Mode::MinDistance => {

@@ -39,7 +39,7 @@ impl GpuPose {
 }
 
 /// Uniform parameters of one `pair_query` dispatch (one tile of one pair table).
-/// Keep in sync with `struct PairParams` in `shaders/common.wgsl` (144 bytes).
+/// Keep in sync with `struct PairParams` in `shaders/common.wgsl` (160 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct PairParams {
@@ -76,6 +76,14 @@ pub struct PairParams {
     /// (`nb.div_ceil(CULL_BLOCK)`); invocation `(ia − row0) · blocks + j` tests block `j`.
     pub row0: u32,
     pub blocks: u32,
+    /// Stage `pair_query`'s round: queue item `q` is survivor `item_base + q`, or, when
+    /// `list_off` is non-zero, the survivor index stored at `work[list_off + q]`.
+    pub item_base: u32,
+    pub list_off: u32,
+    /// Node-pair steps after which a persistent lane takes no new survivor (0: one each).
+    pub budget: u32,
+    /// Where lanes list the survivors whose traversal the implementation cut short.
+    pub unfinished_off: u32,
     pub _pad: u32,
 }
 
@@ -85,7 +93,7 @@ pub const WORKGROUP: u32 = 64;
 pub const CODES_PER_WORD: usize = 8;
 /// u32 stats words at the head of the `work` buffer; keep in sync with `STATS_WORDS` in
 /// `common.wgsl`.
-pub const STATS_WORDS: usize = 8;
+pub const STATS_WORDS: usize = 12;
 /// Columns `ib` per B-block of stage `cull`, and per sub-block (`CULL_BLOCK / CULL_SUB` of them
 /// per block); keep in sync with `CULL_BLOCK`, `CULL_SUB` in `common.wgsl`.
 pub const CULL_BLOCK: usize = 64;
@@ -101,7 +109,7 @@ mod tests {
     #[test]
     fn sizes_match_wgsl() {
         assert_eq!(std::mem::size_of::<GpuPose>(), 64);
-        assert_eq!(std::mem::size_of::<PairParams>(), 144);
+        assert_eq!(std::mem::size_of::<PairParams>(), 160);
         assert_eq!(std::mem::size_of::<Capsule>(), 32);
         assert_eq!(std::mem::size_of::<crate::build::sphere_tree::Node>(), 32);
     }
