@@ -300,3 +300,57 @@ fn full_on_multi_block_grids() {
         }
     }
 }
+
+#[test]
+fn slab_layout_equals_flat_and_bfs() {
+    // The slab layout of large grids (full.rs `Slabs`) forced on small random 3-D to 6-D grids
+    // whose trailing axes fill whole words: the same path as the flat layout, of BFS length.
+    let mut rng = ChaCha8Rng::seed_from_u64(0x51AB);
+    let inners: [&[usize]; 6] = [
+        &[64],
+        &[8, 8],
+        &[4, 16],
+        &[2, 4, 8],
+        &[2, 4, 2, 4],
+        &[4, 32],
+    ];
+    let mut checked = [0usize; 2];
+    for case in 0..cases() {
+        let inner = inners[case % inners.len()];
+        let n_outer = 1 + rng.random_range(0..(6 - inner.len()).clamp(1, 3));
+        let mut counts: Vec<usize> = (0..n_outer).map(|_| rng.random_range(1..=6)).collect();
+        counts.extend_from_slice(inner);
+        let axes: Vec<Axis> = counts
+            .iter()
+            .enumerate()
+            .map(|(k, &c)| synth::axis(&format!("a{k}"), c, rng.random_bool(0.5)))
+            .collect();
+        let grid = Grid::new(axes);
+        let occ = synth::blobs(&grid, rng.random_range(0.05..0.6), (0.1, 0.4), rng.random());
+        if occ.count_ones() == occ.len() {
+            continue;
+        }
+        let flat = FullPlanner::with_layout(&grid, &occ, None);
+        let slab = FullPlanner::with_layout(&grid, &occ, Some(inner.len()));
+        for q in synth::random_free(&grid, &occ, &mut rng, 8).chunks(2) {
+            let (s, t) = (&q[0], &q[1]);
+            let ctx = format!("case {case} {:?} {s:?}→{t:?}", grid.axes);
+            let want = bfs_len(&grid, &occ, s, t);
+            let (pf, sf) = flat.plan(s, t);
+            let (ps, ss) = slab.plan(s, t);
+            assert_eq!(ps.as_ref().map(|p| p.steps()), want, "slab vs BFS, {ctx}");
+            assert_eq!(
+                pf.as_ref().map(|p| &p.cells),
+                ps.as_ref().map(|p| &p.cells),
+                "slab vs flat path, {ctx}"
+            );
+            assert_eq!(sf.layers, ss.layers, "{ctx}");
+            if let Some(p) = &ps {
+                p.assert_valid(&grid, &occ, s, t);
+            }
+            checked[want.is_some() as usize] += 1;
+        }
+    }
+    // Reachable and unreachable queries both occur in the mix.
+    assert!(checked[1] > 0 && checked[0] > 0, "{checked:?}");
+}

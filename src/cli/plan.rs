@@ -198,13 +198,24 @@ fn full_bounded(
         .max()
         .unwrap_or(0);
     let pb = crate::cli::progress(cheb as u64, "BFS layers");
-    let r = FullPlanner::new(grid, occ).plan_bounded(s, t, FULL_MAX_WORK, &mut |l| {
+    let t0 = Instant::now();
+    let planner = FullPlanner::new(grid, occ);
+    let t1 = Instant::now();
+    let r = planner.plan_bounded(s, t, FULL_MAX_WORK, &mut |l| {
         if l > cheb {
             pb.set_length(l as u64);
         }
         pb.set_position(l as u64)
     });
     pb.finish_and_clear();
+    if crate::build::trace() {
+        let layers = r.as_ref().map(|(_, st)| st.layers).unwrap_or(0);
+        eprintln!(
+            "plan: full setup {:.3} s, search {:.3} s, {layers} layers",
+            (t1 - t0).as_secs_f64(),
+            t1.elapsed().as_secs_f64()
+        );
+    }
     match r {
         Ok((p, _)) => Ok(p),
         Err(w) => Err(Error::input(format!(

@@ -22,9 +22,9 @@ pub const STATS_MAX_CONFIGS: u64 = 1 << 27;
 /// Bytes per run that `stats` keeps (two start/target cells, four methods' lengths and times).
 const PER_RUN: f64 = 320.0;
 
-/// Peak bytes of [`crate::plan::FullPlanner`]: 11 + 2·dims bit planes (see `full.rs`).
+/// Peak bytes of [`crate::plan::FullPlanner`]: [`crate::plan::FullPlanner::planes`] bit planes.
 pub fn full_bytes(grid: &Grid) -> u64 {
-    let planes = 11.0 + 2.0 * grid.dims() as f64;
+    let planes = crate::plan::FullPlanner::planes(grid) as f64;
     estimate(grid.len() as u64, planes / 8.0, 1 << 20)
 }
 

@@ -17,6 +17,10 @@
 //! the blocks of `BLOCK` (16) words that may hold set bits, and a pass touches only the blocks
 //! its shifts can reach from them. A 72×15×72×15 grid is 18 225 words (146 KiB). Memory is
 //! about 11 + 2·dims bit planes.
+//!
+//! Grids of 2²⁰ words and more (the 6-D file: 19.7 M words) are searched as slabs of their
+//! trailing axes instead ([`Slabs`]): the same layers with no full-size mask planes, about a
+//! fifth of the memory traffic per layer, and 11 bit planes.
 
 use crate::cspace::{Bitmap, Grid};
 
@@ -31,6 +35,93 @@ pub struct FullPlanner {
     /// Per axis: cells whose index on that axis is not the last / not the first.
     not_hi: Vec<Vec<u64>>,
     not_lo: Vec<Vec<u64>>,
+    /// The slab layout of a large grid (see [`Slabs`]); `None`: the flat search above.
+    slabs: Option<Slabs>,
+}
+
+/// A large grid searched as slabs: the trailing `inner` axes span a whole number of words
+/// (18 225 for the 6-D grid's last four axes, 146 KiB, cache-resident), so the leading
+/// ("outer") axes move whole slabs without bit shifts. One layer is the dilation of every
+/// active slab along the inner axes (with slab-sized edge masks, the same for every slab), then
+/// along the outer axes slab by slab, the last outer axis fused with the update of the
+/// visited planes. No full-size mask plane is built, and a layer streams about 16 planes
+/// instead of about 90.
+#[derive(Clone, Debug)]
+struct Slabs {
+    /// Words per slab.
+    words: usize,
+    /// Inner axes with at least two values: bit stride, wrap shift, not-last / not-first masks.
+    inner: Vec<InnerAxis>,
+    /// Outer axes with at least two values: stride in slabs, count, full turn.
+    outer: Vec<(usize, usize, bool)>,
+}
+
+#[derive(Clone, Debug)]
+struct InnerAxis {
+    s: usize,
+    wrap: Option<usize>,
+    nh: Vec<u64>,
+    nl: Vec<u64>,
+}
+
+/// Grids of fewer words keep the flat search (2-D and 4-D files: their speed is unchanged).
+const SLAB_MIN_GRID_WORDS: usize = 1 << 20;
+/// Smallest slab worth its per-slab overhead.
+const SLAB_MIN_WORDS: usize = 1024;
+
+/// The inner axes of the slab layout of `grid`: the fewest trailing axes whose cells fill a
+/// whole number of words, at least `min_words`, leaving at least one outer axis.
+fn slab_inner_axes(grid: &Grid, min_words: usize) -> Option<usize> {
+    let dims = grid.dims();
+    let mut bits = 1usize;
+    for m in (1..dims).rev() {
+        bits = bits.checked_mul(grid.axes[m].count)?;
+        if bits.is_multiple_of(64) && bits / 64 >= min_words {
+            return Some(dims - m);
+        }
+    }
+    None
+}
+
+/// The neighbour slabs of slab `j` one step down and up an outer axis (stride `so` slabs,
+/// `c` values), across the seam of a full turn.
+fn slab_nbrs(j: usize, (so, c, wrap): (usize, usize, bool)) -> [Option<usize>; 2] {
+    let idx = (j / so) % c;
+    let lo = if idx > 0 {
+        Some(j - so)
+    } else {
+        wrap.then(|| j + (c - 1) * so)
+    };
+    let hi = if idx + 1 < c {
+        Some(j + so)
+    } else {
+        wrap.then(|| j - (c - 1) * so)
+    };
+    [lo, hi]
+}
+
+/// Active slabs after one step along an outer axis from the active slabs `from`.
+fn slab_reach(from: &[bool], ax: (usize, usize, bool)) -> Vec<bool> {
+    let mut to = from.to_vec();
+    for (j, _) in from.iter().enumerate().filter(|(_, &a)| a) {
+        for nb in slab_nbrs(j, ax).into_iter().flatten() {
+            to[nb] = true;
+        }
+    }
+    to
+}
+
+/// The active source slabs that dilation along an outer axis ORs into slab `j`.
+fn slab_sources(
+    j: usize,
+    act: &[bool],
+    ax: (usize, usize, bool),
+) -> impl Iterator<Item = usize> + '_ {
+    let [lo, hi] = slab_nbrs(j, ax);
+    std::iter::once(Some(j))
+        .chain([lo, hi])
+        .flatten()
+        .filter(move |&k| act[k])
 }
 
 /// What a query returns beyond the path.
@@ -48,21 +139,24 @@ const BLOCK: usize = 16;
 struct Buf {
     w: Vec<u64>,
     act: Vec<bool>,
+    /// Words per block: [`BLOCK`], or a slab.
+    blk: usize,
 }
 
 impl Buf {
-    fn new(n: usize) -> Buf {
+    fn new(n: usize, blk: usize) -> Buf {
         Buf {
             w: vec![0; n],
-            act: vec![false; n.div_ceil(BLOCK)],
+            act: vec![false; n.div_ceil(blk)],
+            blk,
         }
     }
     /// Make `act` the active set: zero the blocks that leave it.
     fn retire(&mut self, act: &[bool]) {
-        let n = self.w.len();
+        let (n, blk) = (self.w.len(), self.blk);
         for (b, (old, &new)) in self.act.iter_mut().zip(act).enumerate() {
             if *old && !new {
-                self.w[b * BLOCK..((b + 1) * BLOCK).min(n)].fill(0);
+                self.w[b * blk..((b + 1) * blk).min(n)].fill(0);
             }
             *old = new;
         }
@@ -98,19 +192,19 @@ struct Side {
 }
 
 impl Side {
-    fn new(n: usize, cell: usize) -> Side {
+    fn new(n: usize, blk: usize, cell: usize) -> Side {
         let mut s = Side {
             visited: vec![0; n],
             c0: vec![0; n],
             c1: vec![0; n],
-            frontier: Buf::new(n),
+            frontier: Buf::new(n, blk),
             frontier_count: 1,
             depth: 0,
             origin: cell,
         };
         s.visited[cell >> 6] |= 1 << (cell & 63);
         s.frontier.w[cell >> 6] |= 1 << (cell & 63);
-        s.frontier.act[(cell >> 6) / BLOCK] = true;
+        s.frontier.act[(cell >> 6) / blk] = true;
         s
     }
     fn code(&self, i: usize) -> usize {
@@ -317,30 +411,79 @@ fn gcd(a: usize, b: usize) -> usize {
 }
 
 impl FullPlanner {
-    /// Prepare the search on `grid` with occupancy `occ` (1 = collision).
+    /// Prepare the search on `grid` with occupancy `occ` (1 = collision). Grids of at least
+    /// 2²⁰ words whose trailing axes fill whole words (the 6-D file) get the slab layout.
     pub fn new(grid: &Grid, occ: &Bitmap) -> FullPlanner {
+        let inner = if grid.len().div_ceil(64) >= SLAB_MIN_GRID_WORDS {
+            slab_inner_axes(grid, SLAB_MIN_WORDS)
+        } else {
+            None
+        };
+        Self::with_layout(grid, occ, inner)
+    }
+
+    /// [`FullPlanner::new`] with the layout forced: `Some(m)` searches slabs of the last `m`
+    /// axes, `None` the flat word array. Both give the same paths; tests compare them on small
+    /// grids.
+    ///
+    /// # Panics
+    /// When the last `m` axes do not fill a whole number of words or leave no outer axis.
+    pub fn with_layout(grid: &Grid, occ: &Bitmap, inner: Option<usize>) -> FullPlanner {
+        use rayon::prelude::*;
         assert_eq!(grid.len(), occ.len(), "grid and bitmap sizes differ");
         let n = occ.words().len();
-        let mut free: Vec<u64> = occ.words().iter().map(|w| !w).collect();
+        let mut free: Vec<u64> = occ.words().par_iter().map(|w| !w).collect();
         if !occ.len().is_multiple_of(64) {
             free[n - 1] &= (1u64 << (occ.len() % 64)) - 1;
         }
-        let mut not_hi = Vec::with_capacity(grid.dims());
-        let mut not_lo = Vec::with_capacity(grid.dims());
-        use rayon::prelude::*;
-        let planes: Vec<(Vec<u64>, Vec<u64>)> = (0..grid.dims())
-            .into_par_iter()
-            .map(|k| {
-                let (s, c) = (grid.stride(k), grid.axes[k].count);
-                (
-                    slice_mask(grid.len(), n, s, c, c - 1),
-                    slice_mask(grid.len(), n, s, c, 0),
-                )
-            })
-            .collect();
-        for (hi, lo) in planes {
-            not_hi.push(hi);
-            not_lo.push(lo);
+        let dims = grid.dims();
+        let slabs = inner.map(|m| {
+            assert!(m >= 1 && m < dims, "slab layout: {m} inner axes of {dims}");
+            let ig = Grid::new(grid.axes[dims - m..].to_vec());
+            let bits = ig.len();
+            assert!(
+                bits.is_multiple_of(64),
+                "slab of {bits} bits is not whole words"
+            );
+            let words = bits / 64;
+            let inner = (0..m)
+                .filter(|&k| ig.axes[k].count >= 2)
+                .map(|k| {
+                    let (s, c) = (ig.stride(k), ig.axes[k].count);
+                    InnerAxis {
+                        s,
+                        wrap: ig.axes[k].wrap.then(|| (c - 1) * s),
+                        nh: slice_mask(bits, words, s, c, c - 1),
+                        nl: slice_mask(bits, words, s, c, 0),
+                    }
+                })
+                .collect();
+            let outer = (0..dims - m)
+                .filter(|&k| grid.axes[k].count >= 2)
+                .map(|k| (grid.stride(k) / bits, grid.axes[k].count, grid.axes[k].wrap))
+                .collect();
+            Slabs {
+                words,
+                inner,
+                outer,
+            }
+        });
+        let (mut not_hi, mut not_lo) = (Vec::new(), Vec::new());
+        if slabs.is_none() {
+            let planes: Vec<(Vec<u64>, Vec<u64>)> = (0..dims)
+                .into_par_iter()
+                .map(|k| {
+                    let (s, c) = (grid.stride(k), grid.axes[k].count);
+                    (
+                        slice_mask(grid.len(), n, s, c, c - 1),
+                        slice_mask(grid.len(), n, s, c, 0),
+                    )
+                })
+                .collect();
+            for (hi, lo) in planes {
+                not_hi.push(hi);
+                not_lo.push(lo);
+            }
         }
         FullPlanner {
             grid: grid.clone(),
@@ -348,6 +491,20 @@ impl FullPlanner {
             free,
             not_hi,
             not_lo,
+            slabs,
+        }
+    }
+
+    /// Bit planes of `grid`'s size that a query holds at its peak: free space, per side the
+    /// visited, two distance-code and the frontier planes, and two dilation buffers; the flat
+    /// layout adds two edge masks per axis.
+    pub fn planes(grid: &Grid) -> usize {
+        let slab = grid.len().div_ceil(64) >= SLAB_MIN_GRID_WORDS
+            && slab_inner_axes(grid, SLAB_MIN_WORDS).is_some();
+        if slab {
+            11
+        } else {
+            11 + 2 * grid.dims()
         }
     }
 
@@ -413,9 +570,12 @@ impl FullPlanner {
         if si == ti {
             return Ok((Some(Path::new(vec![start.to_vec()])), stats));
         }
+        if let Some(sl) = &self.slabs {
+            return self.plan_slabs(sl, si, ti, max_work, on_layer);
+        }
         let n = self.n;
-        let mut sides = [Side::new(n, si), Side::new(n, ti)];
-        let (mut dil, mut tmp) = (Buf::new(n), Buf::new(n));
+        let mut sides = [Side::new(n, BLOCK, si), Side::new(n, BLOCK, ti)];
+        let (mut dil, mut tmp) = (Buf::new(n, BLOCK), Buf::new(n, BLOCK));
         let mut act = vec![false; n.div_ceil(BLOCK)];
         loop {
             // Expand the side with the smaller frontier (see the module docs for why the first
@@ -490,11 +650,168 @@ impl FullPlanner {
             sa.depth = depth;
             sa.frontier_count = count;
             if let Some(m) = meet {
-                let mut to_start = self.backtrack(&sides[0], m);
-                let to_target = self.backtrack(&sides[1], m);
-                to_start.reverse();
-                to_start.extend(to_target.into_iter().skip(1));
-                return Ok((Some(Path::new(to_start)), stats));
+                return Ok((Some(self.join(&sides, m)), stats));
+            }
+            if count == 0 {
+                return Ok((None, stats));
+            }
+        }
+    }
+
+    /// The path through meeting cell `m` of the two sides.
+    fn join(&self, sides: &[Side; 2], m: usize) -> Path {
+        let mut to_start = self.backtrack(&sides[0], m);
+        let to_target = self.backtrack(&sides[1], m);
+        to_start.reverse();
+        to_start.extend(to_target.into_iter().skip(1));
+        Path::new(to_start)
+    }
+
+    /// [`FullPlanner::plan_bounded`] on the slab layout (see [`Slabs`]): the same layers, so
+    /// the same sides grow, the same smallest meeting cell and the same path as the flat one.
+    #[allow(clippy::needless_range_loop)] // one index over seven word arrays
+    fn plan_slabs(
+        &self,
+        sl: &Slabs,
+        si: usize,
+        ti: usize,
+        max_work: u64,
+        on_layer: &mut dyn FnMut(usize),
+    ) -> Result<(Option<Path>, FullStats), u64> {
+        use rayon::prelude::*;
+        let (n, w) = (self.n, sl.words);
+        let passes = self.grid.dims() as u64 + 1;
+        let (mut stats, mut work) = (FullStats::default(), 0u64);
+        let mut sides = [Side::new(n, w, si), Side::new(n, w, ti)];
+        let (mut x, mut y) = (Buf::new(n, w), Buf::new(n, w));
+        let zero = vec![0u64; w];
+        loop {
+            let a = if sides[0].frontier_count <= sides[1].frontier_count {
+                0
+            } else {
+                1
+            };
+            // Inner axes, each active slab in cache-sized scratch.
+            let fr = &sides[a].frontier;
+            x.retire(&fr.act);
+            x.w.par_chunks_mut(w)
+                .enumerate()
+                .filter(|(j, _)| fr.act[*j])
+                .for_each_init(
+                    || (vec![0u64; w], vec![0u64; w]),
+                    |(p, q), (j, out)| {
+                        p.copy_from_slice(&fr.w[j * w..][..w]);
+                        for ax in &sl.inner {
+                            q.copy_from_slice(p);
+                            or_shl::<false>(q, p, &ax.nh, ax.s, 0, w);
+                            or_shr::<false>(q, p, &ax.nl, ax.s, 0, w);
+                            if let Some(ws) = ax.wrap {
+                                or_shr::<true>(q, p, &ax.nh, ws, 0, w);
+                                or_shl::<true>(q, p, &ax.nl, ws, 0, w);
+                            }
+                            std::mem::swap(p, q);
+                        }
+                        out.copy_from_slice(p);
+                    },
+                );
+            // Outer axes but the first: whole slabs ORed into their neighbours.
+            for &ax in sl.outer.iter().skip(1) {
+                let act = slab_reach(&x.act, ax);
+                y.retire(&act);
+                let xs = &x;
+                y.w.par_chunks_mut(w)
+                    .enumerate()
+                    .filter(|(j, _)| act[*j])
+                    .for_each(|(j, out)| {
+                        let mut src = slab_sources(j, &xs.act, ax);
+                        let first = src.next().expect("a reached slab has an active source");
+                        out.copy_from_slice(&xs.w[first * w..][..w]);
+                        for k in src {
+                            for (o, v) in out.iter_mut().zip(&xs.w[k * w..][..w]) {
+                                *o |= v;
+                            }
+                        }
+                    });
+                std::mem::swap(&mut x, &mut y);
+            }
+            // The first outer axis fused with the update of the growing side.
+            let fax = sl.outer.first().copied();
+            let act = match fax {
+                Some(ax) => slab_reach(&x.act, ax),
+                None => x.act.clone(),
+            };
+            stats.layers += 1;
+            let reach = act.iter().filter(|&&a| a).count() * w;
+            work = work.saturating_add(passes * reach as u64);
+            on_layer(stats.layers);
+            if work > max_work {
+                return Err(work);
+            }
+            let depth = sides[a].depth + 1;
+            let (sa, sb) = {
+                let (p, q) = sides.split_at_mut(1);
+                if a == 0 {
+                    (&mut p[0], &q[0])
+                } else {
+                    (&mut q[0], &p[0])
+                }
+            };
+            sa.frontier.retire(&act);
+            let (xs, free, other) = (&x, &self.free, &sb.visited);
+            let per: Vec<(usize, usize, Option<usize>)> = sa
+                .frontier
+                .w
+                .par_chunks_mut(w)
+                .zip(sa.visited.par_chunks_mut(w))
+                .zip(sa.c0.par_chunks_mut(w))
+                .zip(sa.c1.par_chunks_mut(w))
+                .enumerate()
+                .filter(|(j, _)| act[*j])
+                .map(|(j, (((fr, vi), c0), c1))| {
+                    let mut src: Vec<&[u64]> = match fax {
+                        Some(ax) => slab_sources(j, &xs.act, ax)
+                            .map(|k| &xs.w[k * w..][..w])
+                            .collect(),
+                        None => vec![&xs.w[j * w..][..w]],
+                    };
+                    src.resize(3, &zero);
+                    let (s0, s1, s2) = (&src[0][..w], &src[1][..w], &src[2][..w]);
+                    let (fw, ow) = (&free[j * w..][..w], &other[j * w..][..w]);
+                    let (fr, vi, c0, c1) = (&mut fr[..w], &mut vi[..w], &mut c0[..w], &mut c1[..w]);
+                    let (mut count, mut meet) = (0usize, None);
+                    for i in 0..w {
+                        let new = (s0[i] | s1[i] | s2[i]) & fw[i] & !vi[i];
+                        fr[i] = new;
+                        if new == 0 {
+                            continue;
+                        }
+                        count += new.count_ones() as usize;
+                        vi[i] |= new;
+                        match depth % 3 {
+                            1 => c0[i] |= new,
+                            2 => c1[i] |= new,
+                            _ => {}
+                        }
+                        let m = new & ow[i];
+                        if meet.is_none() && m != 0 {
+                            meet = Some((j * w + i) * 64 + m.trailing_zeros() as usize);
+                        }
+                    }
+                    (j, count, meet)
+                })
+                .collect();
+            let (mut count, mut meet) = (0usize, None);
+            for (j, c, m) in per {
+                if c == 0 {
+                    sa.frontier.act[j] = false; // all zero already
+                }
+                count += c;
+                meet = meet.or(m); // slabs in order: the first is the smallest cell
+            }
+            sa.depth = depth;
+            sa.frontier_count = count;
+            if let Some(m) = meet {
+                return Ok((Some(self.join(&sides, m)), stats));
             }
             if count == 0 {
                 return Ok((None, stats));
