@@ -11,11 +11,17 @@ use crate::plan::stats::random_runs;
 /// time per converging option, and the exact `full` search beside them.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The `.cspace` file (1 to 4 axes).
+    /// The `.cspace` file (1 to 4 axes; with --chain, the joint C-space of all turrets).
     pub file: PathBuf,
-    /// Number of random free start/target pairs.
-    #[arg(long, default_value_t = 1000)]
-    pub runs: usize,
+    /// Number of random free start/target pairs (default 1000; 20 with --chain).
+    #[arg(long)]
+    pub runs: Option<usize>,
+    /// Compare FILE, the joint C-space of all turrets, with the aligned chain of these pair
+    /// files (contract §4) on the same random pairs free in FILE: moves and time of `full` on
+    /// FILE against the chain with rct and with full blocks, and whether the chain's paths are
+    /// free in FILE.
+    #[arg(long, value_name = "FILE_A,FILE_B,…")]
+    pub chain: Option<String>,
     /// Seed of the random pairs.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -33,12 +39,20 @@ pub struct Args {
     pub json: bool,
 }
 
+/// Most pairs `stats --chain` accepts: each is one exact query on the joint grid (seconds on the
+/// 6-D file).
+pub const MAX_CHAIN_RUNS: u64 = 100_000;
+
 pub fn run(a: Args) -> Result<u8> {
+    if let Some(chain) = &a.chain {
+        return run_chain(&a, chain);
+    }
+    let runs = a.runs.unwrap_or(1000);
     // Bounded before the file is read: --runs 10⁹ would keep ~300 GB of results.
-    crate::resources::check_work("stats --runs", a.runs as u64, crate::plan::budget::MAX_RUNS)?;
+    crate::resources::check_work("stats --runs", runs as u64, crate::plan::budget::MAX_RUNS)?;
     let f = CSpaceFile::read(&a.file)?;
     let grid = f.grid();
-    crate::plan::budget::check_stats(&a.file.display().to_string(), &grid, a.runs as u64)?;
+    crate::plan::budget::check_stats(&a.file.display().to_string(), &grid, runs as u64)?;
     let pa = crate::cli::plan::Args {
         file: String::new(),
         start: String::new(),
@@ -55,7 +69,7 @@ pub fn run(a: Args) -> Result<u8> {
         json: false,
     };
     let orders = crate::cli::plan::rct_options(&pa, grid.dims(), Converge::Optimum)?;
-    let r = random_runs(&grid, &f.occupancy, a.runs, a.seed, Some(&orders))?;
+    let r = random_runs(&grid, &f.occupancy, runs, a.seed, Some(&orders))?;
     let mut v = r.json;
     v["file"] = serde_json::json!(a.file.display().to_string());
     if a.json {
@@ -63,7 +77,7 @@ pub fn run(a: Args) -> Result<u8> {
     } else {
         println!(
             "{} random free pairs (seed {}), {} connected, rct found {}",
-            a.runs, a.seed, v["connected"], v["rct_found"]
+            runs, a.seed, v["connected"], v["rct_found"]
         );
         println!("sequence  first        second       success  optimal");
         let names = |x: &serde_json::Value| {
@@ -110,6 +124,63 @@ pub fn run(a: Args) -> Result<u8> {
                     .map_or("-".into(), |x| format!("{:.3}", x * 1e3))
             );
         }
+    }
+    Ok(0)
+}
+
+/// `stats FILE --chain A,B,…`: see [`crate::plan::compare`].
+fn run_chain(a: &Args, chain: &str) -> Result<u8> {
+    use crate::plan::budget::check_plan;
+    use crate::plan::chain::Chain;
+    use crate::plan::compare::{compare_chain, METHODS};
+    let runs = a.runs.unwrap_or(20);
+    crate::resources::check_work("stats --runs", runs as u64, MAX_CHAIN_RUNS)?;
+    let what = a.file.display().to_string();
+    let f = CSpaceFile::read(&a.file)?;
+    let grid = f.grid();
+    check_plan(&what, &grid, true)?;
+    let files = chain
+        .split(',')
+        .map(|p| CSpaceFile::read(std::path::Path::new(p)).map(|f| (p.to_string(), f)))
+        .collect::<Result<Vec<_>>>()?;
+    for (p, f) in &files {
+        check_plan(p, &f.grid(), true)?;
+        check_plan(p, &f.grid(), false)?;
+    }
+    let chain = Chain::new(files)?;
+    let r = compare_chain(&what, &grid, &f.occupancy, &chain, runs, a.seed)?;
+    let mut v = r.json;
+    v["file"] = serde_json::json!(what);
+    if a.json {
+        crate::cli::emit_json(&v);
+        return Ok(0);
+    }
+    println!(
+        "{runs} random pairs free in {what} (seed {}), {} found by every method; full setup {:.3} s",
+        a.seed, v["common"], v["full_setup_seconds"].as_f64().unwrap_or(f64::NAN)
+    );
+    println!("method      files          found  mean_steps  std_steps  ×full  mean_s   max_s   free_in_joint");
+    let f2 =
+        |x: &serde_json::Value, p: usize| x.as_f64().map_or("-".into(), |x| format!("{x:.p$}"));
+    for key in METHODS {
+        let m = &v["methods"][key];
+        let (files, ratio, free) = if key == "full" {
+            ("joint".to_string(), "1.00".to_string(), "-".to_string())
+        } else {
+            (
+                "chain".to_string(),
+                f2(&v["moves_ratio_to_full"][key], 2),
+                v["chain_free_in_joint"][key].to_string(),
+            )
+        };
+        println!(
+            "{key:<11} {files:<14} {:>5}  {:>10}  {:>9}  {ratio:>5}  {:>6}  {:>6}  {free:>13}",
+            m["found"].to_string(),
+            f2(&m["mean_steps"], 2),
+            f2(&m["std_steps"], 2),
+            f2(&m["mean_seconds"], 3),
+            f2(&m["max_seconds"], 3),
+        );
     }
     Ok(0)
 }

@@ -62,7 +62,8 @@ pub struct ChainResult {
     pub tried: Vec<(usize, Option<usize>)>,
 }
 
-fn same_axis(a: &Axis, b: &Axis) -> bool {
+/// Same name and grid (min, step, count, wrap).
+pub(crate) fn same_axis(a: &Axis, b: &Axis) -> bool {
     a.name == b.name
         && a.count == b.count
         && a.wrap == b.wrap
@@ -70,7 +71,7 @@ fn same_axis(a: &Axis, b: &Axis) -> bool {
         && (a.step - b.step).abs() < 1e-9
 }
 
-fn fmt_axes(a: &[Axis]) -> String {
+pub(crate) fn fmt_axes(a: &[Axis]) -> String {
     a.iter()
         .map(|x| {
             format!(

@@ -301,6 +301,76 @@ fn or_shr<const INV: bool>(out: &mut [u64], x: &[u64], m: &[u64], s: usize, w0: 
     });
 }
 
+/// One axis of the dilation of a whole slab in one pass: `out = x | (x ≪ s ∧ nl) | (x ≫ s ∧ nh)`
+/// and on a full-turn axis `| (x ≫ ws ∧ ¬nl) | (x ≪ ws ∧ ¬nh)`. The masks select by the
+/// destination slice (a bit shifted up by `s` out of the last slice lands in the first, one
+/// shifted down by `ws` from the last slice lands in the first only), so each word reads them
+/// once, at its own index. Used where `x` is cache-resident.
+fn dilate_words<const WRAP: bool>(
+    out: &mut [u64],
+    x: &[u64],
+    nh: &[u64],
+    nl: &[u64],
+    s: usize,
+    ws: usize,
+) {
+    let n = x.len();
+    let get = |i: isize| {
+        if i >= 0 && (i as usize) < n {
+            x[i as usize]
+        } else {
+            0
+        }
+    };
+    let up = |i: usize, s: usize| {
+        let (q, r, i) = ((s / 64) as isize, (s % 64) as u32, i as isize);
+        (get(i - q) << r) | ((get(i - q - 1) >> 1) >> (63 - r))
+    };
+    let down = |i: usize, s: usize| {
+        let (q, r, i) = ((s / 64) as isize, (s % 64) as u32, i as isize);
+        (get(i + q) >> r) | ((get(i + q + 1) << 1) << (63 - r))
+    };
+    let edge = |i: usize| {
+        let mut v = x[i] | (up(i, s) & nl[i]) | (down(i, s) & nh[i]);
+        if WRAP {
+            v |= (down(i, ws) & !nl[i]) | (up(i, ws) & !nh[i]);
+        }
+        v
+    };
+    // Interior words read every neighbour word in range; the few at the ends go through `edge`.
+    let far = if WRAP { s.max(ws) } else { s } / 64 + 1;
+    let (lo, hi) = (far.min(n), n.saturating_sub(far).max(far.min(n)));
+    for i in (0..lo).chain(hi..n) {
+        out[i] = edge(i);
+    }
+    if lo >= hi {
+        return;
+    }
+    let len = hi - lo;
+    let (q, r) = (s / 64, (s % 64) as u32);
+    let (o, xc, mh, ml) = (&mut out[lo..hi], &x[lo..hi], &nh[lo..hi], &nl[lo..hi]);
+    let (ua, ub) = (&x[lo - q..][..len], &x[lo - q - 1..][..len]);
+    let (da, db) = (&x[lo + q..][..len], &x[lo + q + 1..][..len]);
+    if !WRAP {
+        for i in 0..len {
+            let u = (ua[i] << r) | ((ub[i] >> 1) >> (63 - r));
+            let d = (da[i] >> r) | ((db[i] << 1) << (63 - r));
+            o[i] = xc[i] | (u & ml[i]) | (d & mh[i]);
+        }
+        return;
+    }
+    let (wq, wr) = (ws / 64, (ws % 64) as u32);
+    let (wua, wub) = (&x[lo - wq..][..len], &x[lo - wq - 1..][..len]);
+    let (wda, wdb) = (&x[lo + wq..][..len], &x[lo + wq + 1..][..len]);
+    for i in 0..len {
+        let u = (ua[i] << r) | ((ub[i] >> 1) >> (63 - r));
+        let d = (da[i] >> r) | ((db[i] << 1) << (63 - r));
+        let wu = (wua[i] << wr) | ((wub[i] >> 1) >> (63 - wr));
+        let wd = (wda[i] >> wr) | ((wdb[i] << 1) << (63 - wr));
+        o[i] = xc[i] | (u & ml[i]) | (d & mh[i]) | (wd & !ml[i]) | (wu & !mh[i]);
+    }
+}
+
 /// Mark the blocks holding words `lo..=hi` (clamped to the array) in `act`.
 fn mark(act: &mut [bool], n: usize, lo: isize, hi: isize) {
     let (lo, hi) = (lo.max(0), hi.min(n as isize - 1));
@@ -685,7 +755,20 @@ impl FullPlanner {
         let mut sides = [Side::new(n, w, si), Side::new(n, w, ti)];
         let (mut x, mut y) = (Buf::new(n, w), Buf::new(n, w));
         let zero = vec![0u64; w];
+        // CONFMAP_TRACE=1: time per phase of the layers.
+        let (mut t_inner, mut t_outer, mut t_update) = Default::default();
+        let trace = |t: [std::time::Duration; 3], layers: usize| {
+            if crate::build::trace() {
+                eprintln!(
+                    "plan: {layers} slab layers: inner axes {:.3} s, outer {:.3} s, last outer + update {:.3} s",
+                    t[0].as_secs_f64(),
+                    t[1].as_secs_f64(),
+                    t[2].as_secs_f64()
+                );
+            }
+        };
         loop {
+            let t_l = std::time::Instant::now();
             let a = if sides[0].frontier_count <= sides[1].frontier_count {
                 0
             } else {
@@ -700,21 +783,32 @@ impl FullPlanner {
                 .for_each_init(
                     || (vec![0u64; w], vec![0u64; w]),
                     |(p, q), (j, out)| {
-                        p.copy_from_slice(&fr.w[j * w..][..w]);
-                        for ax in &sl.inner {
-                            q.copy_from_slice(p);
-                            or_shl::<false>(q, p, &ax.nh, ax.s, 0, w);
-                            or_shr::<false>(q, p, &ax.nl, ax.s, 0, w);
-                            if let Some(ws) = ax.wrap {
-                                or_shr::<true>(q, p, &ax.nh, ws, 0, w);
-                                or_shl::<true>(q, p, &ax.nl, ws, 0, w);
-                            }
-                            std::mem::swap(p, q);
+                        let src = &fr.w[j * w..][..w];
+                        let last = sl.inner.len().saturating_sub(1);
+                        if sl.inner.is_empty() {
+                            out.copy_from_slice(src);
                         }
-                        out.copy_from_slice(p);
+                        for (k, ax) in sl.inner.iter().enumerate() {
+                            // fr → p → q → p … → out
+                            let (x, o): (&[u64], &mut [u64]) = match (k == 0, k == last) {
+                                (true, true) => (src, &mut out[..]),
+                                (true, false) => (src, &mut p[..]),
+                                (false, true) => (&p[..], &mut out[..]),
+                                (false, false) => (&p[..], &mut q[..]),
+                            };
+                            match ax.wrap {
+                                Some(ws) => dilate_words::<true>(o, x, &ax.nh, &ax.nl, ax.s, ws),
+                                None => dilate_words::<false>(o, x, &ax.nh, &ax.nl, ax.s, 0),
+                            }
+                            if k > 0 && k != last {
+                                std::mem::swap(p, q);
+                            }
+                        }
                     },
                 );
+            t_inner += t_l.elapsed();
             // Outer axes but the first: whole slabs ORed into their neighbours.
+            let t_o = std::time::Instant::now();
             for &ax in sl.outer.iter().skip(1) {
                 let act = slab_reach(&x.act, ax);
                 y.retire(&act);
@@ -734,6 +828,8 @@ impl FullPlanner {
                     });
                 std::mem::swap(&mut x, &mut y);
             }
+            t_outer += t_o.elapsed();
+            let t_u = std::time::Instant::now();
             // The first outer axis fused with the update of the growing side.
             let fax = sl.outer.first().copied();
             let act = match fax {
@@ -810,6 +906,10 @@ impl FullPlanner {
             }
             sa.depth = depth;
             sa.frontier_count = count;
+            t_update += t_u.elapsed();
+            if meet.is_some() || count == 0 {
+                trace([t_inner, t_outer, t_update], stats.layers);
+            }
             if let Some(m) = meet {
                 return Ok((Some(self.join(&sides, m)), stats));
             }

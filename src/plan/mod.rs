@@ -8,6 +8,7 @@
 //! - [`astar`], [`rct`]: `--method rct`, thesis Alg. 3.1/3.2 with rectangular / circular /
 //!   torus sections (Eq. 3.13/3.14) and the converging options of §3.2.1.
 //! - [`chain`]: aligned multi-turret chains (§3.3/§3.4, Alg. 3.3 SuperPos, Table 3.4).
+//! - [`compare`]: the exact joint plan against the aligned chain on the same pairs (`stats --chain`).
 //! - [`stats`]: the §3.2.1 random runs; [`bench`](mod@bench): timings beside thesis Table 3.3.
 //!
 //! Moves (contract, thesis-map "A* connectivity"): one move changes every axis by −1, 0 or +1
@@ -42,6 +43,7 @@ pub mod astar;
 pub mod bench;
 pub mod budget;
 pub mod chain;
+pub mod compare;
 pub mod full;
 pub mod grid_map;
 pub mod output;
