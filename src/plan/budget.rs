@@ -6,7 +6,8 @@ use crate::error::Result;
 use crate::resources::{check_memory, estimate};
 
 /// Most word operations one `--method full` query may spend (a word is 64 cells of one bit
-/// plane; one BFS layer costs about `dims + 1` passes over the words its wavefront reaches).
+/// plane; one BFS layer costs about `dims + 1` passes over the words its wavefront reaches, one
+/// pass on the slab layout of large grids, whose passes run in cache: see `full.rs`).
 /// It stops a corner-to-corner query on an empty 20000×20000 grid after 93 s on the loaded
 /// 2-core dev machine (5·10¹⁰ took 961 s), and allows ~1200 layers on the whole
 /// 180×36×180×36 W1 grid, far beyond its longest paths. A query beyond it stops with exit 2 instead of running for hours.

@@ -750,17 +750,22 @@ impl FullPlanner {
     ) -> Result<(Option<Path>, FullStats), u64> {
         use rayon::prelude::*;
         let (n, w) = (self.n, sl.words);
-        let passes = self.grid.dims() as u64 + 1;
+        // The work bound counts a reached word once per slab layer, not `dims + 1` times: the
+        // passes over a cache-resident slab cost far less than the flat layout's passes over
+        // the whole array (the 6-D grid: 29 layers of up to 19.7 M words in 1.9 s), and
+        // `dims + 1` would stop a 6-D query after about 29 full layers (3 s).
+        let passes = 1u64;
         let (mut stats, mut work) = (FullStats::default(), 0u64);
         let mut sides = [Side::new(n, w, si), Side::new(n, w, ti)];
         let (mut x, mut y) = (Buf::new(n, w), Buf::new(n, w));
         let zero = vec![0u64; w];
         // CONFMAP_TRACE=1: time per phase of the layers.
         let (mut t_inner, mut t_outer, mut t_update) = Default::default();
-        let trace = |t: [std::time::Duration; 3], layers: usize| {
+        let trace = |t: [std::time::Duration; 3], layers: usize, work: u64| {
             if crate::build::trace() {
                 eprintln!(
-                    "plan: {layers} slab layers: inner axes {:.3} s, outer {:.3} s, last outer + update {:.3} s",
+                    "plan: {layers} slab layers, {work} word operations: inner axes {:.3} s, \
+                     outer {:.3} s, last outer + update {:.3} s",
                     t[0].as_secs_f64(),
                     t[1].as_secs_f64(),
                     t[2].as_secs_f64()
@@ -908,7 +913,7 @@ impl FullPlanner {
             sa.frontier_count = count;
             t_update += t_u.elapsed();
             if meet.is_some() || count == 0 {
-                trace([t_inner, t_outer, t_update], stats.layers);
+                trace([t_inner, t_outer, t_update], stats.layers, work);
             }
             if let Some(m) = meet {
                 return Ok((Some(self.join(&sides, m)), stats));
