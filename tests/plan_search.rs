@@ -306,13 +306,18 @@ fn slab_layout_equals_flat_and_bfs() {
     // The slab layout of large grids (full.rs `Slabs`) forced on small random 3-D to 6-D grids
     // whose trailing axes fill whole words: the same path as the flat layout, of BFS length.
     let mut rng = ChaCha8Rng::seed_from_u64(0x51AB);
-    let inners: [&[usize]; 6] = [
+    // Slabs of one or two words, and of 12 to 16 words, where a short wrap shift is fused into
+    // the one pass of its axis (full.rs `dilate_words`).
+    let inners: [&[usize]; 9] = [
         &[64],
         &[8, 8],
         &[4, 16],
         &[2, 4, 8],
         &[2, 4, 2, 4],
         &[4, 32],
+        &[16, 64],
+        &[3, 5, 64],
+        &[32, 24],
     ];
     let mut checked = [0usize; 2];
     for case in 0..cases() {

@@ -337,6 +337,20 @@ fn dilate_words<const WRAP: bool>(
         }
         v
     };
+    // A wrap shift of most of the slab (the slab's first axis: (c − 1)·s) only reaches the first
+    // and last slices: the plain shifts in one pass, then the wrap terms over the words they
+    // reach. A short wrap shift (an inner axis) is fused into the one pass.
+    let wq = ws / 64;
+    if WRAP && wq + 1 >= n / 4 {
+        dilate_words::<false>(out, x, nh, nl, s, 0);
+        for i in 0..n.saturating_sub(wq) {
+            out[i] |= down(i, ws) & !nl[i];
+        }
+        for i in wq.min(n)..n {
+            out[i] |= up(i, ws) & !nh[i];
+        }
+        return;
+    }
     // Interior words read every neighbour word in range; the few at the ends go through `edge`.
     let far = if WRAP { s.max(ws) } else { s } / 64 + 1;
     let (lo, hi) = (far.min(n), n.saturating_sub(far).max(far.min(n)));
@@ -359,7 +373,7 @@ fn dilate_words<const WRAP: bool>(
         }
         return;
     }
-    let (wq, wr) = (ws / 64, (ws % 64) as u32);
+    let wr = (ws % 64) as u32;
     let (wua, wub) = (&x[lo - wq..][..len], &x[lo - wq - 1..][..len]);
     let (wda, wdb) = (&x[lo + wq..][..len], &x[lo + wq + 1..][..len]);
     for i in 0..len {
