@@ -6,7 +6,8 @@ use crate::error::Result;
 use crate::resources::{check_memory, estimate};
 
 /// Most word operations one `--method full` query may spend (a word is 64 cells of one bit
-/// plane; one BFS layer costs about `dims + 1` passes over the words its wavefront reaches).
+/// plane; one BFS layer costs about `dims + 1` passes over the words its wavefront reaches, one
+/// pass on the slab layout of large grids, whose passes run in cache: see `full.rs`).
 /// It stops a corner-to-corner query on an empty 20000×20000 grid after 93 s on the loaded
 /// 2-core dev machine (5·10¹⁰ took 961 s), and allows ~1200 layers on the whole
 /// 180×36×180×36 W1 grid, far beyond its longest paths. A query beyond it stops with exit 2 instead of running for hours.
@@ -22,9 +23,9 @@ pub const STATS_MAX_CONFIGS: u64 = 1 << 27;
 /// Bytes per run that `stats` keeps (two start/target cells, four methods' lengths and times).
 const PER_RUN: f64 = 320.0;
 
-/// Peak bytes of [`crate::plan::FullPlanner`]: 11 + 2·dims bit planes (see `full.rs`).
+/// Peak bytes of [`crate::plan::FullPlanner`]: [`crate::plan::FullPlanner::planes`] bit planes.
 pub fn full_bytes(grid: &Grid) -> u64 {
-    let planes = 11.0 + 2.0 * grid.dims() as f64;
+    let planes = crate::plan::FullPlanner::planes(grid) as f64;
     estimate(grid.len() as u64, planes / 8.0, 1 << 20)
 }
 
