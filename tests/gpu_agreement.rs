@@ -284,3 +284,54 @@ fn allocation_failure_is_a_runtime_error() {
         ctx.check().unwrap();
     }
 }
+
+/// Persistent lanes (issue 10): with one workgroup of lanes and no step budget, Mesa's loop
+/// limit cuts traversals short on the software adapters; they must be listed, re-run alone,
+/// and give the `cpu` backend's tables all the same.
+#[test]
+fn traversals_cut_short_are_rerun() {
+    let scene = Scene::load(Path::new("meshes/double_turret/scene_5deg.toml")).unwrap();
+    let opts = BuildOptions {
+        clearance: true,
+        certified: false,
+        progress: false,
+    };
+    let cap = Some(scene.clearance_cap as f32);
+    let prep = cpu::Prepared::new(&scene);
+    let want: Vec<PairTable> = build::jobs_for(&scene, &opts)
+        .iter()
+        .map(|j| cpu::eval_pair(&scene, &prep, j, cap))
+        .collect();
+    for &(name, backends) in common::BACKENDS {
+        let Some(mut ctx) = common::context(name, backends) else {
+            continue;
+        };
+        ctx.lanes = Some(64);
+        ctx.lane_budget = u32::MAX;
+        let (got, stats) =
+            confmap::gpu::build::pair_tables_stats(&scene, &opts, &ctx, false).unwrap();
+        eprintln!(
+            "{name}: {} survivors in {} rounds, {} traversals cut short and re-run",
+            stats.survivors, stats.rounds, stats.rerun
+        );
+        for (g, c) in got.iter().zip(&want) {
+            for (i, (&a, &b)) in g.codes.iter().zip(&c.codes).enumerate() {
+                if !(in_band(a) || in_band(b)) {
+                    assert_eq!(a, b, "{name}: config {i}");
+                }
+            }
+            let (x, y) = (g.clearance.as_ref().unwrap(), c.clearance.as_ref().unwrap());
+            for (a, b) in x.iter().zip(y) {
+                assert!((a - b).abs() <= b.abs() * 1e-5 + 1e-3, "{name}: {a} vs {b}");
+            }
+        }
+        // Mesa's gallivm (both software adapters) ends a loop after 65 535 iterations; a
+        // conforming GPU never cuts one short.
+        if ctx.is_software() {
+            assert!(
+                stats.rerun > 0,
+                "{name}: no traversal was cut short: path not exercised"
+            );
+        }
+    }
+}

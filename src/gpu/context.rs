@@ -102,6 +102,12 @@ pub struct GpuContext {
     pub max_groups_x: u32,
     /// Configurations per tile at most; tests lower it to exercise tiling.
     pub tile_configs: usize,
+    /// Steps after which a persistent lane of stage `pair_query` takes no new survivor
+    /// (`pair_query::BUDGET`), and lanes per round (`None`: by adapter kind); tests raise the
+    /// first and shrink the second so Mesa's loop limit cuts traversals short and the re-run
+    /// path runs for real.
+    pub lane_budget: u32,
+    pub lanes: Option<usize>,
     fault: Arc<Mutex<Option<String>>>,
 }
 
@@ -208,6 +214,8 @@ impl GpuContext {
             min_distance_pipeline,
             max_binding,
             tile_configs: DEFAULT_TILE,
+            lane_budget: super::pair_query::BUDGET,
+            lanes: None,
             fault,
         })
     }

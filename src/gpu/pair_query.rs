@@ -314,7 +314,9 @@ impl<'a> PairKernel<'a> {
 
     fn read_head(&self) -> Result<Vec<u32>> {
         let bytes = (STATS_WORDS * 4) as u64;
-        let h = self.ctx.read_back(&self.bufs.work, &self.bufs.work_staging, bytes)?;
+        let h = self
+            .ctx
+            .read_back(&self.bufs.work, &self.bufs.work_staging, bytes)?;
         Ok(bytemuck::pod_collect_to_vec(&h[..STATS_WORDS * 4]))
     }
 
@@ -372,13 +374,17 @@ impl<'a> PairKernel<'a> {
             let (list_a, list_b) = ((STATS_WORDS + cap) as u32, (STATS_WORDS + 2 * cap) as u32);
             let base = PairParams {
                 start: start as u32,
-                budget: BUDGET,
+                budget: ctx.lane_budget,
                 unfinished_off: list_a,
                 ..self.plan.params
             };
             let lanes = |items: usize| {
-                let most = if ctx.is_software() { SOFTWARE_LANES } else { HARDWARE_LANES };
-                items.min(most).next_multiple_of(WORKGROUP as usize)
+                let most = ctx.lanes.unwrap_or(if ctx.is_software() {
+                    SOFTWARE_LANES
+                } else {
+                    HARDWARE_LANES
+                });
+                items.min(most.max(1)).next_multiple_of(WORKGROUP as usize)
             };
             let mut done = 0usize;
             let mut head = vec![0u32; STATS_WORDS];
@@ -389,7 +395,13 @@ impl<'a> PairKernel<'a> {
                     len: (n - done) as u32,
                     ..base
                 };
-                self.dispatch(&self.query_pipeline, &self.query_group, p, lanes(n - done), false);
+                self.dispatch(
+                    &self.query_pipeline,
+                    &self.query_group,
+                    p,
+                    lanes(n - done),
+                    false,
+                );
                 head = self.read_head()?;
                 let took = (head[STAT_NEXT] as usize).min(n - done);
                 if took == 0 {
@@ -411,7 +423,13 @@ impl<'a> PairKernel<'a> {
                     unfinished_off: list_b,
                     ..base
                 };
-                self.dispatch(&self.query_pipeline, &self.query_group, p, unfinished.next_multiple_of(64), false);
+                self.dispatch(
+                    &self.query_pipeline,
+                    &self.query_group,
+                    p,
+                    unfinished.next_multiple_of(64),
+                    false,
+                );
                 let again = self.read_head()?;
                 stats.rounds += 1;
                 if again[STAT_UNFINISHED] > 0 {
