@@ -5,7 +5,8 @@
 # with --offline), the NVIDIA driver with its Vulkan ICD (libnvidia-gl / nvidia_icd.json).
 # Prints one JSON object on stdout: the adapter and, per scene, gpu and cpu seconds and
 # configurations/s measured in the same run (gpu::bench::run), plus the W1 build reports.
-# Target: W1 occupancy (meshes/double_turret/scene.toml, 42 M configurations) <= 50 ms.
+# Targets (issue 10): W1 occupancy (meshes/double_turret/scene.toml, 42 M configurations)
+# <= 20 ms on an H100, kernels only and end to end; with --clearance <= 200 ms.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"
@@ -23,8 +24,11 @@ for i in 1 2 3; do
   c="$("$bin" build --backend cpu -o "$out/w1_cpu.cspace" --json 2>/dev/null)"
   runs="${runs}${runs:+,}{\"gpu\":$g,\"cpu\":$c}"
 done
-# gpu::bench::run: 5° scene and W1, gpu vs cpu in one process (also checks the bits agree).
+# W1 with clearance, once each (the clearance target).
+clr="{\"gpu\":$("$bin" build --backend gpu --clearance -o "$out/w1c.cspace" --json 2>>"$out/trace.txt"),\"cpu\":$("$bin" build --backend cpu --clearance -o "$out/w1c_cpu.cspace" --json 2>/dev/null)}"
+# gpu::bench::run: 5° scene and W1, gpu vs cpu in one process, per-stage seconds (`stages`:
+# kernels and their read-backs) and the bits compared.
 bench="$(cargo test --release --offline --test gpu_bench -- --ignored --nocapture --test-threads 1 2>/dev/null \
   | sed -n '/^{/,/^}/p')"
-echo "{\"w1_runs\":[${runs}],\"bench\":${bench:-null}}"
+echo "{\"w1_runs\":[${runs}],\"w1_clearance\":${clr},\"bench\":${bench:-null}}"
 echo "per-stage trace: $out/trace.txt" >&2
