@@ -89,13 +89,17 @@ pub struct BuildOutput {
     pub adapter: Option<serde_json::Value>,
 }
 
+/// Longest gpu tile (`gpu::context::DEFAULT_TILE`), for [`memory_needed`].
+const GPU_TILE: f64 = (1u64 << 23) as f64;
+
 /// Bytes a build holds at its peak: an upper bound for the `cpu` and `gpu` backends (the larger
 /// of the two), walking the stages in order:
 /// - pair tables (1 code byte per configuration, + 4 B clearance) are all held until the fold;
 ///   while one `cpu` job runs it also holds its chains' poses, centres, capsules and offsets
 ///   (120 B per chain-A configuration, 184 B per chain-B one) and row copies (5 B), or for
 ///   chains sharing joints a result list (8 B); the
-///   `gpu` backend builds every pair plan (144 / 272 B per chain configuration) up front;
+///   `gpu` backend builds every pair plan (192 / 327 B per chain configuration) up front and
+///   holds its tile buffers (24 B per configuration of the longest tile, 32 B with clearance);
 /// - the fold adds a full-grid table when no pair lives on the full grid;
 /// - packing adds the word list (16 B per 64) and the bits (1/8 B), with clearance the f16
 ///   copy (2 B) beside the f32 table;
@@ -119,7 +123,7 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
     // cpu: tables held until the fold, one job's transients at a time.
     let (mut held, mut peak) = (0.0f64, 0.0f64);
     // gpu: every pair plan (poses, GPU copies, offsets) is built before the first tile runs.
-    let (mut held_gpu, mut plans_gpu) = (0.0f64, 0.0f64);
+    let (mut held_gpu, mut plans_gpu, mut tile_gpu) = (0.0f64, 0.0f64, 0.0f64);
     for job in jobs_for(scene, opts) {
         let m = job.grid(scene).len() as f64;
         let (na, nb) = (chain_len(job.a), chain_len(job.b));
@@ -137,11 +141,15 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
         };
         peak = peak.max(held + table * m + cpu_transient);
         held += table * m;
-        // f32 poses and GPU poses for A, B and B's inverse (128 B each), offsets 16 B.
-        plans_gpu += 144.0 * na + 272.0 * nb;
+        // f32 poses and GPU poses for A, B and B's inverse (128 B each), offsets 16 B, and
+        // stage cull's world points (48 B per pose, 27 · 16 B per B-block of 64).
+        plans_gpu += 192.0 * na + 327.0 * nb;
         held_gpu += table * m;
+        tile_gpu = tile_gpu.max(m.min(GPU_TILE));
     }
-    peak = peak.max(plans_gpu + held_gpu);
+    // The gpu tile buffers and their staging copies (host memory on software adapters):
+    // `work` holds 3 u32 per configuration of the longest tile, `clearance` an f32.
+    peak = peak.max(plans_gpu + held_gpu + 2.0 * tile_gpu * (12.0 + 4.0 * c));
     peak = peak.max(held + table * n);
     let packed = n / 8.0 + 2.0 * c * n;
     peak = peak.max(table * n + n * (16.0 / 64.0 + 1.0 / 8.0) + 2.0 * c * n);

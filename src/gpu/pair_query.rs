@@ -1,7 +1,8 @@
 //! Host side of a pair table's two stages (issue 10): `shaders/cull.wgsl` (CPU twin
 //! `twin_cull`) proves configurations free by bounds, whole B-blocks at once, and compacts
 //! the rest into a survivor list; `shaders/pair_query.wgsl` (CPU twin `twin_pair_query`)
-//! runs one traversal per survivor, so no lane idles on a settled configuration. The table is
+//! traverses the survivors with persistent lanes that take them from a queue in rounds, so no
+//! lane idles on a settled configuration or on a short traversal. The table is
 //! cut into tiles so no binding exceeds the adapter's `max_storage_buffer_binding_size`; each
 //! stage dispatches in 2-D when it needs more than `max_groups_x` workgroups. Only the
 //! survivor count (between the stages) and the survivors' results come back.
@@ -156,7 +157,7 @@ pub struct Buffers {
     nodes: wgpu::Buffer,
     points: wgpu::Buffer,
     params: wgpu::Buffer,
-    /// Stats words, then the survivor list (`common.wgsl`).
+    /// Stats words, the survivor list, two lists of cut-short traversals (`common.wgsl`).
     work: wgpu::Buffer,
     clearance: wgpu::Buffer,
     work_staging: wgpu::Buffer,
