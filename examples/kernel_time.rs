@@ -1,5 +1,12 @@
-//! Time one pair table's kernel with a source variant (issue 10 experiments).
-//!     cargo run --release --example kernel_time -- gl SCENE VARIANT
+//! Time the pair tables of at least 10 M configurations of a scene, three times, through both
+//! GPU stages, optionally with stage `pair_query` compiled from a WGSL file (the whole stage,
+//! `common.wgsl` included), to compare kernel variants on one adapter (issue 10):
+//!
+//!     cargo run --release --example kernel_time -- gl|vulkan SCENE [VARIANT.wgsl]
+//!
+//! The first version's figure in docs/gpu.md ("an invocation that does nothing costs about
+//! 80 ns") came from this example at commit 7051ff6, with the per-configuration kernel's cull
+//! test replaced by a condition that is never true.
 use confmap::build::{self, cpu, BuildOptions};
 use confmap::gpu::pack::{PairPlan, ScenePack};
 use confmap::gpu::pair_query::{self, Buffers, Mode, PairKernel};
@@ -9,6 +16,10 @@ use std::time::Instant;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
+    if args.len() < 3 {
+        eprintln!("usage: kernel_time gl|vulkan SCENE [VARIANT.wgsl]");
+        std::process::exit(2);
+    }
     let backend = if args[1] == "gl" {
         wgpu::Backends::GL
     } else {
@@ -17,15 +28,10 @@ fn main() {
     let scene = Scene::load(std::path::Path::new(&args[2])).unwrap();
     let var = args.get(3).cloned().unwrap_or_default();
     let mut ctx = GpuContext::with_backends(backend, Require::Any).unwrap();
-    let mut src = confmap::gpu::context::shader_source("pair_query").unwrap();
-    let trav = "let r = threshold(relative(c.x, c.y), slack_of(c.x, c.y), P.thr);";
-    assert!(src.contains(trav));
-    match var.as_str() {
-        "" => {}
-        "trivial" => src = src.replace(trav, "var r: Trav; r.code = select(0u, 1u, relative(c.x, c.y).x.x > 2.0 && nodes[P.node_a].radius < 0.0 && points[P.point_a].x > 1e30);"),
-        f => src = std::fs::read_to_string(f).unwrap(),
+    if !var.is_empty() {
+        ctx.recompile(&std::fs::read_to_string(&var).unwrap())
+            .unwrap();
     }
-    ctx.recompile(&src).unwrap();
     let opts = BuildOptions {
         clearance: false,
         certified: false,
@@ -51,7 +57,14 @@ fn main() {
                 st.merge(&g.stats);
                 ones += g.codes.iter().map(|w| w.count_ones() as u64).sum::<u64>();
             }
-            println!("{} variant '{var}' rep {rep}: {:.3} s, code bits {ones}; cull {:.3} s, query {:.3} s, survivors {}", ctx.describe(), t.elapsed().as_secs_f64(), st.cull_s, st.query_s, st.survivors);
+            println!(
+                "{} variant '{var}' rep {rep}: {:.3} s, code bits {ones}; cull {:.3} s, traversal {:.3} s, survivors {}",
+                ctx.describe(),
+                t.elapsed().as_secs_f64(),
+                st.cull_s,
+                st.query_s,
+                st.survivors
+            );
         }
     }
 }

@@ -99,7 +99,7 @@ const GPU_TILE: f64 = (1u64 << 23) as f64;
 ///   (120 B per chain-A configuration, 184 B per chain-B one) and row copies (5 B), or for
 ///   chains sharing joints a result list (8 B); the
 ///   `gpu` backend builds every pair plan (192 / 327 B per chain configuration) up front and
-///   holds its tile buffers (24 B per configuration of the longest tile, 32 B with clearance);
+///   holds its tile buffers (16 B per configuration of the longest tile, 24 B with clearance);
 /// - the fold adds a full-grid table when no pair lives on the full grid;
 /// - packing adds the word list (16 B per 64) and the bits (1/8 B), with clearance the f16
 ///   copy (2 B) beside the f32 table;
@@ -148,8 +148,9 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
         tile_gpu = tile_gpu.max(m.min(GPU_TILE));
     }
     // The gpu tile buffers and their staging copies (host memory on software adapters):
-    // `work` holds 3 u32 per configuration of the longest tile, `clearance` an f32.
-    peak = peak.max(plans_gpu + held_gpu + 2.0 * tile_gpu * (12.0 + 4.0 * c));
+    // `work` holds 3 u32 per configuration of the longest tile (its staging copy 1),
+    // `clearance` an f32 (and its copy).
+    peak = peak.max(plans_gpu + held_gpu + tile_gpu * (16.0 + 8.0 * c));
     peak = peak.max(held + table * n);
     let packed = n / 8.0 + 2.0 * c * n;
     peak = peak.max(table * n + n * (16.0 / 64.0 + 1.0 / 8.0) + 2.0 * c * n);

@@ -41,6 +41,7 @@ pub fn pair_tables_stats(
     ctx: &GpuContext,
     debug: bool,
 ) -> Result<(Vec<PairTable>, pair_query::Stats)> {
+    let t_setup = Instant::now();
     let prep = Prepared::with_leaf(scene, super::GPU_LEAF_SIZE);
     let pack = ScenePack::new(&prep);
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
@@ -53,8 +54,16 @@ pub fn pair_tables_stats(
         .iter()
         .map(|j| PairPlan::new(scene, &prep, &pack, j, cap))
         .collect();
+    let t_plans = Instant::now();
     let max_tile = pair_query::max_tile(ctx, mode);
     let bufs = Buffers::new(ctx, &pack, max_tile, mode)?;
+    if build::trace() {
+        eprintln!(
+            "trace: gpu setup: trees and plans {:.3} s, tile buffers {:.3} s",
+            (t_plans - t_setup).as_secs_f64(),
+            t_plans.elapsed().as_secs_f64()
+        );
+    }
     let pb = crate::progress::bar(plans.iter().map(|p| p.len() as u64).sum(), "gpu tiles");
     if !opts.progress {
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());

@@ -187,7 +187,12 @@ impl Buffers {
             )?,
             work: ctx.buffer("work", work_bytes, U::STORAGE | U::COPY_SRC | U::COPY_DST)?,
             clearance: ctx.buffer("clearance", clr_bytes, U::STORAGE | U::COPY_SRC)?,
-            work_staging: ctx.buffer("work staging", work_bytes, U::MAP_READ | U::COPY_DST)?,
+            // Only the stats and the survivor list come back.
+            work_staging: ctx.buffer(
+                "work staging",
+                ((STATS_WORDS + max_tile) * 4) as u64,
+                U::MAP_READ | U::COPY_DST,
+            )?,
             clearance_staging: ctx.buffer(
                 "clearance staging",
                 clr_bytes,
