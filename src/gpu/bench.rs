@@ -43,13 +43,12 @@ pub fn run(ctx: Option<&GpuContext>, scenes: &[&str], clearance: bool) -> Result
         let scene = Scene::load(Path::new(path))?;
         let n = scene.axes().iter().map(|a| a.count).product::<usize>();
         let cpu = build::build_cpu(&scene, &opts);
-        let gpu = super::build_gpu(&scene, &opts, ctx)?;
+        // Seconds and stage seconds from one plain build; counts from a debug run (its
+        // atomics slow the kernels, so its seconds are not the build's).
+        let (gpu, plain) = super::build::build_gpu_stats(&scene, &opts, ctx, false)?;
         let differ = (0..n)
             .filter(|&i| cpu.occupancy.get(i) != gpu.occupancy.get(i))
             .count();
-        // Stage figures: seconds from a plain run, counts from a debug run (its atomics
-        // slow the kernels, so its seconds are not the build's).
-        let (_, plain) = super::build::pair_tables_stats(&scene, &opts, ctx, false)?;
         let (_, dbg) = super::build::pair_tables_stats(&scene, &opts, ctx, true)?;
         rows.push(json!({
             "scene": path,

@@ -15,17 +15,21 @@ use super::pair_query::{self, Buffers, Mode, PairKernel, TileOut};
 
 /// Build with the `gpu` backend on `ctx`.
 pub fn build_gpu(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Result<BuildOutput> {
+    Ok(build_gpu_stats(scene, opts, ctx, crate::build::trace())?.0)
+}
+
+/// [`build_gpu`], with the stages' figures ([`pair_tables_stats`]).
+pub fn build_gpu_stats(
+    scene: &Scene,
+    opts: &BuildOptions,
+    ctx: &GpuContext,
+    debug: bool,
+) -> Result<(BuildOutput, pair_query::Stats)> {
     let t0 = Instant::now();
-    let tables = pair_tables(scene, opts, ctx)?;
+    let (tables, stats) = pair_tables_stats(scene, opts, ctx, debug)?;
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
-    Ok(build::finish(
-        scene,
-        tables,
-        cap,
-        t0,
-        "gpu",
-        Some(ctx.adapter_json()),
-    ))
+    let out = build::finish(scene, tables, cap, t0, "gpu", Some(ctx.adapter_json()));
+    Ok((out, stats))
 }
 
 /// Every checked pair's table, computed on the GPU.

@@ -16,6 +16,8 @@ use super::structs::{PairParams, CODES_PER_WORD, CODE_SHIFT, LOCAL_BITS, STATS_W
 /// Stats words the host reads or sets (`common.wgsl`).
 const STAT_NEXT: usize = 8;
 const STAT_UNFINISHED: usize = 9;
+// `set_stats(STAT_NEXT, &[0, 0])` clears both.
+const _: () = assert!(STAT_UNFINISHED == STAT_NEXT + 1);
 
 /// Node-pair steps after which a persistent lane of stage `pair_query` takes no new survivor:
 /// with one traversal of at most 65 535 − `BUDGET` steps in flight, a lane stays below Mesa's
@@ -43,7 +45,7 @@ pub enum Mode {
 pub struct TileOut {
     pub codes: Vec<u32>,
     pub clearance: Option<Vec<f32>>,
-    /// Stage `cull`'s survivors, tile-local, ascending (the GPU's list is in any order).
+    /// Stage `cull`'s survivors, tile-local, in the order of the GPU's list (any order).
     pub survivors: Vec<u32>,
     pub stats: Stats,
 }
@@ -276,13 +278,14 @@ impl<'a> PairKernel<'a> {
         })
     }
 
+    /// Submit one dispatch of `n` invocations with `params` (tile fields set by the caller).
     fn dispatch(
         &self,
+        label: &str,
         pipeline: &wgpu::ComputePipeline,
         group: &wgpu::BindGroup,
         params: PairParams,
         n: usize,
-        clear: bool,
     ) {
         let ctx = self.ctx;
         let (gx, gy) = dispatch_size(n, ctx.max_groups_x);
@@ -294,12 +297,9 @@ impl<'a> PairKernel<'a> {
         ctx.queue
             .write_buffer(&self.bufs.params, 0, bytemuck::bytes_of(&params));
         let mut enc = ctx.device.create_command_encoder(&Default::default());
-        if clear {
-            enc.clear_buffer(&self.bufs.work, 0, Some((STATS_WORDS * 4) as u64));
-        }
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: pipeline_label(clear),
+                label: Some(label),
                 timestamp_writes: None,
             });
             pass.set_pipeline(pipeline);
@@ -309,13 +309,13 @@ impl<'a> PairKernel<'a> {
         ctx.queue.submit([enc.finish()]);
     }
 
-    /// Set stats words before the next submit.
-    fn reset(&self, words: &[(usize, u32)]) {
-        for &(w, v) in words {
-            self.ctx
-                .queue
-                .write_buffer(&self.bufs.work, (w * 4) as u64, bytemuck::bytes_of(&v));
-        }
+    /// Write stats words from `at` on, before the next submit.
+    fn set_stats(&self, at: usize, words: &[u32]) {
+        self.ctx.queue.write_buffer(
+            &self.bufs.work,
+            (at * 4) as u64,
+            bytemuck::cast_slice(words),
+        );
     }
 
     fn read_head(&self) -> Result<Vec<u32>> {
@@ -351,13 +351,9 @@ impl<'a> PairKernel<'a> {
             row0: row0 as u32,
             ..self.plan.params
         };
-        self.dispatch(
-            &ctx.cull_pipeline,
-            &self.cull_group,
-            p,
-            (row1 - row0) * blocks,
-            true,
-        );
+        self.set_stats(0, &[0; STATS_WORDS]);
+        let invocations = (row1 - row0) * blocks;
+        self.dispatch("cull", &ctx.cull_pipeline, &self.cull_group, p, invocations);
         let head = self.read_head()?;
         let n = head[0] as usize;
         if n > len {
@@ -367,9 +363,10 @@ impl<'a> PairKernel<'a> {
             )));
         }
         let cull_s = t0.elapsed().as_secs_f64();
-        // Stage `pair_query`: one invocation per survivor.
+        // Stage `pair_query`: persistent lanes over the survivors.
         let t1 = std::time::Instant::now();
         let mut stats = Stats::from_words(&head);
+        let (mut rounds, mut rerun) = (0, 0);
         let mut survivors = Vec::with_capacity(n);
         if n > 0 {
             // Persistent lanes in rounds: each round's lanes take survivors from the queue
@@ -395,19 +392,14 @@ impl<'a> PairKernel<'a> {
             let mut done = 0usize;
             let mut head = vec![0u32; STATS_WORDS];
             while done < n {
-                self.reset(&[(STAT_NEXT, 0)]);
+                self.set_stats(STAT_NEXT, &[0]);
                 let p = PairParams {
                     item_base: done as u32,
                     len: (n - done) as u32,
                     ..base
                 };
-                self.dispatch(
-                    &self.query_pipeline,
-                    &self.query_group,
-                    p,
-                    lanes(n - done),
-                    false,
-                );
+                let (pipeline, group) = (&self.query_pipeline, &self.query_group);
+                self.dispatch("pair_query", pipeline, group, p, lanes(n - done));
                 head = self.read_head()?;
                 let took = (head[STAT_NEXT] as usize).min(n - done);
                 if took == 0 {
@@ -417,11 +409,11 @@ impl<'a> PairKernel<'a> {
                     )));
                 }
                 done += took;
-                stats.rounds += 1;
+                rounds += 1;
             }
             let unfinished = head[STAT_UNFINISHED] as usize;
             if unfinished > 0 {
-                self.reset(&[(STAT_NEXT, 0), (STAT_UNFINISHED, 0)]);
+                self.set_stats(STAT_NEXT, &[0, 0]); // STAT_NEXT, STAT_UNFINISHED
                 let p = PairParams {
                     list_off: list_a,
                     len: unfinished as u32,
@@ -429,15 +421,11 @@ impl<'a> PairKernel<'a> {
                     unfinished_off: list_b,
                     ..base
                 };
-                self.dispatch(
-                    &self.query_pipeline,
-                    &self.query_group,
-                    p,
-                    unfinished.next_multiple_of(64),
-                    false,
-                );
+                let (pipeline, group) = (&self.query_pipeline, &self.query_group);
+                let invocations = unfinished.next_multiple_of(WORKGROUP as usize);
+                self.dispatch("pair_query re-run", pipeline, group, p, invocations);
                 let again = self.read_head()?;
-                stats.rounds += 1;
+                rounds += 1;
                 if again[STAT_UNFINISHED] > 0 {
                     return Err(Error::runtime(format!(
                         "GPU {}: {} traversals of pair table configurations {start}..{} were cut \
@@ -450,13 +438,11 @@ impl<'a> PairKernel<'a> {
                     )));
                 }
             }
-            stats.rerun = unfinished as u64;
+            rerun = unfinished as u64;
             let bytes = ((STATS_WORDS + n) * 4) as u64;
             let w = ctx.read_back(&self.bufs.work, &self.bufs.work_staging, bytes)?;
             let w: Vec<u32> = bytemuck::pod_collect_to_vec(&w[..bytes as usize]);
-            let (rounds, rerun) = (stats.rounds, stats.rerun);
             stats = Stats::from_words(&w);
-            (stats.rounds, stats.rerun) = (rounds, rerun);
             let d = match self.mode {
                 Mode::Threshold => None,
                 Mode::MinDistance => {
@@ -484,8 +470,8 @@ impl<'a> PairKernel<'a> {
                 }
             }
         }
-        survivors.sort_unstable();
         stats.configs = len as u64;
+        (stats.rounds, stats.rerun) = (rounds, rerun);
         stats.cull_s = cull_s;
         stats.query_s = t1.elapsed().as_secs_f64();
         if stats.overflow > 0 {
@@ -493,9 +479,8 @@ impl<'a> PairKernel<'a> {
             // ever happens the tile's bits are incomplete, so the build must fail, not lie.
             return Err(Error::runtime(format!(
                 "GPU {}: {} traversals of pair table configurations {start}..{} did not finish \
-                 (stack of {} entries overflowed, or the driver ended the loop early: Mesa's \
-                 llvmpipe/lavapipe stop every shader loop after 65535 iterations); the result \
-                 would be incomplete, so nothing is written. Use --backend cpu",
+                 (their stack of {} entries overflowed); the result would be incomplete, so \
+                 nothing is written. Use --backend cpu",
                 ctx.describe(),
                 stats.overflow,
                 start + len,
@@ -509,10 +494,6 @@ impl<'a> PairKernel<'a> {
             stats,
         })
     }
-}
-
-fn pipeline_label(cull: bool) -> Option<&'static str> {
-    Some(if cull { "cull" } else { "pair_query" })
 }
 
 fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
