@@ -2,6 +2,9 @@
 //! lists (clear message, exit 2, nothing written), corrupted files for inspect/query, and
 //! `confmap bench`.
 
+#[path = "common/arm.rs"]
+mod arm;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -18,63 +21,12 @@ fn confmap(dir: &Path, args: &[&str]) -> (i32, String, String) {
     )
 }
 
-const BOX_STL: &str = "solid b
-facet normal 0 0 1
-outer loop
-vertex 0 0 0
-vertex 20 0 0
-vertex 0 20 0
-endloop
-endfacet
-facet normal 0 0 1
-outer loop
-vertex 20 0 0
-vertex 20 20 0
-vertex 0 20 0
-endloop
-endfacet
-endsolid b
-";
+const BOX_STL: &str = arm::PLATE_STL;
 
 /// A two-joint arm over a fixed plate; `patch` edits the TOML text.
 fn scene(dir: &Path, patch: impl Fn(String) -> String) -> std::path::PathBuf {
     std::fs::write(dir.join("plate.stl"), BOX_STL).unwrap();
-    let text = r#"name = "arm"
-safe_distance = 2.0
-point_spacing = 2.0
-
-[[joint]]
-name = "j1"
-parent = "world"
-axis = [0.0, 1.0, 0.0]
-pivot = [0.0, 0.0, 0.0]
-min = 0.0
-max = 330.0
-step = 30.0
-wrap = true
-
-[[joint]]
-name = "j2"
-parent = "j1"
-axis = [1.0, 0.0, 0.0]
-pivot = [0.0, 0.0, 0.0]
-min = -30.0
-max = 30.0
-step = 15.0
-
-[[body]]
-name = "link"
-joint = "j2"
-mesh = "plate.stl"
-translate = [5.0, 0.0, 10.0]
-
-[[body]]
-name = "floor"
-joint = "world"
-mesh = "plate.stl"
-translate = [0.0, 0.0, 25.0]
-"#
-    .to_string();
+    let text = arm::ARM_SCENE.to_string();
     let p = dir.join("scene.toml");
     std::fs::write(&p, patch(text)).unwrap();
     p

@@ -4,6 +4,9 @@
 //! and asserts exit code 2, a message naming the file/field/value, and that nothing was written
 //! (the temp dir holds exactly the files the test put there, and nothing appeared beside it).
 
+#[path = "common/arm.rs"]
+mod arm;
+
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -110,60 +113,10 @@ impl Sandbox {
     }
 }
 
-const PLATE_STL: &str = "solid b
-facet normal 0 0 1
-outer loop
-vertex 0 0 0
-vertex 20 0 0
-vertex 0 20 0
-endloop
-endfacet
-facet normal 0 0 1
-outer loop
-vertex 20 0 0
-vertex 20 20 0
-vertex 0 20 0
-endloop
-endfacet
-endsolid b
-";
+const PLATE_STL: &str = arm::PLATE_STL;
 
 /// A two-joint arm over a fixed plate (as in tests/cli_build.rs).
-const SCENE: &str = r#"name = "arm"
-safe_distance = 2.0
-point_spacing = 2.0
-
-[[joint]]
-name = "j1"
-parent = "world"
-axis = [0.0, 1.0, 0.0]
-pivot = [0.0, 0.0, 0.0]
-min = 0.0
-max = 330.0
-step = 30.0
-wrap = true
-
-[[joint]]
-name = "j2"
-parent = "j1"
-axis = [1.0, 0.0, 0.0]
-pivot = [0.0, 0.0, 0.0]
-min = -30.0
-max = 30.0
-step = 15.0
-
-[[body]]
-name = "link"
-joint = "j2"
-mesh = "plate.stl"
-translate = [5.0, 0.0, 10.0]
-
-[[body]]
-name = "floor"
-joint = "world"
-mesh = "plate.stl"
-translate = [0.0, 0.0, 25.0]
-"#;
+const SCENE: &str = arm::ARM_SCENE;
 
 /// The scene with `from` replaced by `to` (asserting it occurred).
 fn patched(from: &str, to: &str) -> String {

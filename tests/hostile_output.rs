@@ -3,6 +3,9 @@
 //! that no file outside the command's folder changed (a snapshot of the whole temp dir, which
 //! holds a "victim" file standing for everything outside).
 
+#[path = "common/arm.rs"]
+mod arm;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -63,43 +66,7 @@ impl Sandbox {
     }
     /// `w/scene.toml`: a two-joint arm named `name`; `extra` is appended.
     fn scene(&self, name: &str, extra: &str) -> PathBuf {
-        let text = format!(
-            r#"name = {name:?}
-safe_distance = 2.0
-point_spacing = 2.0
-
-[[joint]]
-name = "j1"
-parent = "world"
-axis = [0.0, 1.0, 0.0]
-pivot = [0.0, 0.0, 0.0]
-min = 0.0
-max = 330.0
-step = 30.0
-wrap = true
-
-[[joint]]
-name = "j2"
-parent = "j1"
-axis = [1.0, 0.0, 0.0]
-pivot = [0.0, 0.0, 0.0]
-min = -30.0
-max = 30.0
-step = 15.0
-
-[[body]]
-name = "link"
-joint = "j2"
-mesh = "plate.stl"
-translate = [5.0, 0.0, 10.0]
-
-[[body]]
-name = "floor"
-joint = "world"
-mesh = "plate.stl"
-translate = [0.0, 0.0, 25.0]
-{extra}"#
-        );
+        let text = format!("{}{extra}", arm::arm_scene_named(name));
         let p = self.w().join("scene.toml");
         std::fs::write(&p, text).unwrap();
         p
