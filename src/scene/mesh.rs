@@ -113,8 +113,9 @@ fn plain_io(e: &std::io::Error) -> String {
 }
 
 /// OBJ faces need ≥ 3 vertices (`tobj` would silently drop or degenerate shorter ones), and
-/// every `v/vt/vn` index of a face must name an element declared before it (1…n, or −n…−1
-/// counted back): `tobj` overflows on wild indices (found by fuzzing).
+/// every `v/vt/vn` index of a face, line (`l`) or point (`p`) element must name an element
+/// declared before it (1…n, or −n…−1 counted back): `tobj` overflows on wild indices in any
+/// of them (found by fuzzing, faces first, then `l 2/-333`).
 fn check_obj_faces(path: &Path, bytes: &[u8]) -> Result<()> {
     let text =
         std::str::from_utf8(bytes).map_err(|_| bad(path, "not a valid OBJ: not UTF-8 text"))?;
@@ -125,9 +126,14 @@ fn check_obj_faces(path: &Path, bytes: &[u8]) -> Result<()> {
             Some("v") => counts[0] += 1,
             Some("vt") => counts[1] += 1,
             Some("vn") => counts[2] += 1,
-            Some("f") => {
+            Some(kind @ ("f" | "l" | "p")) => {
+                let what = match kind {
+                    "f" => "face",
+                    "l" => "line element",
+                    _ => "point element",
+                };
                 let verts: Vec<&str> = tok.collect();
-                if verts.len() < 3 {
+                if kind == "f" && verts.len() < 3 {
                     return Err(bad(
                         path,
                         format!(
@@ -149,7 +155,7 @@ fn check_obj_faces(path: &Path, bytes: &[u8]) -> Result<()> {
                             return Err(bad(
                                 path,
                                 format!(
-                                    "line {}: face vertex `{}` refers to a {} that is not declared before it",
+                                    "line {}: {what} vertex `{}` refers to a {} that is not declared before it",
                                     ln + 1,
                                     v.escape_debug(),
                                     ["vertex", "texture coordinate", "normal"][k]
