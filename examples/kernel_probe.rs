@@ -8,7 +8,7 @@
 #[path = "../tests/common/adversarial.rs"]
 mod adversarial;
 
-use confmap::build::{self, cpu, BuildOptions};
+use confmap::engine::{self, cpu, BuildOptions};
 use confmap::gpu::pack::{PairPlan, ScenePack};
 use confmap::gpu::pair_query::{self, Buffers, Mode, PairKernel};
 use confmap::gpu::{twin_pair_query, GpuContext, Require};
@@ -75,7 +75,7 @@ fn main() {
     let max = pair_query::max_tile(&ctx, mode);
     let bufs = Buffers::new(&ctx, &pack, max, mode).unwrap();
     let (mut bad, mut total) = (0, 0);
-    for job in build::jobs_for(&scene, &opts) {
+    for job in engine::jobs_for(&scene, &opts) {
         let plan = PairPlan::new(&scene, &prep, &pack, &job, cap);
         let mut k = PairKernel::new(&ctx, &bufs, &plan, mode).unwrap();
         k.debug = true;

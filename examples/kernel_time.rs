@@ -7,7 +7,7 @@
 //! The first version's figure in docs/gpu.md ("an invocation that does nothing costs about
 //! 80 ns") came from this example at commit 7051ff6, with the per-configuration kernel's cull
 //! test replaced by a condition that is never true.
-use confmap::build::{self, cpu, BuildOptions};
+use confmap::engine::{self, cpu, BuildOptions};
 use confmap::gpu::pack::{PairPlan, ScenePack};
 use confmap::gpu::pair_query::{self, Buffers, Mode, PairKernel};
 use confmap::gpu::{GpuContext, Require};
@@ -42,7 +42,7 @@ fn main() {
     let mode = Mode::Threshold;
     let max = pair_query::max_tile(&ctx, mode);
     let bufs = Buffers::new(&ctx, &pack, max, mode).unwrap();
-    for job in build::jobs_for(&scene, &opts) {
+    for job in engine::jobs_for(&scene, &opts) {
         let plan = PairPlan::new(&scene, &prep, &pack, &job, None);
         if plan.len() < 10_000_000 {
             continue;

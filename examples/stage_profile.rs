@@ -3,7 +3,7 @@
 //! how often a witness from the previous configuration settles a hit.
 //!
 //!     cargo run --release --example stage_profile -- meshes/double_turret/scene.toml [clearance]
-use confmap::build::{self, capsule, cpu::Prepared, query, BuildOptions};
+use confmap::engine::{self, capsule, cpu::Prepared, query, BuildOptions};
 use confmap::gpu::pack::{PairPlan, ScenePack};
 use confmap::math::Vec3A;
 use confmap::scene::Scene;
@@ -16,7 +16,7 @@ fn main() {
     let prep = Prepared::with_leaf(&scene, confmap::gpu::GPU_LEAF_SIZE);
     let pack = ScenePack::new(&prep);
     let opts = BuildOptions::default();
-    for job in build::jobs_for(&scene, &opts) {
+    for job in engine::jobs_for(&scene, &opts) {
         let plan = PairPlan::new(&scene, &prep, &pack, &job, cap);
         if plan.len() < 100_000 {
             continue;

@@ -7,7 +7,7 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 use serde_json::{json, Value};
 
-use crate::build::{self, reference, BuildOptions};
+use crate::engine::{self, reference, BuildOptions};
 use crate::cspace::Grid;
 use crate::error::Result;
 use crate::scene::Scene;
@@ -46,7 +46,7 @@ pub fn w1(scene_path: &Path, runs: usize, ref_samples: usize) -> Result<Value> {
         let mut secs = Vec::new();
         let mut colliding = 0;
         for _ in 0..runs {
-            let out = build::build_cpu(&scene, &opts);
+            let out = engine::build_cpu(&scene, &opts);
             secs.push(out.seconds);
             colliding = out.occupancy.count_ones();
         }
@@ -67,7 +67,7 @@ pub fn w1(scene_path: &Path, runs: usize, ref_samples: usize) -> Result<Value> {
     // The oracle on random configurations, all cores like the cpu backend.
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let picks: Vec<usize> = (0..ref_samples).map(|_| rng.random_range(0..n)).collect();
-    let jobs = build::jobs_for(&scene, &BuildOptions::default());
+    let jobs = engine::jobs_for(&scene, &BuildOptions::default());
     let t1 = Instant::now();
     let _ = reference::eval_many(&scene, &jobs, &picks, None);
     let ref_s = t1.elapsed().as_secs_f64();

@@ -53,7 +53,7 @@ vertex 0 20 0\nendloop\nendfacet\nendsolid b\n";
 /// A scene file from bytes; on success also its grid estimate (what `build` checks first).
 pub fn scene(bytes: &[u8]) -> Result<u64> {
     let sc = Scene::parse(text(bytes)?, Path::new("fuzz.toml"), scene_dir())?;
-    Ok(crate::build::memory_needed(&sc, &Default::default()))
+    Ok(crate::engine::memory_needed(&sc, &Default::default()))
 }
 
 /// A scenario from bytes; accepted ones run for at most [`MAX_FUZZ_STEPS`] steps.

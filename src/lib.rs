@@ -2,11 +2,11 @@
 //! (ch. 3), and End Damping collision avoidance for manually driven turrets (ch. 4).
 //!
 //! The module layout follows the pipeline:
-//! `scene` (TOML, meshes, sampling, kinematics) → `build` (reference | cpu | gpu) →
+//! `scene` (TOML, meshes, sampling, kinematics) → `engine` (reference | cpu | gpu) →
 //! `cspace` (bitmap, `.cspace` file) → `plan` | `damp` | `export`.
 
 pub mod bench;
-pub mod build;
+pub mod engine;
 pub mod cli;
 pub mod cspace;
 pub mod damp;

@@ -8,7 +8,7 @@ use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use confmap::build::{self, slab, BuildOptions};
+use confmap::engine::{self, slab, BuildOptions};
 use confmap::cspace::{Axis, CSpaceFile, Grid};
 use confmap::scene::Scene;
 use rand::{Rng, SeedableRng};
@@ -72,8 +72,8 @@ fn index_and_unindex_past_2_pow_32() {
     // The shard/slab cut at 0.5° restarts the first axis on the same f64 values.
     let a = &g.axes[0];
     for lo in (0..720).step_by(18) {
-        let sub = build::shard::range_axis(a, lo, (lo + 18).min(720));
-        assert_eq!(build::shard::first_inexact(a, &sub, lo), None, "lo {lo}");
+        let sub = engine::shard::range_axis(a, lo, (lo + 18).min(720));
+        assert_eq!(engine::shard::first_inexact(a, &sub, lo), None, "lo {lo}");
     }
 }
 
@@ -229,12 +229,12 @@ fn slab_builds_are_bit_identical_to_whole_builds() {
             ..Default::default()
         },
     ] {
-        let whole = build::build_cpu(&sc, &opts);
+        let whole = engine::build_cpu(&sc, &opts);
         // 72 t1 values: one value a slab, slabs that cut words anywhere (7 × 16 200 is not a
         // multiple of 64), and a last slab shorter than the rest.
         for rows in [1usize, 7, 50] {
             let s =
-                slab::build_slabbed(&sc, &opts, rows, |s, o| Ok(build::build_cpu(s, o))).unwrap();
+                slab::build_slabbed(&sc, &opts, rows, |s, o| Ok(engine::build_cpu(s, o))).unwrap();
             assert!(
                 s.occupancy == whole.occupancy,
                 "rows {rows}, {opts:?}: bits differ"

@@ -7,9 +7,9 @@
 //! The first version's `seg_seg_dist` (Ericson's distance at his parameters) fails this test
 //! by up to 1.2 mm at 10⁴ mm and 0.03 mm at 300 mm: that is the missed-collision defect.
 
-use confmap::build::capsule::{self, seg_seg_dist, seg_seg_lower_bound, sphere_lower_bound};
-use confmap::build::query::{lower_bound as node_lower_bound, pose_slack};
-use confmap::build::sphere_tree::SphereTree;
+use confmap::engine::capsule::{self, seg_seg_dist, seg_seg_lower_bound, sphere_lower_bound};
+use confmap::engine::query::{lower_bound as node_lower_bound, pose_slack};
+use confmap::engine::sphere_tree::SphereTree;
 use confmap::math::{DIso, DMat3, DVec3, Iso, Vec3, Vec3A};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

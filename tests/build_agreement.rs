@@ -2,7 +2,7 @@
 //! bundled scenes and of randomly generated small scenes: the bits must agree except inside
 //! the band of `BAND_MM` around δ, which is counted and reported.
 
-use confmap::build::{
+use confmap::engine::{
     self, pairs, query::BAND_MM, reference, BuildOptions, CODE_BAND, CODE_COLLIDE, CODE_DEEP,
 };
 use confmap::cspace::Grid;
@@ -18,7 +18,7 @@ fn cases(default: usize) -> usize {
 
 /// Compare on `n` random configurations; returns (band count, compared).
 fn compare(scene: &Scene, opts: BuildOptions, n: usize, seed: u64) -> (usize, usize) {
-    let out = build::build_cpu(scene, &opts);
+    let out = engine::build_cpu(scene, &opts);
     let g = Grid::new(scene.axes());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut picks: Vec<usize> = (0..n).map(|_| rng.random_range(0..g.len())).collect();
@@ -29,7 +29,7 @@ fn compare(scene: &Scene, opts: BuildOptions, n: usize, seed: u64) -> (usize, us
         .take(n / 2)
         .collect();
     picks.extend(coll);
-    let jobs = build::jobs_for(scene, &opts);
+    let jobs = engine::jobs_for(scene, &opts);
     let cap = opts.clearance.then_some(scene.clearance_cap);
     let refs = reference::eval_many(scene, &jobs, &picks, cap);
     let mut band = 0;
@@ -213,17 +213,17 @@ fn moves_between_adjacent_free_certified_cells_are_free() {
     // Sample the straight joint-space segment between adjacent free certified cells densely
     // with the reference at off-grid angles: nothing may come within δ.
     let scene = Scene::load(std::path::Path::new("meshes/double_turret/scene_5deg.toml")).unwrap();
-    let out = build::build_cpu(
+    let out = engine::build_cpu(
         &scene,
         &BuildOptions {
             certified: true,
             ..Default::default()
         },
     );
-    let plain = build::build_cpu(&scene, &BuildOptions::default());
+    let plain = engine::build_cpu(&scene, &BuildOptions::default());
     assert!(out.occupancy.count_ones() >= plain.occupancy.count_ones());
     let g = Grid::new(scene.axes());
-    let jobs = build::jobs_for(&scene, &BuildOptions::default());
+    let jobs = engine::jobs_for(&scene, &BuildOptions::default());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(77);
     let mut checked = 0;
     // Prefer cells next to obstacles: free certified cells with an occupied plain neighbour

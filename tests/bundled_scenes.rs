@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use confmap::build::{self, cpu, BuildOptions};
+use confmap::engine::{self, cpu, BuildOptions};
 use confmap::cspace::Grid;
 use confmap::scene::Scene;
 
@@ -49,7 +49,7 @@ fn point_counts_follow_table_2_2() {
 #[test]
 fn double_turret_geometry_is_as_the_thesis_describes() {
     let s = load("meshes/double_turret/scene_5deg.toml");
-    let out = build::build_cpu(&s, &BuildOptions::default());
+    let out = engine::build_cpu(&s, &BuildOptions::default());
     let g = Grid::new(s.axes());
     let free = |a: [f64; 4]| !out.occupancy.get(g.index(&g.snap(&a).unwrap()));
     // Turret 2 points away (+x); turret 1 turns fully at 45° elevation but not at 0°.
@@ -64,14 +64,14 @@ fn double_turret_geometry_is_as_the_thesis_describes() {
     assert!(!(0..72).all(|k| free([270.0, 0.0, k as f64 * 5.0, 0.0])));
     // The guns reach each other: the G1–G2 pair collides somewhere.
     let prep = cpu::Prepared::new(&s);
-    let jobs = build::jobs_for(&s, &BuildOptions::default());
+    let jobs = engine::jobs_for(&s, &BuildOptions::default());
     let gg = jobs
         .iter()
         .find(|j| s.bodies[j.a].name == "G1" && s.bodies[j.b].name == "G2")
         .unwrap();
     let t = cpu::eval_pair(&s, &prep, gg, None);
     assert!(
-        t.codes.iter().any(|c| c & build::CODE_COLLIDE != 0),
+        t.codes.iter().any(|c| c & engine::CODE_COLLIDE != 0),
         "guns never meet"
     );
     // Thesis case-study configurations (Eq. 2.18/2.19, 3.16/3.17) are free.
@@ -92,7 +92,7 @@ fn scara_and_triple_case_studies_are_free() {
         s.axes().iter().map(|a| a.count).collect::<Vec<_>>(),
         vec![22, 26, 22, 26]
     );
-    let out = build::build_cpu(&s, &BuildOptions::default());
+    let out = engine::build_cpu(&s, &BuildOptions::default());
     let g = Grid::new(s.axes());
     for a in [[95.0, -70.0, 70.0, 120.0], [110.0, -120.0, 85.0, 80.0]] {
         assert!(
@@ -109,7 +109,7 @@ fn scara_and_triple_case_studies_are_free() {
         (1, [[0.0, 0.0, 0.0, 0.0], [240.0, 10.0, 240.0, 0.0]]),
     ] {
         let sub = t.group_scene(&t.groups[gi]);
-        let out = build::build_cpu(&sub, &BuildOptions::default());
+        let out = engine::build_cpu(&sub, &BuildOptions::default());
         let g = Grid::new(sub.axes());
         for a in cfgs {
             assert!(

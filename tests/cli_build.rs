@@ -304,12 +304,12 @@ fn grid_too_large_for_memory_exits_2() {
             .replace("step = 15.0", "step = 0.1")
     });
     let sc = confmap::scene::Scene::load(&d.path().join("scene.toml")).unwrap();
-    let opts = confmap::build::BuildOptions {
+    let opts = confmap::engine::BuildOptions {
         clearance: true,
         ..Default::default()
     };
-    let need = confmap::build::memory_needed(&sc, &opts);
-    let avail = confmap::build::memory_available().expect("/proc/meminfo");
+    let need = confmap::engine::memory_needed(&sc, &opts);
+    let avail = confmap::engine::memory_available().expect("/proc/meminfo");
     assert!(
         need > avail,
         "this test expects less than {need} bytes of memory, found {avail}"

@@ -1,4 +1,4 @@
-//! The bit fold (`build::fold_bits`) against the byte fold it replaces (`combine::fold` +
+//! The bit fold (`engine::fold_bits`) against the byte fold it replaces (`combine::fold` +
 //! `pack_codes`): same bits, band count and clearance, on seeded random tables over random
 //! joint subsets of the 6-D triple-turret grid shrunk to small random counts, with tiny chunks
 //! (rows, chunk seams and odometer carries all hit), and on the real pair tables of the 5°
@@ -6,7 +6,7 @@
 
 mod common;
 
-use confmap::build::{self, combine, fold_bits, pairs::sub_grid, PairTable};
+use confmap::engine::{self, combine, fold_bits, pairs::sub_grid, PairTable};
 use confmap::scene::Scene;
 use half::f16;
 use rand::{Rng, SeedableRng};
@@ -14,7 +14,7 @@ use rand::{Rng, SeedableRng};
 fn compare(scene: &Scene, tables: Vec<PairTable>, cap: Option<f32>, chunk: usize, what: &str) {
     let all: Vec<usize> = (0..scene.joints.len()).collect();
     let want = combine::fold(scene, tables.clone(), &all, cap);
-    let (want_bits, want_band) = build::pack_codes(&want.codes);
+    let (want_bits, want_band) = engine::pack_codes(&want.codes);
     let got =
         fold_bits::fold_bits_chunked(scene, tables, cap, &indicatif::ProgressBar::hidden(), chunk);
     got.occupancy.check().unwrap();
@@ -79,15 +79,15 @@ fn real_pair_tables_of_the_5deg_double_turret() {
             .join("meshes/double_turret/scene_5deg.toml"),
     )
     .unwrap();
-    let prep = build::cpu::Prepared::new(&scene);
+    let prep = engine::cpu::Prepared::new(&scene);
     for cap in [None, Some(scene.clearance_cap as f32)] {
-        let opts = build::BuildOptions {
+        let opts = engine::BuildOptions {
             clearance: cap.is_some(),
             ..Default::default()
         };
-        let tables: Vec<PairTable> = build::jobs_for(&scene, &opts)
+        let tables: Vec<PairTable> = engine::jobs_for(&scene, &opts)
             .iter()
-            .map(|j| build::cpu::eval_pair(&scene, &prep, j, cap))
+            .map(|j| engine::cpu::eval_pair(&scene, &prep, j, cap))
             .collect();
         for chunk in [64, 1 << 16] {
             compare(

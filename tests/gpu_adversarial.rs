@@ -12,7 +12,7 @@
 mod adversarial;
 mod common;
 
-use confmap::build::{self, query::BAND_MM, reference, BuildOptions, BuildOutput};
+use confmap::engine::{self, query::BAND_MM, reference, BuildOptions, BuildOutput};
 use confmap::cspace::Grid;
 use confmap::scene::Scene;
 
@@ -94,12 +94,12 @@ fn every_backend_matches_the_reference_on_whole_adversarial_grids() {
                 ..occ
             };
             // The reference's exact distance (capped well above δ) for every configuration.
-            let jobs = build::jobs_for(&scene, &occ);
+            let jobs = engine::jobs_for(&scene, &occ);
             let all: Vec<usize> = (0..n).collect();
             let cap = scene.clearance_cap.max(scene.safe_distance + 10.0);
             let refs: Vec<(bool, f64)> = reference::eval_many(&scene, &jobs, &all, Some(cap))
                 .into_iter()
-                .map(|(code, d)| (code & build::CODE_COLLIDE != 0, d))
+                .map(|(code, d)| (code & engine::CODE_COLLIDE != 0, d))
                 .collect();
             let t_ref = t0.elapsed().as_secs_f64();
             let near = refs
@@ -107,8 +107,8 @@ fn every_backend_matches_the_reference_on_whole_adversarial_grids() {
                 .filter(|r| (r.1 - scene.safe_distance).abs() <= 0.05)
                 .count();
             let mut runs: Vec<(String, BuildOutput)> = vec![
-                ("cpu".into(), build::build_cpu(&scene, &occ)),
-                ("cpu+clearance".into(), build::build_cpu(&scene, &clr)),
+                ("cpu".into(), engine::build_cpu(&scene, &occ)),
+                ("cpu+clearance".into(), engine::build_cpu(&scene, &clr)),
             ];
             for (name, ctx) in &ctxs {
                 for (o, tag) in [(occ, "threshold"), (clr, "min-distance")] {

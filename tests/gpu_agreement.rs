@@ -10,7 +10,7 @@ mod common;
 
 use std::path::Path;
 
-use confmap::build::{
+use confmap::engine::{
     self, combine, cpu, query::BAND_MM, BuildOptions, PairTable, CODE_BAND, CODE_COLLIDE, CODE_DEEP,
 };
 use confmap::gpu::pack::{PairPlan, ScenePack};
@@ -53,7 +53,7 @@ fn compare(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usize) {
     };
     let cap = clearance.then_some(scene.clearance_cap as f32);
     let prep = cpu::Prepared::new(scene);
-    let cpu_tables: Vec<PairTable> = build::jobs_for(scene, &opts)
+    let cpu_tables: Vec<PairTable> = engine::jobs_for(scene, &opts)
         .iter()
         .map(|j| cpu::eval_pair(scene, &prep, j, cap))
         .collect();
@@ -113,7 +113,7 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
     let pack = ScenePack::new(&prep);
     let max = pair_query::max_tile(ctx, mode);
     let bufs = Buffers::new(ctx, &pack, max, mode).unwrap();
-    for job in build::jobs_for(scene, &opts) {
+    for job in engine::jobs_for(scene, &opts) {
         let plan = PairPlan::new(scene, &prep, &pack, &job, cap);
         scattered += plan.scatter.is_some() as usize;
         reduced += (plan.joints != job.joints) as usize;
@@ -237,7 +237,7 @@ fn gpu_matches_cpu_on_bundled_and_random_scenes() {
                 let (sc, re) = compare_twin(&ctx, s, clearance);
                 scattered += sc;
                 reduced += re;
-                colliding += build::build_cpu(
+                colliding += engine::build_cpu(
                     s,
                     &BuildOptions {
                         clearance: false,
@@ -298,7 +298,7 @@ fn traversals_cut_short_are_rerun() {
     };
     let cap = Some(scene.clearance_cap as f32);
     let prep = cpu::Prepared::new(&scene);
-    let want: Vec<PairTable> = build::jobs_for(&scene, &opts)
+    let want: Vec<PairTable> = engine::jobs_for(&scene, &opts)
         .iter()
         .map(|j| cpu::eval_pair(&scene, &prep, j, cap))
         .collect();

@@ -16,7 +16,7 @@
 
 mod common;
 
-use confmap::build::capsule::{seg_seg_dist, seg_seg_lower_bound};
+use confmap::engine::capsule::{seg_seg_dist, seg_seg_lower_bound};
 use confmap::math::{DVec3, Vec3A};
 use rand::{Rng, SeedableRng};
 

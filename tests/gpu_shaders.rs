@@ -76,8 +76,8 @@ fn shared_structs_match_rust() {
             160
         );
     }
-    assert_eq!(std::mem::size_of::<confmap::build::sphere_tree::Node>(), 32);
-    assert_eq!(std::mem::size_of::<confmap::build::capsule::Capsule>(), 32);
+    assert_eq!(std::mem::size_of::<confmap::engine::sphere_tree::Node>(), 32);
+    assert_eq!(std::mem::size_of::<confmap::engine::capsule::Capsule>(), 32);
 }
 
 #[test]
@@ -90,8 +90,8 @@ fn shared_structs_say_keep_in_sync() {
         );
     }
     for f in [
-        "src/build/sphere_tree.rs",
-        "src/build/capsule.rs",
+        "src/engine/sphere_tree.rs",
+        "src/engine/capsule.rs",
         "src/gpu/structs.rs",
     ] {
         let s = std::fs::read_to_string(f).unwrap();
@@ -110,10 +110,10 @@ fn constants_match_rust() {
     let src = source("common");
     let want = [
         ("LEAF_SIZE", confmap::gpu::GPU_LEAF_SIZE.to_string()),
-        ("STACK", confmap::build::query::STACK.to_string()),
-        ("CODE_COLLIDE", confmap::build::CODE_COLLIDE.to_string()),
-        ("CODE_BAND", confmap::build::CODE_BAND.to_string()),
-        ("CODE_DEEP", confmap::build::CODE_DEEP.to_string()),
+        ("STACK", confmap::engine::query::STACK.to_string()),
+        ("CODE_COLLIDE", confmap::engine::CODE_COLLIDE.to_string()),
+        ("CODE_BAND", confmap::engine::CODE_BAND.to_string()),
+        ("CODE_DEEP", confmap::engine::CODE_DEEP.to_string()),
         (
             "STATS_WORDS",
             confmap::gpu::structs::STATS_WORDS.to_string(),
@@ -129,13 +129,13 @@ fn constants_match_rust() {
     assert!(
         src.contains(&format!(
             "const BAND_MM: f32 = {:e};",
-            confmap::build::query::BAND_MM
+            confmap::engine::query::BAND_MM
         )),
         "BAND_MM differs"
     );
     for (name, v) in [
-        ("SEG_REL_SLACK", confmap::build::capsule::SEG_REL_SLACK),
-        ("SEG_ABS_SLACK", confmap::build::capsule::SEG_ABS_SLACK),
+        ("SEG_REL_SLACK", confmap::engine::capsule::SEG_REL_SLACK),
+        ("SEG_ABS_SLACK", confmap::engine::capsule::SEG_ABS_SLACK),
     ] {
         let line = format!("const {name}: f32 = {v:e};");
         assert!(src.contains(&line), "shaders/common.wgsl lacks `{line}`");

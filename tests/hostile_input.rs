@@ -387,7 +387,7 @@ fn grids_beyond_memory_are_refused_with_the_estimate() {
     let sc = confmap::scene::Scene::load(&s.dir.join("scene.toml")).unwrap();
     let n: f64 = sc.axes().iter().map(|a| a.count as f64).product();
     assert!((4.0e9..4.1e9).contains(&n), "{n}");
-    let need = confmap::build::memory_needed(&sc, &Default::default());
+    let need = confmap::engine::memory_needed(&sc, &Default::default());
     // The link rides the whole chain: its poses alone are ≥ 64 B a configuration.
     assert!(need as f64 > 100.0 * n, "{need} B for {n} configurations");
     s.refused(
@@ -402,7 +402,7 @@ fn grids_beyond_memory_are_refused_with_the_estimate() {
     let sc = confmap::scene::Scene::load(&s.dir.join("scene.toml")).unwrap();
     let n: f64 = sc.axes().iter().map(|a| a.count as f64).product();
     assert!((5.3e8..5.5e8).contains(&n), "{n}");
-    let need = confmap::build::memory_needed(&sc, &Default::default());
+    let need = confmap::engine::memory_needed(&sc, &Default::default());
     assert!(need as f64 > 100.0 * n, "{need} B for {n} configurations");
     s.refused(
         &["build", "scene.toml", "--backend", "cpu"],

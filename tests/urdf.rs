@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;
 
-use confmap::build::{self, BuildOptions};
+use confmap::engine::{self, BuildOptions};
 use confmap::math::DVec3;
 use confmap::scene::Scene;
 use rand::{Rng, SeedableRng};
@@ -100,8 +100,8 @@ fn double_turret_urdf_builds_bit_identically() {
         clearance: true,
         ..Default::default()
     };
-    let t = build::build_cpu(&Scene::load(&d.join("scene_5deg.toml")).unwrap(), &opts);
-    let u = build::build_cpu(
+    let t = engine::build_cpu(&Scene::load(&d.join("scene_5deg.toml")).unwrap(), &opts);
+    let u = engine::build_cpu(
         &Scene::load(&d.join("scene_urdf_5deg.toml")).unwrap(),
         &opts,
     );
@@ -846,7 +846,7 @@ fn dual_arm_cell_is_as_documented() {
     assert!(!has("left/link_2", "left/link_5"));
     assert!(has("left/link_1", "left/link_4"));
     assert!(has("left/link_6", "right/link_6"));
-    let out = build::build_cpu(&s, &BuildOptions::default());
+    let out = engine::build_cpu(&s, &BuildOptions::default());
     let n = out.occupancy.count_ones();
     eprintln!(
         "dual-arm cell: {n} of {} configurations collide",

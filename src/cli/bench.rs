@@ -173,16 +173,16 @@ fn planner_file() -> Result<PathBuf> {
         let scene = crate::scene::Scene::load(std::path::Path::new(
             "meshes/double_turret/scene_5deg.toml",
         ))?;
-        let opts = crate::build::BuildOptions {
+        let opts = crate::engine::BuildOptions {
             clearance: true,
             ..Default::default()
         };
-        let res = crate::build::build_cpu(&scene, &opts);
+        let res = crate::engine::build_cpu(&scene, &opts);
         crate::cli::build::write_file(
             &scene,
             &res,
             &opts,
-            &crate::build::certify::displacement_per_step(&scene),
+            &crate::engine::certify::displacement_per_step(&scene),
             &out,
         )?;
         eprintln!("bench: built {}", out.display());

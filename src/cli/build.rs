@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 
-use crate::build::{self, Backend, BuildOptions, BuildOutput};
+use crate::engine::{self, Backend, BuildOptions, BuildOutput};
 use crate::cspace::{Bitmap, CSpaceFile};
 use crate::error::{Error, Result};
 use crate::scene::Scene;
@@ -67,8 +67,8 @@ impl Default for Args {
 
 pub fn run(a: Args) -> Result<u8> {
     let backend: Backend = a.backend.parse()?;
-    let shard: Option<build::shard::Shard> = a.shard.as_deref().map(str::parse).transpose()?;
-    let slab_mode = build::slab::SlabMode::from_option(a.slab.as_deref())?;
+    let shard: Option<engine::shard::Shard> = a.shard.as_deref().map(str::parse).transpose()?;
+    let slab_mode = engine::slab::SlabMode::from_option(a.slab.as_deref())?;
     let scene_path = a
         .scene
         .clone()
@@ -114,7 +114,7 @@ pub fn run(a: Args) -> Result<u8> {
     }
     crate::output::check_distinct(&targets.iter().map(|(_, o)| o.as_path()).collect::<Vec<_>>())?;
     // Each target (a group too) is restricted to the shard's range of its own first axis.
-    let targets: Vec<(Scene, PathBuf, Option<build::shard::ShardOf>)> = targets
+    let targets: Vec<(Scene, PathBuf, Option<engine::shard::ShardOf>)> = targets
         .into_iter()
         .map(|(sc, out)| match shard {
             None => Ok((sc, out, None)),
@@ -135,7 +135,7 @@ pub fn run(a: Args) -> Result<u8> {
         let slab_rows = slab_mode.rows(sc, &opts);
         let mut res = match slab_rows {
             None => {
-                build::check_memory(&scene_path, sc, &opts)?;
+                engine::check_memory(&scene_path, sc, &opts)?;
                 run_backend(sc, backend, &opts)?
             }
             Some(rows) => {
@@ -144,19 +144,19 @@ pub fn run(a: Args) -> Result<u8> {
                     "build: {slabs} slabs of {rows} `{}` values (--slab; the bits are folded slab by slab)",
                     crate::term::esc(&sc.joints[0].axis.name)
                 );
-                build::check_memory_slabbed(&scene_path, sc, &opts, rows)?;
+                engine::check_memory_slabbed(&scene_path, sc, &opts, rows)?;
                 // The backend's choice is said once, for the first slab; once the cpu runs
                 // (asked for, or auto without a GPU), its pairs without the first joint are
                 // computed once for all slabs.
                 let mut first = true;
-                let mut cpu = (backend == Backend::Cpu).then(|| build::slab::cpu_eval(sc, &opts));
-                build::slab::build_slabbed(sc, &opts, rows, |s, o| {
+                let mut cpu = (backend == Backend::Cpu).then(|| engine::slab::cpu_eval(sc, &opts));
+                engine::slab::build_slabbed(sc, &opts, rows, |s, o| {
                     if let Some(eval) = cpu.as_mut() {
                         return eval(s, o);
                     }
                     let r = run_backend_saying(s, backend, o, first)?;
                     if first && backend == Backend::Auto && r.backend == "cpu" {
-                        cpu = Some(build::slab::cpu_eval(sc, &opts));
+                        cpu = Some(engine::slab::cpu_eval(sc, &opts));
                     }
                     first = false;
                     Ok(r)
@@ -166,12 +166,12 @@ pub fn run(a: Args) -> Result<u8> {
         let samples =
             a.cross_check
                 .unwrap_or(if backend == Backend::Auto && res.backend == "gpu" {
-                    build::cross_check::AUTO_SAMPLES
+                    engine::cross_check::AUTO_SAMPLES
                 } else {
                     0
                 });
         let check = (samples > 0).then(|| {
-            let c = build::cross_check::run(sc, &opts, &res, samples, 0x9c0ffee);
+            let c = engine::cross_check::run(sc, &opts, &res, samples, 0x9c0ffee);
             eprintln!(
                 "build: cross-check against the reference: {} configurations, {} in the band, {} missed, {} false, {} clearances off ({:.2} s)",
                 c.samples, c.band, c.missed, c.false_collisions, c.clearance_off, c.seconds
@@ -181,7 +181,7 @@ pub fn run(a: Args) -> Result<u8> {
         if let Some(c) = &check {
             c.verdict(res.backend)?;
         }
-        let disp = build::certify::displacement_per_step(sc);
+        let disp = engine::certify::displacement_per_step(sc);
         res = write_file_shard(sc, res, &opts, &disp, out, shard_of.as_ref())?;
         eprintln!(
             "build: {} backend, {:.3} s, {} of {} colliding, band {}; worst displacement per step: {}",
@@ -269,12 +269,12 @@ fn run_backend_saying(
     say: bool,
 ) -> Result<BuildOutput> {
     match backend {
-        Backend::Cpu => Ok(build::build_cpu(scene, opts)),
+        Backend::Cpu => Ok(engine::build_cpu(scene, opts)),
         Backend::Reference => {
             if say {
                 eprintln!("build: the reference backend is the thesis algorithm as written: very slow on large grids");
             }
-            Ok(build::reference::build_reference(scene, opts))
+            Ok(engine::reference::build_reference(scene, opts))
         }
         Backend::Gpu => gpu_backend(scene, opts, false, say),
         Backend::Auto => gpu_backend(scene, opts, true, say),
@@ -289,7 +289,7 @@ fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool, say: bool) -> Res
                 "build: backend auto → cpu (this binary was built without the `gpu` feature)"
             );
         }
-        Ok(build::build_cpu(scene, opts))
+        Ok(engine::build_cpu(scene, opts))
     } else {
         Err(Error::runtime(
             "--backend gpu: this binary was built without the `gpu` feature",
@@ -319,7 +319,7 @@ fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool, say: bool) -> Res
             if say {
                 eprintln!("build: backend auto → cpu ({msg})");
             }
-            return Ok(build::build_cpu(scene, opts));
+            return Ok(engine::build_cpu(scene, opts));
         }
         Err(msg) => return Err(Error::runtime(format!("--backend gpu: {msg}"))),
     };
@@ -332,7 +332,7 @@ fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool, say: bool) -> Res
         // Nothing is written before the build returns, so auto may still fall back.
         Err(e) if auto => {
             eprintln!("build: GPU failed ({e}); backend auto falls back to cpu");
-            Ok(build::build_cpu(scene, opts))
+            Ok(engine::build_cpu(scene, opts))
         }
         Err(e) => Err(e),
     }
@@ -357,7 +357,7 @@ pub fn write_file_shard(
     opts: &BuildOptions,
     disp: &[(String, f64)],
     out: &Path,
-    shard: Option<&build::shard::ShardOf>,
+    shard: Option<&engine::shard::ShardOf>,
 ) -> Result<BuildOutput> {
     let mut f = CSpaceFile::new(
         &scene.name,
@@ -386,9 +386,9 @@ pub fn write_file_shard(
     if let Some(s) = shard {
         f.header
             .extra
-            .insert(build::shard::KEY.into(), s.header_value());
+            .insert(engine::shard::KEY.into(), s.header_value());
         f.header.extra.insert(
-            build::shard::KEY_AXIS0.into(),
+            engine::shard::KEY_AXIS0.into(),
             serde_json::to_value(&s.axis0).expect("axis"),
         );
     }

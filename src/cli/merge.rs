@@ -37,7 +37,7 @@ pub fn run(a: Args) -> Result<u8> {
         }
     }
     let pb = crate::cli::progress(a.parts.len() as u64, "merge");
-    let mut f = crate::build::merge::merge(&a.parts, &pb)?;
+    let mut f = crate::engine::merge::merge(&a.parts, &pb)?;
     pb.finish_and_clear();
     f.write(&a.output)?;
     let colliding = f.occupancy.count_ones();

@@ -208,7 +208,7 @@ fn full_bounded(
         pb.set_position(l as u64)
     });
     pb.finish_and_clear();
-    if crate::build::trace() {
+    if crate::engine::trace() {
         let layers = r.as_ref().map(|(_, st)| st.layers).unwrap_or(0);
         eprintln!(
             "plan: full setup {:.3} s, search {:.3} s, {layers} layers",

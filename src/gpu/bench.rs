@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use serde_json::{json, Value};
 
-use crate::build::{self, BuildOptions};
+use crate::engine::{self, BuildOptions};
 use crate::error::Result;
 use crate::scene::Scene;
 
@@ -42,7 +42,7 @@ pub fn run(ctx: Option<&GpuContext>, scenes: &[&str], clearance: bool) -> Result
     for path in scenes {
         let scene = Scene::load(Path::new(path))?;
         let n = scene.axes().iter().map(|a| a.count).product::<usize>();
-        let cpu = build::build_cpu(&scene, &opts);
+        let cpu = engine::build_cpu(&scene, &opts);
         // Seconds and stage seconds from one plain build; counts from a debug run (its
         // atomics slow the kernels, so its seconds are not the build's).
         let (gpu, plain) = super::build::build_gpu_stats(&scene, &opts, ctx, false)?;

@@ -1,11 +1,11 @@
-//! The `gpu` backend: the same pair decomposition as the `cpu` backend (`build::pairs`),
+//! The `gpu` backend: the same pair decomposition as the `cpu` backend (`engine::pairs`),
 //! each pair table computed by the `pair_query` kernel tile by tile, then folded and packed
-//! on the CPU by `build::finish` (shared with the `cpu` backend).
+//! on the CPU by `engine::finish` (shared with the `cpu` backend).
 
 use std::time::Instant;
 
-use crate::build::cpu::Prepared;
-use crate::build::{self, BuildOptions, BuildOutput, PairTable};
+use crate::engine::cpu::Prepared;
+use crate::engine::{self, BuildOptions, BuildOutput, PairTable};
 use crate::error::Result;
 use crate::scene::Scene;
 
@@ -15,7 +15,7 @@ use super::pair_query::{self, Buffers, Mode, PairKernel, TileOut};
 
 /// Build with the `gpu` backend on `ctx`.
 pub fn build_gpu(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Result<BuildOutput> {
-    Ok(build_gpu_stats(scene, opts, ctx, crate::build::trace())?.0)
+    Ok(build_gpu_stats(scene, opts, ctx, crate::engine::trace())?.0)
 }
 
 /// [`build_gpu`], with the stages' figures ([`pair_tables_stats`]).
@@ -28,13 +28,13 @@ pub fn build_gpu_stats(
     let t0 = Instant::now();
     let (tables, stats) = pair_tables_stats(scene, opts, ctx, debug)?;
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
-    let out = build::finish(scene, tables, cap, t0, "gpu", Some(ctx.adapter_json()));
+    let out = engine::finish(scene, tables, cap, t0, "gpu", Some(ctx.adapter_json()));
     Ok((out, stats))
 }
 
 /// Every checked pair's table, computed on the GPU.
 pub fn pair_tables(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Result<Vec<PairTable>> {
-    Ok(pair_tables_stats(scene, opts, ctx, crate::build::trace())?.0)
+    Ok(pair_tables_stats(scene, opts, ctx, crate::engine::trace())?.0)
 }
 
 /// [`pair_tables`], with the stages' figures summed over every pair and tile; `debug` counts
@@ -54,14 +54,14 @@ pub fn pair_tables_stats(
     } else {
         Mode::Threshold
     };
-    let plans: Vec<PairPlan> = build::jobs_for(scene, opts)
+    let plans: Vec<PairPlan> = engine::jobs_for(scene, opts)
         .iter()
         .map(|j| PairPlan::new(scene, &prep, &pack, j, cap))
         .collect();
     let t_plans = Instant::now();
     let max_tile = pair_query::max_tile(ctx, mode);
     let bufs = Buffers::new(ctx, &pack, max_tile, mode)?;
-    if build::trace() {
+    if engine::trace() {
         eprintln!(
             "trace: gpu setup: trees and plans {:.3} s, tile buffers {:.3} s",
             (t_plans - t_setup).as_secs_f64(),
@@ -91,7 +91,7 @@ pub fn pair_tables_stats(
             scatter_tile(plan, start, len, &out, &mut table);
             pb.inc(len as u64);
         }
-        if build::trace() {
+        if engine::trace() {
             eprintln!(
                 "trace: gpu pair {}-{} on {} configs: {:.3} s; cull {:.3} s, {} of {} B-blocks \
                  culled whole, {} survivors; traversal {:.3} s, {} steps (max {}, stack {}), \

@@ -5,7 +5,7 @@
 //! poses and the culls' world points, shared with the CPU) → per tile of a pair table two
 //! stages, `shaders/cull.wgsl` (bounds and compaction; CPU twin `twin_cull`) and
 //! `shaders/pair_query.wgsl` (one traversal per survivor; CPU twin `twin_pair_query`), hosted
-//! by `pair_query` → `build` (pair tables, folded on the CPU by `build::finish`). `bench`
+//! by `pair_query` → `build` (pair tables, folded on the CPU by `engine::finish`). `bench`
 //! times it against the `cpu` backend, stage by stage.
 
 pub mod bench;

@@ -1,15 +1,15 @@
 //! What the kernels read: the scene's sphere trees packed into one node and one point buffer,
-//! and per checked pair a `PairPlan` (the pair decomposition of `build::pairs`, with the chain
+//! and per checked pair a `PairPlan` (the pair decomposition of `engine::pairs`, with the chain
 //! poses composed on the CPU in f64 exactly as the `cpu` backend does).
 //!
 //! Chains that share joints share a prefix (both are paths from the world): `T = pb⁻¹ · pa`
 //! does not depend on the prefix, so the pair table lives on the remaining joints only and
 //! `combine::fold` broadcasts it over the shared ones.
 
-use crate::build::cpu::Prepared;
-use crate::build::pairs::{embed_offsets, PairJob};
-use crate::build::query::BAND_MM;
-use crate::build::sphere_tree::Node;
+use crate::engine::cpu::Prepared;
+use crate::engine::pairs::{embed_offsets, PairJob};
+use crate::engine::query::BAND_MM;
+use crate::engine::sphere_tree::Node;
 use crate::math::Iso;
 use crate::scene::Scene;
 

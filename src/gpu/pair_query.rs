@@ -274,7 +274,7 @@ impl<'a> PairKernel<'a> {
             query_pipeline: pipeline.clone(),
             _poses: poses,
             _cull: cull,
-            debug: crate::build::trace(),
+            debug: crate::engine::trace(),
         })
     }
 
@@ -484,7 +484,7 @@ impl<'a> PairKernel<'a> {
                 ctx.describe(),
                 stats.overflow,
                 start + len,
-                crate::build::query::STACK
+                crate::engine::query::STACK
             )));
         }
         Ok(TileOut {

@@ -1,10 +1,10 @@
 //! `#[repr(C)]` Pod structs shared with WGSL: only 32-bit scalars, explicit padding. Each says
 //! which WGSL struct it mirrors; the WGSL side says which Rust struct. `Node` and `Capsule`
-//! live with their builders (`build::sphere_tree`, `build::capsule`) and are uploaded as is.
+//! live with their builders (`engine::sphere_tree`, `engine::capsule`) and are uploaded as is.
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::build::capsule::Capsule;
+use crate::engine::capsule::Capsule;
 use crate::math::Iso;
 
 /// An affine map as its four columns (x, y, z axes, translation), w unused.
@@ -111,7 +111,7 @@ mod tests {
         assert_eq!(std::mem::size_of::<GpuPose>(), 64);
         assert_eq!(std::mem::size_of::<PairParams>(), 160);
         assert_eq!(std::mem::size_of::<Capsule>(), 32);
-        assert_eq!(std::mem::size_of::<crate::build::sphere_tree::Node>(), 32);
+        assert_eq!(std::mem::size_of::<crate::engine::sphere_tree::Node>(), 32);
     }
 
     #[test]

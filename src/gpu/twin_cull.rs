@@ -3,7 +3,7 @@
 //! bounds, then the per-pose bounds. Returns the survivors (tile-local configurations, ascending) and the blocks culled
 //! whole; the kernel's list holds the same set in any order.
 
-use crate::build::capsule;
+use crate::engine::capsule;
 use crate::math::Vec3A;
 
 use super::pack::PairPlan;

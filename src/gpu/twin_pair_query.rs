@@ -1,14 +1,14 @@
 //! CPU twin of `shaders/pair_query.wgsl`: the same inputs (`ScenePack`, `PairPlan`,
 //! `PairParams`, Pod poses) and the same per-invocation steps (cull by world root spheres,
 //! then world capsules, then `T = pb_inv[ib] · pa[ia]` and the exact traversal). The
-//! traversals are `build::query`'s, which are the kernel's twins line for line; their witness
+//! traversals are `engine::query`'s, which are the kernel's twins line for line; their witness
 //! hint never changes a result, the kernel has none.
 
-use crate::build::capsule;
-use crate::build::cpu::code_of_distance;
-use crate::build::query::{self, Contact};
-use crate::build::sphere_tree::SphereTree;
-use crate::build::{CODE_BAND, CODE_COLLIDE, CODE_DEEP};
+use crate::engine::capsule;
+use crate::engine::cpu::code_of_distance;
+use crate::engine::query::{self, Contact};
+use crate::engine::sphere_tree::SphereTree;
+use crate::engine::{CODE_BAND, CODE_COLLIDE, CODE_DEEP};
 use crate::math::Vec3A;
 
 use super::pack::PairPlan;

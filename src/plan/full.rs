@@ -776,7 +776,7 @@ impl FullPlanner {
         // CONFMAP_TRACE=1: time per phase of the layers.
         let (mut t_inner, mut t_outer, mut t_update) = Default::default();
         let trace = |t: [std::time::Duration; 3], layers: usize, work: u64| {
-            if crate::build::trace() {
+            if crate::engine::trace() {
                 eprintln!(
                     "plan: {layers} slab layers, {work} word operations: inner axes {:.3} s, \
                      outer {:.3} s, last outer + update {:.3} s",

@@ -27,8 +27,8 @@ pub use kinematics::Joint;
 pub const MAX_SCENE_BYTES: u64 = 16 << 20;
 
 /// Largest grid a scene may declare (as the `.cspace` reader): indices are 64-bit throughout,
-/// and grids past 2³² are built in slabs ([`crate::build::slab`]); what a machine can hold is
-/// decided by the memory budget ([`crate::build::check_memory`]), not here.
+/// and grids past 2³² are built in slabs ([`crate::engine::slab`]); what a machine can hold is
+/// decided by the memory budget ([`crate::engine::check_memory`]), not here.
 pub const MAX_CONFIGS: u64 = 1 << 40;
 
 /// A body: a point cloud in world coordinates at the zero pose, carried by a joint or fixed.

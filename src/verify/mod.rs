@@ -15,8 +15,8 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use crate::build::capsule::{self, Capsule};
-use crate::build::certify;
+use crate::engine::capsule::{self, Capsule};
+use crate::engine::certify;
 use crate::cspace::Header;
 use crate::error::{Error, Result};
 use crate::math::{DIso, Iso};
@@ -25,7 +25,7 @@ use surface::{Kind, Surface};
 
 /// Floating-point slack [mm] of the build's f32 sample points against these f64 surfaces: the
 /// band inside which backends may disagree (contract §3).
-pub const TOL_MM: f64 = crate::build::query::BAND_MM as f64;
+pub const TOL_MM: f64 = crate::engine::query::BAND_MM as f64;
 
 /// A scene's bodies as surfaces, with what the checks need per body and per pair.
 pub struct Model {

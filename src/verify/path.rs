@@ -279,7 +279,7 @@ pub fn check(model: &Model, rows: &Rows, progress: bool) -> PathReport {
     let tasks: Vec<(usize, usize)> = (0..n.saturating_sub(1))
         .flat_map(|k| (0..pairs.len()).map(move |p| (k, p)))
         .collect();
-    let pb = crate::cli::progress(tasks.len() as u64, "moves×pairs");
+    let pb = crate::progress::bar(tasks.len() as u64, "moves×pairs");
     if !progress {
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }

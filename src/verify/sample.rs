@@ -21,7 +21,7 @@ use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use super::{sampling_gap, Model, TOL_MM};
-use crate::build::certify;
+use crate::engine::certify;
 use crate::cspace::{CSpaceFile, Grid};
 use crate::error::Result;
 use crate::math::DVec3;
@@ -219,7 +219,7 @@ pub fn check(model: &Model, file: &CSpaceFile, opts: &Options) -> Result<Report>
         _ => None,
     };
     let total = indices.as_ref().map_or(len, |v| v.len() as u64);
-    let pb = crate::cli::progress(total, "configs");
+    let pb = crate::progress::bar(total, "configs");
     if !opts.progress {
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }

@@ -268,7 +268,7 @@ pub fn finish(
     let n: u64 = scene.axes().iter().map(|a| a.count as u64).product();
     // A bar only where the fold takes long (the 6-D grid), not on every bench run.
     let pb = if n >= FOLD_BAR_MIN {
-        crate::cli::progress(n, "fold")
+        crate::progress::bar(n, "fold")
     } else {
         indicatif::ProgressBar::hidden()
     };
