@@ -7,8 +7,8 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 use serde_json::{json, Value};
 
-use crate::engine::{self, reference, BuildOptions};
 use crate::cspace::Grid;
+use crate::engine::{self, reference, BuildOptions};
 use crate::error::Result;
 use crate::scene::Scene;
 
@@ -85,4 +85,105 @@ pub fn w1(scene_path: &Path, runs: usize, ref_samples: usize) -> Result<Value> {
         "thesis_hours": THESIS_W1_HOURS,
         "speedup_vs_thesis": THESIS_W1_HOURS * 3600.0 / occ["median_s"].as_f64().unwrap(),
     }))
+}
+
+/// `scene` on a grid of `step` degrees on every joint: wrap axes keep their full turn, the
+/// others their `min` and as many whole steps as fit below their old `max`.
+pub fn regrid(scene: &Scene, step: f64) -> Scene {
+    let mut s = scene.clone();
+    for j in &mut s.joints {
+        let a = &mut j.axis;
+        let max = a.value(a.count - 1);
+        a.count = if a.wrap {
+            (360.0 / step).round() as usize
+        } else {
+            ((max - a.min) / step + 1e-9).floor() as usize + 1
+        };
+        a.step = step;
+    }
+    s
+}
+
+/// One build's figures for the block stage's tables: seconds (median of `runs`), and what
+/// the blocks settled.
+fn timed_cpu(
+    scene: &Scene,
+    opts: &BuildOptions,
+    method: engine::CpuMethod,
+    runs: usize,
+) -> Result<Value> {
+    reset_peak_rss();
+    let mut secs = Vec::new();
+    let mut last = None;
+    let slabs = engine::slab::SlabMode::Auto.rows(scene, opts);
+    for _ in 0..runs {
+        let (out, st) = match slabs {
+            // Past 2³² configurations, in slabs as `confmap build` does (no block figures).
+            Some(rows) => {
+                let mut eval = engine::slab::cpu_eval_with(scene, opts, method);
+                let out = engine::slab::build_slabbed(scene, opts, rows, &mut eval)?;
+                (out, engine::block::BlockStats::default())
+            }
+            None => engine::build_cpu_with(scene, opts, method),
+        };
+        secs.push(out.seconds);
+        last = Some((out.occupancy.count_ones(), out.band, st));
+    }
+    let (colliding, band, st) = last.expect("runs ≥ 1");
+    Ok(json!({
+        "runs": runs, "seconds": secs, "median_s": median(secs.clone()),
+        "colliding": colliding, "band": band, "blocks": st, "peak_rss_mib": peak_rss_mib(),
+    }))
+}
+
+/// Issue 19: the block stage against the per-configuration path on the same scene in the
+/// same run (occupancy and clearance), with the ratio; the bits must agree.
+pub fn blocks_vs_per_config(scene: &Scene, runs: usize) -> Result<Value> {
+    let mut out = serde_json::Map::new();
+    for (name, opts) in [
+        ("occupancy", BuildOptions::default()),
+        (
+            "clearance",
+            BuildOptions {
+                clearance: true,
+                ..Default::default()
+            },
+        ),
+    ] {
+        let r = if opts.clearance { runs.min(3) } else { runs };
+        let per = timed_cpu(scene, &opts, engine::CpuMethod::PerConfig, r)?;
+        let blk = timed_cpu(scene, &opts, engine::CpuMethod::Blocks, r)?;
+        let ratio = per["median_s"].as_f64().unwrap() / blk["median_s"].as_f64().unwrap();
+        let agree = per["colliding"] == blk["colliding"] && per["band"] == blk["band"];
+        out.insert(
+            name.into(),
+            json!({"per_config": per, "blocks": blk, "speedup": ratio, "same_counts": agree}),
+        );
+    }
+    Ok(Value::Object(out))
+}
+
+/// The growth table (issue 19): `scene` regridded at each of `steps` [deg]: configurations,
+/// what the blocks settled, time by blocks and (where `per_config_up_to` configurations or
+/// fewer) by the per-configuration path in the same run. Occupancy, median of `runs`.
+pub fn growth(scene: &Scene, steps: &[f64], runs: usize, per_config_up_to: u64) -> Result<Value> {
+    let rows = steps
+        .iter()
+        .map(|&step| {
+            let s = regrid(scene, step);
+            let n: u64 = s.axes().iter().map(|a| a.count as u64).product();
+            let opts = BuildOptions::default();
+            let blk = timed_cpu(&s, &opts, engine::CpuMethod::Blocks, runs)?;
+            let per = if n <= per_config_up_to {
+                Some(timed_cpu(&s, &opts, engine::CpuMethod::PerConfig, runs)?)
+            } else {
+                None
+            };
+            let speedup = per.as_ref().map(|p| {
+                p["median_s"].as_f64().unwrap() / blk["median_s"].as_f64().unwrap()
+            });
+            Ok(json!({"step_deg": step, "configs": n, "blocks": blk, "per_config": per, "speedup": speedup}))
+        })
+        .collect::<Result<Vec<Value>>>()?;
+    Ok(Value::Array(rows))
 }

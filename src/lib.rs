@@ -6,10 +6,10 @@
 //! `cspace` (bitmap, `.cspace` file) → `plan` | `damp` | `export`.
 
 pub mod bench;
-pub mod engine;
 pub mod cli;
 pub mod cspace;
 pub mod damp;
+pub mod engine;
 pub mod error;
 pub mod export;
 pub mod fuzzing;

@@ -8,8 +8,8 @@ use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use confmap::engine::{self, slab, BuildOptions};
 use confmap::cspace::{Axis, CSpaceFile, Grid};
+use confmap::engine::{self, slab, BuildOptions};
 use confmap::scene::Scene;
 use rand::{Rng, SeedableRng};
 

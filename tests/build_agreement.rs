@@ -2,10 +2,10 @@
 //! bundled scenes and of randomly generated small scenes: the bits must agree except inside
 //! the band of `BAND_MM` around δ, which is counted and reported.
 
+use confmap::cspace::Grid;
 use confmap::engine::{
     self, pairs, query::BAND_MM, reference, BuildOptions, CODE_BAND, CODE_COLLIDE, CODE_DEEP,
 };
-use confmap::cspace::Grid;
 use confmap::scene::Scene;
 use rand::{Rng, SeedableRng};
 

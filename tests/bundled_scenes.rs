@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use confmap::engine::{self, cpu, BuildOptions};
 use confmap::cspace::Grid;
+use confmap::engine::{self, cpu, BuildOptions};
 use confmap::scene::Scene;
 
 fn load(p: &str) -> Scene {

@@ -12,8 +12,8 @@
 mod adversarial;
 mod common;
 
-use confmap::engine::{self, query::BAND_MM, reference, BuildOptions, BuildOutput};
 use confmap::cspace::Grid;
+use confmap::engine::{self, query::BAND_MM, reference, BuildOptions, BuildOutput};
 use confmap::scene::Scene;
 
 #[derive(Default, Debug, Clone, Copy)]

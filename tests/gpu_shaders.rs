@@ -76,7 +76,10 @@ fn shared_structs_match_rust() {
             160
         );
     }
-    assert_eq!(std::mem::size_of::<confmap::engine::sphere_tree::Node>(), 32);
+    assert_eq!(
+        std::mem::size_of::<confmap::engine::sphere_tree::Node>(),
+        32
+    );
     assert_eq!(std::mem::size_of::<confmap::engine::capsule::Capsule>(), 32);
 }
 

@@ -33,12 +33,19 @@ fn nothing_below_cli_imports_cli() {
             }
         }
     }
-    assert!(bad.is_empty(), "library code imports from cli:\n{}", bad.join("\n"));
+    assert!(
+        bad.is_empty(),
+        "library code imports from cli:\n{}",
+        bad.join("\n")
+    );
 }
 
 #[test]
 fn engine_folder_is_named_for_what_it_is() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     assert!(src.join("engine/mod.rs").is_file());
-    assert!(!src.join("build").exists(), "src/build/ reads as generated output; the engine lives in src/engine/");
+    assert!(
+        !src.join("build").exists(),
+        "src/build/ reads as generated output; the engine lives in src/engine/"
+    );
 }

@@ -30,6 +30,14 @@ pub struct Args {
     /// from the bundled 5° scene when missing).
     #[arg(long)]
     pub cspace: Option<PathBuf>,
+    /// Build suite: the growth table's grid steps [deg], the build scene regridded at each
+    /// (issue 19); `4,2,1,0.5` adds the 0.5° grid (W6 for the double turret: minutes).
+    #[arg(long, default_value = "4,2,1", value_delimiter = ',')]
+    pub growth: Vec<f64>,
+    /// Build suite: time the per-configuration baseline only on grids of at most this many
+    /// configurations (the 0.5° double turret takes about 95 s that way).
+    #[arg(long, default_value_t = 1 << 31)]
+    pub per_config_max: u64,
     /// Random start/target pairs for the planner suite.
     #[arg(long, default_value_t = 1000)]
     pub queries: usize,
@@ -71,6 +79,27 @@ pub fn run(a: Args) -> Result<u8> {
         let w1 = crate::bench::w1(&scene, a.runs, a.reference_samples)?;
         print_w1(&w1);
         out.insert("w1".into(), w1);
+        if let Some(bad) = a
+            .growth
+            .iter()
+            .find(|s| !(s.is_finite() && **s > 0.0 && 360.0 % **s == 0.0))
+        {
+            return Err(Error::input(format!(
+                "--growth: step {bad} deg must be positive and divide 360"
+            )));
+        }
+        let sc = crate::scene::Scene::load(&scene)?;
+        eprintln!(
+            "bench: blocks against the per-configuration path on {} ({} runs)",
+            scene.display(),
+            a.runs
+        );
+        let b = crate::bench::blocks_vs_per_config(&sc, a.runs)?;
+        print_blocks(&b);
+        out.insert("blocks".into(), b);
+        let g = crate::bench::growth(&sc, &a.growth, a.runs.min(3), a.per_config_max)?;
+        print_growth(&g);
+        out.insert("growth".into(), g);
     }
     if want("planner") {
         let file = match &a.cspace {
@@ -241,4 +270,60 @@ fn print_w1(v: &Value) {
         f("/speedup_cpu_vs_reference"),
         f("/speedup_vs_thesis")
     );
+}
+
+fn print_blocks(v: &Value) {
+    for mode in ["occupancy", "clearance"] {
+        let f = |p: &str| {
+            v[mode]
+                .pointer(p)
+                .and_then(|x| x.as_f64())
+                .unwrap_or(f64::NAN)
+        };
+        eprintln!(
+            "  {mode:<10}: blocks median {:.3} s, per configuration {:.3} s: {:.1}× ({} of {} configs queried one by one; counts agree: {})",
+            f("/blocks/median_s"),
+            f("/per_config/median_s"),
+            f("/speedup"),
+            v[mode]["blocks"]["blocks"]["exact_configs"],
+            v[mode]["blocks"]["blocks"]
+                .as_object()
+                .map_or(0, |b| ["free_configs", "hit_configs", "exact_configs"]
+                    .iter()
+                    .map(|k| b[*k].as_u64().unwrap_or(0))
+                    .sum::<u64>()),
+            v[mode]["same_counts"]
+        );
+    }
+}
+
+fn print_growth(v: &Value) {
+    eprintln!(
+        "  {:>6} {:>15} {:>13} {:>13} {:>13} {:>10} {:>10} {:>8}",
+        "step",
+        "configs",
+        "settled free",
+        "colliding",
+        "one by one",
+        "blocks s",
+        "per-conf s",
+        "ratio"
+    );
+    for r in v.as_array().into_iter().flatten() {
+        let b = &r["blocks"]["blocks"];
+        let per = r["per_config"]["median_s"].as_f64();
+        eprintln!(
+            "  {:>5}° {:>15} {:>13} {:>13} {:>13} {:>10.3} {:>10} {:>8}",
+            r["step_deg"],
+            r["configs"],
+            b["free_configs"],
+            b["hit_configs"],
+            b["exact_configs"],
+            r["blocks"]["median_s"].as_f64().unwrap_or(f64::NAN),
+            per.map_or("—".into(), |p| format!("{p:.3}")),
+            r["speedup"]
+                .as_f64()
+                .map_or("—".into(), |x| format!("{x:.1}×")),
+        );
+    }
 }

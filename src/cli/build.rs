@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 
-use crate::engine::{self, Backend, BuildOptions, BuildOutput};
 use crate::cspace::{Bitmap, CSpaceFile};
+use crate::engine::{self, Backend, BuildOptions, BuildOutput};
 use crate::error::{Error, Result};
 use crate::scene::Scene;
 

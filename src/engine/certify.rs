@@ -13,16 +13,26 @@ use crate::scene::Scene;
 
 /// Per-body reach to each joint of its chain [mm], root first.
 pub fn reaches(scene: &Scene, body: usize) -> Vec<(usize, f64)> {
+    reaches_of(
+        scene,
+        body,
+        scene.bodies[body].points.iter().map(|p| p.as_dvec3()),
+    )
+}
+
+/// [`reaches`] of any points carried by `body`'s chain (world zero-pose frame): `reach_k` is
+/// their largest distance to the last pivot, `reach_i = |pivot_{i+1} − pivot_i| + reach_{i+1}`.
+pub fn reaches_of(
+    scene: &Scene,
+    body: usize,
+    points: impl Iterator<Item = crate::math::DVec3>,
+) -> Vec<(usize, f64)> {
     let chain = scene.chain(body);
     let Some(&last) = chain.last() else {
         return vec![];
     };
     let piv = |j: usize| scene.joints[j].pivot;
-    let mut r = scene.bodies[body]
-        .points
-        .iter()
-        .map(|p| (p.as_dvec3() - piv(last)).length())
-        .fold(0.0, f64::max);
+    let mut r = points.map(|p| (p - piv(last)).length()).fold(0.0, f64::max);
     let mut out = vec![(last, r)];
     for w in chain.windows(2).rev() {
         r += (piv(w[1]) - piv(w[0])).length();

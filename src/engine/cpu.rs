@@ -141,12 +141,284 @@ pub fn code_of_distance(d: f32, thr: f32) -> u8 {
     c
 }
 
-/// Evaluate one pair over its sub-grid. `cap`: compute clearance saturated there.
+/// Evaluate one pair over its sub-grid with configuration blocks ([`super::block`]): the
+/// same codes and clearance as [`eval_pair_per_config`] outside the band.
 pub fn eval_pair(scene: &Scene, prep: &Prepared, job: &PairJob, cap: Option<f32>) -> PairTable {
+    super::block::eval_pair(scene, prep, job, cap, &indicatif::ProgressBar::hidden()).0
+}
+
+/// One pair, every configuration queried on its own (the path before issue 19; the
+/// benchmarks' baseline and the tests' oracle for the block stage).
+pub fn eval_pair_per_config(
+    scene: &Scene,
+    prep: &Prepared,
+    job: &PairJob,
+    cap: Option<f32>,
+) -> PairTable {
     eval_pair_progress(scene, prep, job, cap, &indicatif::ProgressBar::hidden())
 }
 
-/// [`eval_pair`], advancing `pb` by the configurations done.
+/// Everything the per-configuration query of one pair needs, addressed by the pair table's
+/// multi-index (its axes are `job.joints`). Shared by the per-configuration path and by the
+/// block stage, so both query a configuration with the same f32 operations.
+pub struct PairEval<'a> {
+    pub ta: &'a SphereTree,
+    pub tb: &'a SphereTree,
+    pub thr: f32,
+    pub cap: Option<f32>,
+    /// Cull radius: beyond it the pair is free and saturated.
+    pub reach: f32,
+    pub chains: Chains,
+}
+
+/// How a configuration's relative pose is formed.
+pub enum Chains {
+    /// No joint in common: f32 poses of each chain over its own sub-grid, composed per
+    /// configuration as `B⁻¹·A` (root spheres and capsules moved once per chain pose).
+    Disjoint {
+        pa: Vec<Iso>,
+        pb_inv: Vec<Iso>,
+        wa: Vec<Vec3A>,
+        wb: Vec<Vec3A>,
+        sa: Vec<(Vec3A, Vec3A)>,
+        sb: Vec<(Vec3A, Vec3A)>,
+        ra: f32,
+        rb: f32,
+        rca: f32,
+        rcb: f32,
+        /// Per table axis, its stride in A's (B's) chain sub-grid, 0 when not on that chain.
+        stride_a: Vec<usize>,
+        stride_b: Vec<usize>,
+    },
+    /// Chains share joints: both poses composed in f64 per configuration, rounded once.
+    Shared {
+        tables_a: Vec<Vec<DIso>>,
+        tables_b: Vec<Vec<DIso>>,
+        /// Per joint of A's (B's) chain, root first, its table axis.
+        pos_a: Vec<usize>,
+        pos_b: Vec<usize>,
+    },
+}
+
+impl<'a> PairEval<'a> {
+    pub fn new(scene: &Scene, prep: &'a Prepared, job: &PairJob, cap: Option<f32>) -> Self {
+        let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
+        let (ta, tb) = (&prep.trees[job.a], &prep.trees[job.b]);
+        let thr = job.thr;
+        let reach = cap.map_or(thr + BAND_MM, |c| c.max(thr + 2.0 * BAND_MM));
+        let disjoint = ca.iter().all(|j| !cb.contains(j));
+        let chains = if disjoint {
+            let pa = prep.chain_poses(scene, &ca);
+            let pb = prep.chain_poses(scene, &cb);
+            let pb_inv: Vec<Iso> = pb.iter().map(|t| t.inverse()).collect();
+            let wa = pa
+                .iter()
+                .map(|t| t.transform_point3a(ta.root().center().into()))
+                .collect();
+            let wb = pb
+                .iter()
+                .map(|t| t.transform_point3a(tb.root().center().into()))
+                .collect();
+            let (cap_a, cap_b) = (&prep.capsules[job.a], &prep.capsules[job.b]);
+            let sa = pa.iter().map(|t| cap_a.transformed(t)).collect();
+            let sb = pb.iter().map(|t| cap_b.transformed(t)).collect();
+            let stride_in = |chain: &[usize]| -> Vec<usize> {
+                let g = super::pairs::sub_grid(scene, chain);
+                job.joints
+                    .iter()
+                    .map(|j| chain.iter().position(|x| x == j).map_or(0, |k| g.stride(k)))
+                    .collect()
+            };
+            Chains::Disjoint {
+                pa,
+                pb_inv,
+                wa,
+                wb,
+                sa,
+                sb,
+                ra: ta.root().radius,
+                rb: tb.root().radius,
+                rca: cap_a.radius,
+                rcb: cap_b.radius,
+                stride_a: stride_in(&ca),
+                stride_b: stride_in(&cb),
+            }
+        } else {
+            let pos = |chain: &[usize]| -> Vec<usize> {
+                chain
+                    .iter()
+                    .map(|j| job.joints.iter().position(|x| x == j).expect("chain joint"))
+                    .collect()
+            };
+            let tables = |chain: &[usize]| chain.iter().map(|&j| prep.tables[j].clone()).collect();
+            Chains::Shared {
+                tables_a: tables(&ca),
+                tables_b: tables(&cb),
+                pos_a: pos(&ca),
+                pos_b: pos(&cb),
+            }
+        };
+        PairEval {
+            ta,
+            tb,
+            thr,
+            cap,
+            reach,
+            chains,
+        }
+    }
+
+    /// Chain configuration indices `(ia, ib)` of a table multi-index (disjoint chains).
+    #[inline]
+    fn chain_indices(stride_a: &[usize], stride_b: &[usize], idx: &[usize]) -> (usize, usize) {
+        let (mut ia, mut ib) = (0, 0);
+        for k in 0..idx.len() {
+            ia += idx[k] * stride_a[k];
+            ib += idx[k] * stride_b[k];
+        }
+        (ia, ib)
+    }
+
+    /// Relative pose `B⁻¹·A` at a shared-chain configuration, and its rounding slack.
+    fn shared_pose(
+        tables_a: &[Vec<DIso>],
+        tables_b: &[Vec<DIso>],
+        pos_a: &[usize],
+        pos_b: &[usize],
+        idx: &[usize],
+    ) -> (Iso, f32) {
+        let pose = |tables: &[Vec<DIso>], pos: &[usize]| {
+            let mut t = DIso::IDENTITY;
+            for (tab, &k) in tables.iter().zip(pos) {
+                t *= tab[idx[k]];
+            }
+            t
+        };
+        let t = to_f32(&(pose(tables_b, pos_b).inverse() * pose(tables_a, pos_a)));
+        (t, query::pose_slack(t.translation, Vec3A::ZERO))
+    }
+
+    /// The relative pose `B⁻¹·A` of disjoint chains' configurations `ia`, `ib` and its
+    /// rounding slack, or `None` when root spheres or capsules prove every pair farther than
+    /// `level` (cheapest first).
+    #[inline]
+    fn pose_ab(&self, ia: usize, ib: usize, level: f32) -> Option<(Iso, f32)> {
+        let Chains::Disjoint {
+            pa,
+            pb_inv,
+            wa,
+            wb,
+            sa,
+            sb,
+            ra,
+            rb,
+            rca,
+            rcb,
+            ..
+        } = &self.chains
+        else {
+            unreachable!("pose_ab on shared chains")
+        };
+        if capsule::sphere_lower_bound(wa[ia], *ra, wb[ib], *rb) > level
+            || capsule::lower_bound(sa[ia], *rca, sb[ib], *rcb) > level
+        {
+            return None;
+        }
+        Some((
+            pb_inv[ib] * pa[ia],
+            query::pose_slack(pa[ia].translation, pb_inv[ib].translation),
+        ))
+    }
+
+    /// Code and clearance of one configuration of disjoint chains (`ia`, `ib`): root spheres,
+    /// then capsules, then the trees — the per-configuration path.
+    #[inline]
+    pub fn eval_ab(&self, ia: usize, ib: usize, hint: &mut query::Hint) -> (u8, f32) {
+        match self.pose_ab(ia, ib, self.reach) {
+            None => (0, self.cap.unwrap_or(f32::INFINITY)),
+            Some((t, slack)) => classify(self.ta, self.tb, &t, slack, self.thr, self.cap, hint),
+        }
+    }
+
+    /// Code and clearance (saturated at the cap) of the configuration at table multi-index
+    /// `idx`: exactly what the per-configuration path computes there.
+    pub fn eval(&self, idx: &[usize], hint: &mut query::Hint) -> (u8, f32) {
+        match &self.chains {
+            Chains::Disjoint {
+                stride_a, stride_b, ..
+            } => {
+                let (ia, ib) = Self::chain_indices(stride_a, stride_b, idx);
+                self.eval_ab(ia, ib, hint)
+            }
+            Chains::Shared {
+                tables_a,
+                tables_b,
+                pos_a,
+                pos_b,
+            } => {
+                let (t, slack) = Self::shared_pose(tables_a, tables_b, pos_a, pos_b, idx);
+                let (c, d) = classify(self.ta, self.tb, &t, slack, self.thr, self.cap, hint);
+                (c, self.cap.map_or(d, |cp| d.min(cp)))
+            }
+        }
+    }
+
+    /// The relative pose `B⁻¹·A` at `idx` and its rounding slack, or `None` when the root
+    /// spheres or capsules (disjoint chains) already prove every pair farther than `level`.
+    fn pose_unless_beyond(&self, idx: &[usize], level: f32) -> Option<(Iso, f32)> {
+        match &self.chains {
+            Chains::Disjoint {
+                stride_a, stride_b, ..
+            } => {
+                let (ia, ib) = Self::chain_indices(stride_a, stride_b, idx);
+                self.pose_ab(ia, ib, level)
+            }
+            Chains::Shared {
+                tables_a,
+                tables_b,
+                pos_a,
+                pos_b,
+            } => {
+                let (t, slack) = Self::shared_pose(tables_a, tables_b, pos_a, pos_b, idx);
+                let lb = query::lower_bound(&t, self.ta.root(), self.tb.root(), slack);
+                (lb <= level).then_some((t, slack))
+            }
+        }
+    }
+
+    /// True when root spheres or capsules alone prove every sample pair at `idx` farther than
+    /// `level` (cheap: no tree is walked).
+    pub fn beyond_by_bounds(&self, idx: &[usize], level: f32) -> bool {
+        self.pose_unless_beyond(idx, level).is_none()
+    }
+
+    /// True when every sample pair at `idx` is proven farther than `level + BAND_MM` (bounds,
+    /// then the threshold query).
+    pub fn beyond(&self, idx: &[usize], level: f32, hint: &mut query::Hint) -> bool {
+        match self.pose_unless_beyond(idx, level) {
+            None => true,
+            Some((t, slack)) => {
+                query::threshold(self.ta, self.tb, &t, slack, level, hint) == Contact::Free
+            }
+        }
+    }
+
+    /// True when some sample pair at `idx` is proven closer than `level − BAND_MM` (the
+    /// threshold query; `level ≤ BAND_MM` never).
+    pub fn within(&self, idx: &[usize], level: f32, hint: &mut query::Hint) -> bool {
+        if level <= BAND_MM {
+            return false;
+        }
+        match self.pose_unless_beyond(idx, level) {
+            None => false,
+            Some((t, slack)) => {
+                query::threshold(self.ta, self.tb, &t, slack, level, hint) == Contact::Hit
+            }
+        }
+    }
+}
+
+/// [`eval_pair_per_config`], advancing `progress` by the configurations done.
 pub fn eval_pair_progress(
     scene: &Scene,
     prep: &Prepared,
@@ -154,115 +426,73 @@ pub fn eval_pair_progress(
     cap: Option<f32>,
     progress: &indicatif::ProgressBar,
 ) -> PairTable {
-    let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
-    let (ta, tb) = (&prep.trees[job.a], &prep.trees[job.b]);
+    let ev = PairEval::new(scene, prep, job, cap);
     let n = job.grid(scene).len();
     let mut codes = vec![0u8; n];
     let mut clr = cap.map(|c| vec![c; n]);
-    let thr = job.thr;
-    // Cull radius: beyond it the pair is free and saturated.
-    let reach = cap.map_or(thr + BAND_MM, |c| c.max(thr + 2.0 * BAND_MM));
-    let disjoint = ca.iter().all(|j| !cb.contains(j));
-    if disjoint {
-        let pa = prep.chain_poses(scene, &ca);
-        let pb = prep.chain_poses(scene, &cb);
-        let pb_inv: Vec<Iso> = pb.iter().map(|t| t.inverse()).collect();
-        let (ra, rb) = (ta.root().radius, tb.root().radius);
-        let wa: Vec<Vec3A> = pa
-            .iter()
-            .map(|t| t.transform_point3a(ta.root().center().into()))
-            .collect();
-        let wb: Vec<Vec3A> = pb
-            .iter()
-            .map(|t| t.transform_point3a(tb.root().center().into()))
-            .collect();
-        let (cap_a, cap_b) = (&prep.capsules[job.a], &prep.capsules[job.b]);
-        let sa: Vec<_> = pa.iter().map(|t| cap_a.transformed(t)).collect();
-        let sb: Vec<_> = pb.iter().map(|t| cap_b.transformed(t)).collect();
-        let off_a = embed_offsets(scene, &ca, &job.joints);
-        let off_b = embed_offsets(scene, &cb, &job.joints);
-        let nb = pb.len();
-        let eval_row = |ia: usize, out_c: &mut [u8], mut out_d: Option<&mut [f32]>| {
-            let mut hint = [0u32; 2];
-            for ib in 0..nb {
-                // Cheapest first: root spheres, then capsules, then the trees.
-                if capsule::sphere_lower_bound(wa[ia], ra, wb[ib], rb) > reach
-                    || capsule::lower_bound(sa[ia], cap_a.radius, sb[ib], cap_b.radius) > reach
-                {
-                    continue;
-                }
-                let t = pb_inv[ib] * pa[ia];
-                let slack = query::pose_slack(pa[ia].translation, pb_inv[ib].translation);
-                let (c, d) = classify(ta, tb, &t, slack, thr, cap, &mut hint);
-                out_c[ib] = c;
-                if let Some(o) = out_d.as_deref_mut() {
-                    o[ib] = d;
-                }
-            }
-            progress.inc(nb as u64);
-        };
-        let contiguous = off_b.iter().enumerate().all(|(i, &o)| o == i)
-            && off_a.iter().enumerate().all(|(i, &o)| o == i * nb);
-        if contiguous {
-            match clr.as_mut() {
-                Some(cl) => codes
-                    .par_chunks_mut(nb)
-                    .zip(cl.par_chunks_mut(nb))
-                    .enumerate()
-                    .for_each(|(ia, (c, d))| eval_row(ia, c, Some(d))),
-                None => codes
-                    .par_chunks_mut(nb)
-                    .enumerate()
-                    .for_each(|(ia, c)| eval_row(ia, c, None)),
-            }
-        } else {
-            let rows: Vec<(Vec<u8>, Vec<f32>)> = (0..pa.len())
-                .into_par_iter()
-                .map(|ia| {
-                    let mut c = vec![0u8; nb];
-                    let mut d = vec![cap.unwrap_or(0.0); nb];
-                    eval_row(ia, &mut c, cap.map(|_| d.as_mut_slice()));
-                    (c, d)
-                })
-                .collect();
-            for (ia, (c, d)) in rows.iter().enumerate() {
+    match &ev.chains {
+        Chains::Disjoint { pa, pb_inv, .. } => {
+            let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
+            let off_a = embed_offsets(scene, &ca, &job.joints);
+            let off_b = embed_offsets(scene, &cb, &job.joints);
+            let nb = pb_inv.len();
+            let eval_row = |ia: usize, out_c: &mut [u8], mut out_d: Option<&mut [f32]>| {
+                let mut hint = [0u32; 2];
                 for ib in 0..nb {
-                    let k = off_a[ia] + off_b[ib];
-                    codes[k] = c[ib];
-                    if let Some(cl) = clr.as_mut() {
-                        cl[k] = d[ib];
+                    let (c, d) = ev.eval_ab(ia, ib, &mut hint);
+                    out_c[ib] = c;
+                    if let Some(o) = out_d.as_deref_mut() {
+                        o[ib] = d;
+                    }
+                }
+                progress.inc(nb as u64);
+            };
+            let contiguous = off_b.iter().enumerate().all(|(i, &o)| o == i)
+                && off_a.iter().enumerate().all(|(i, &o)| o == i * nb);
+            if contiguous {
+                match clr.as_mut() {
+                    Some(cl) => codes
+                        .par_chunks_mut(nb)
+                        .zip(cl.par_chunks_mut(nb))
+                        .enumerate()
+                        .for_each(|(ia, (c, d))| eval_row(ia, c, Some(d))),
+                    None => codes
+                        .par_chunks_mut(nb)
+                        .enumerate()
+                        .for_each(|(ia, c)| eval_row(ia, c, None)),
+                }
+            } else {
+                let rows: Vec<(Vec<u8>, Vec<f32>)> = (0..pa.len())
+                    .into_par_iter()
+                    .map(|ia| {
+                        let mut c = vec![0u8; nb];
+                        let mut d = vec![cap.unwrap_or(0.0); nb];
+                        eval_row(ia, &mut c, cap.map(|_| d.as_mut_slice()));
+                        (c, d)
+                    })
+                    .collect();
+                for (ia, (c, d)) in rows.iter().enumerate() {
+                    for ib in 0..nb {
+                        let k = off_a[ia] + off_b[ib];
+                        codes[k] = c[ib];
+                        if let Some(cl) = clr.as_mut() {
+                            cl[k] = d[ib];
+                        }
                     }
                 }
             }
         }
-    } else {
-        // Chains share joints: compose both poses per configuration.
-        let g = job.grid(scene);
-        let pose = |idx: &[usize], chain: &[usize]| {
-            let mut t = DIso::IDENTITY;
-            for &j in chain {
-                let k = job.joints.iter().position(|x| *x == j).unwrap();
-                t *= prep.tables[j][idx[k]];
-            }
-            t
-        };
-        let results: Vec<(u8, f32)> = (0..n)
-            .into_par_iter()
-            .map_init(
-                || [0u32; 2],
-                |hint, i| {
-                    let idx = g.unindex(i);
-                    let t = to_f32(&(pose(&idx, &cb).inverse() * pose(&idx, &ca)));
-                    let slack = query::pose_slack(t.translation, Vec3A::ZERO);
-                    let (c, d) = classify(ta, tb, &t, slack, thr, cap, hint);
-                    (c, cap.map_or(d, |cp| d.min(cp)))
-                },
-            )
-            .collect();
-        for (i, (c, d)) in results.into_iter().enumerate() {
-            codes[i] = c;
-            if let Some(cl) = clr.as_mut() {
-                cl[i] = d;
+        Chains::Shared { .. } => {
+            let g = job.grid(scene);
+            let results: Vec<(u8, f32)> = (0..n)
+                .into_par_iter()
+                .map_init(|| [0u32; 2], |hint, i| ev.eval(&g.unindex(i), hint))
+                .collect();
+            for (i, (c, d)) in results.into_iter().enumerate() {
+                codes[i] = c;
+                if let Some(cl) = clr.as_mut() {
+                    cl[i] = d;
+                }
             }
         }
     }

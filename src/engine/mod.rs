@@ -3,6 +3,7 @@
 //! All give the same bits except configurations whose distance lies within
 //! [`query::BAND_MM`] of δ.
 
+pub mod block;
 pub mod capsule;
 pub mod certify;
 pub mod combine;
@@ -214,8 +215,33 @@ pub fn jobs_for(scene: &Scene, opts: &BuildOptions) -> Vec<pairs::PairJob> {
     pairs::jobs(scene, margins.as_deref())
 }
 
+/// How the `cpu` backend evaluates a pair table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum CpuMethod {
+    /// Configuration blocks with proven bounds ([`block`]); the default.
+    #[default]
+    Blocks,
+    /// Every configuration on its own (the path before issue 19; baseline and oracle).
+    PerConfig,
+}
+
 /// Build with the `cpu` backend.
 pub fn build_cpu(scene: &Scene, opts: &BuildOptions) -> BuildOutput {
+    build_cpu_with(scene, opts, CpuMethod::Blocks).0
+}
+
+/// Build with the `cpu` backend, every configuration queried on its own.
+pub fn build_cpu_per_config(scene: &Scene, opts: &BuildOptions) -> BuildOutput {
+    build_cpu_with(scene, opts, CpuMethod::PerConfig).0
+}
+
+/// [`build_cpu`] by `method`, with the block stage's figures summed over the pair tables
+/// (all zero for [`CpuMethod::PerConfig`]).
+pub fn build_cpu_with(
+    scene: &Scene,
+    opts: &BuildOptions,
+    method: CpuMethod,
+) -> (BuildOutput, block::BlockStats) {
     let t0 = Instant::now();
     let prep = cpu::Prepared::new(scene);
     let jobs = jobs_for(scene, opts);
@@ -227,27 +253,41 @@ pub fn build_cpu(scene: &Scene, opts: &BuildOptions) -> BuildOutput {
     if !opts.progress {
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
+    let mut total = block::BlockStats::default();
     let tables: Vec<PairTable> = jobs
         .iter()
         .map(|j| {
             let t1 = Instant::now();
             let before = pb.position();
-            let t = cpu::eval_pair_progress(scene, &prep, j, cap, &pb);
+            let (t, st) = match method {
+                CpuMethod::Blocks => block::eval_pair(scene, &prep, j, cap, &pb),
+                CpuMethod::PerConfig => (
+                    cpu::eval_pair_progress(scene, &prep, j, cap, &pb),
+                    block::BlockStats::default(),
+                ),
+            };
             pb.set_position(before + t.codes.len() as u64);
+            total.merge(&st);
             if trace() {
                 eprintln!(
-                    "trace: pair {}-{} on {} configs: {:.3} s",
+                    "trace: pair {}-{} on {} configs: {:.3} s; blocks: {} tested, {} free ({} configs), {} colliding ({} configs), {} configs queried one by one",
                     scene.bodies[j.a].name,
                     scene.bodies[j.b].name,
                     t.codes.len(),
-                    t1.elapsed().as_secs_f64()
+                    t1.elapsed().as_secs_f64(),
+                    st.blocks_tested,
+                    st.free_blocks,
+                    st.free_configs,
+                    st.hit_blocks,
+                    st.hit_configs,
+                    st.exact_configs,
                 );
             }
             t
         })
         .collect();
     pb.finish_and_clear();
-    finish(scene, tables, cap, t0, "cpu", None)
+    (finish(scene, tables, cap, t0, "cpu", None), total)
 }
 
 /// `CONFMAP_TRACE=1` prints per-stage timings on stderr.

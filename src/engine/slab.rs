@@ -210,12 +210,25 @@ pub fn cpu_eval(
     scene: &Scene,
     opts: &BuildOptions,
 ) -> impl FnMut(&Scene, &BuildOptions) -> Result<BuildOutput> {
+    cpu_eval_with(scene, opts, super::CpuMethod::Blocks)
+}
+
+/// [`cpu_eval`] with the pair tables evaluated by `method`.
+pub fn cpu_eval_with(
+    scene: &Scene,
+    opts: &BuildOptions,
+    method: super::CpuMethod,
+) -> impl FnMut(&Scene, &BuildOptions) -> Result<BuildOutput> {
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
+    let eval = move |s: &Scene, prep: &cpu::Prepared, j: &super::pairs::PairJob| match method {
+        super::CpuMethod::Blocks => cpu::eval_pair(s, prep, j, cap),
+        super::CpuMethod::PerConfig => cpu::eval_pair_per_config(s, prep, j, cap),
+    };
     let prep = cpu::Prepared::new(scene);
     let fixed: Vec<PairTable> = super::jobs_for(scene, opts)
         .iter()
         .filter(|j| !j.joints.contains(&0))
-        .map(|j| cpu::eval_pair(scene, &prep, j, cap))
+        .map(|j| eval(scene, &prep, j))
         .collect();
     move |sub: &Scene, o: &BuildOptions| {
         let t0 = Instant::now();
@@ -223,7 +236,7 @@ pub fn cpu_eval(
         let mut tables: Vec<PairTable> = super::jobs_for(sub, o)
             .iter()
             .filter(|j| j.joints.contains(&0))
-            .map(|j| cpu::eval_pair(sub, &prep, j, cap))
+            .map(|j| eval(sub, &prep, j))
             .collect();
         tables.extend(fixed.iter().cloned());
         Ok(super::finish(sub, tables, cap, t0, "cpu", None))

@@ -15,9 +15,9 @@ use std::path::Path;
 
 use serde::Deserialize;
 
+use crate::cspace::Header;
 use crate::engine::capsule::{self, Capsule};
 use crate::engine::certify;
-use crate::cspace::Header;
 use crate::error::{Error, Result};
 use crate::math::{DIso, Iso};
 use crate::scene::{mesh, sample as scene_sample, Scene};

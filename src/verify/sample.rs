@@ -21,8 +21,8 @@ use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use super::{sampling_gap, Model, TOL_MM};
-use crate::engine::certify;
 use crate::cspace::{CSpaceFile, Grid};
+use crate::engine::certify;
 use crate::error::Result;
 use crate::math::DVec3;
 

@@ -59,6 +59,12 @@ pub fn ensure_runtime_dir() {
 /// Write a random small scene (2–4 revolute joints in random trees, rods of points on them,
 /// one or two fixed obstacles) into `dir`; returns the scene file.
 pub fn random_scene(dir: &Path, seed: u64) -> PathBuf {
+    random_scene_steps(dir, seed, &[20.0, 30.0, 40.0, 45.0], 3)
+}
+
+/// [`random_scene`] with joint steps drawn from `steps` [deg] (each dividing 360) and
+/// `half` steps either side of 0 on the joints that do not wrap.
+pub fn random_scene_steps(dir: &Path, seed: u64, steps: &[f64], half: usize) -> PathBuf {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     // Even seeds: j1 on the world and j2 on j0, so pairs (b1, b2) have interleaved joints
     // ({1} against {0, 2}) and pairs (b0, b2) a shared prefix.
@@ -68,7 +74,6 @@ pub fn random_scene(dir: &Path, seed: u64) -> PathBuf {
     } else {
         rng.random_range(2..=4usize)
     };
-    let steps = [20.0, 30.0, 40.0, 45.0];
     let mut toml = format!(
         "name = \"random-{seed}\"\nsafe_distance = {:.3}\nclearance_cap = {:.1}\n",
         rng.random_range(3.0..12.0),
@@ -99,7 +104,7 @@ pub fn random_scene(dir: &Path, seed: u64) -> PathBuf {
         let (min, max, wrap) = if rng.random_bool(0.6) {
             (0.0, 360.0 - step, true)
         } else {
-            (-step * 3.0, step * 3.0, false)
+            (-step * half as f64, step * half as f64, false)
         };
         writeln!(
             toml,

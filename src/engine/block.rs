@@ -1,0 +1,404 @@
+//! Configuration blocks (issue 19): a pair table's cost follows the boundary of the
+//! C-obstacle, not the volume of the grid.
+//!
+//! A block is a box of configurations of the pair's sub-grid (index ranges on each of its
+//! joints). At the block's representative configuration `c₀` (its middle) the pair distance
+//! `d(c₀)` over the sample points is queried once, and `D` bounds how far any sample point of
+//! A can move relative to B over the block:
+//!
+//! **The bound.** Let the chains be `P·A'` and `P·B'` with `P` their common prefix. Rigid
+//! motions keep distances, so `|P·A'(c)p − P·B'(c)q| = |A'(c)p − B'(c)q|`: the shared joints
+//! do not move one body against the other. Turning joint `i` of `A'` by `φ` moves a point by
+//! a chord `2ρ·sin(φ/2) ≤ ρ·|φ|`, where `ρ ≤ reach_i` is its distance to joint `i`'s line and
+//! `reach_i` bounds the distance of every point of the body to `pivot_i` in every pose
+//! ([`reaches`]: the points' distance to the last pivot plus the pivot-to-pivot distances,
+//! invariant under the chain's rotations). Changing the joints one at a time from `c₀` to `c`
+//! (a telescoping sum) moves `A'(c)p` by at most `Σ_{i∈A'} reach_i·h_i`, `h_i` the largest
+//! angle between the block's values of joint `i` and `c₀`'s, and likewise `B'(c)q`. So every
+//! sample pair's distance, and hence the minimum `d`, changes by at most
+//! `D = Σ_{i∈A'} reachA_i·h_i + Σ_{i∈B'} reachB_i·h_i` over the block
+//! (`tests/blocks.rs` checks it against f64 brute force on random chains and blocks).
+//!
+//! **The rules** (`m` = [`SETTLE_MARGIN`]: the representative's query and each
+//! configuration's own query are each exact within [`BAND_MM`], contract §3):
+//! - every sample pair at `c₀` is proven farther than `free + D` (root spheres or capsules,
+//!   else the threshold query at that level), `free = thr + m` (occupancy) or
+//!   `max(cap, thr + 2·band) + m` (clearance): every configuration's distance is then
+//!   `≥ free`, so its own query says free (and saturated at the cap): the block is settled
+//!   without a write (the table starts free and saturated);
+//! - occupancy only: some sample pair at `c₀` is proven closer than `thr − m − D` (the
+//!   threshold query): that pair stays closer than `thr − m` everywhere in the block, so every
+//!   configuration collides, deeper than the band (code collide + deep);
+//! - otherwise the block is halved along the joint that contributes most to `D`, down to
+//!   [`LEAF_CONFIGS`] configurations, which get the per-configuration query
+//!   ([`PairEval::eval`]) — the same f32 operations as the path without blocks.
+//!
+//! A tree query costs about what a few hundred bound checks do, so a block that the bounds do
+//! not settle gets one only when it is small ([`TREE_CONFIGS`]) or its `D` is within
+//! [`TREE_REACH`] times the level (elsewhere it is split first). Clearance builds settle only
+//! saturated blocks: a colliding or near configuration stores its own distance.
+
+use rayon::prelude::*;
+
+use super::cpu::{PairEval, Prepared};
+use super::pairs::PairJob;
+use super::query::BAND_MM;
+use super::{PairTable, CODE_COLLIDE, CODE_DEEP};
+use crate::scene::Scene;
+
+/// Margin [mm] between a block's bound and the threshold (see the module comment).
+pub const SETTLE_MARGIN: f32 = 4.0 * BAND_MM;
+
+/// Blocks of at most this many configurations are queried configuration by configuration
+/// (W1 at 2° and 1°, `CONFMAP_TRACE=1`: 16 beat 1, 4, 32, 64 and 256 on the gun–gun table).
+pub const LEAF_CONFIGS: usize = 16;
+
+/// A block that root spheres and capsules cannot settle gets a tree query when it has at most
+/// this many configurations, or when its bound `D` is at most [`TREE_REACH`] times the level
+/// it must clear; larger ones are split first (a tree query there rarely settles anything).
+pub const TREE_CONFIGS: usize = 16;
+pub const TREE_REACH: f32 = 2.0;
+
+/// What the block stage did for one pair table (or a sum of them).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct BlockStats {
+    /// Representatives queried.
+    pub blocks_tested: u64,
+    /// Blocks (and their configurations) settled free by the first rule.
+    pub free_blocks: u64,
+    pub free_configs: u64,
+    /// Blocks (and their configurations) settled colliding by the second rule.
+    pub hit_blocks: u64,
+    pub hit_configs: u64,
+    /// Configurations left to the per-configuration query.
+    pub exact_configs: u64,
+}
+
+impl BlockStats {
+    pub fn merge(&mut self, o: &BlockStats) {
+        self.blocks_tested += o.blocks_tested;
+        self.free_blocks += o.free_blocks;
+        self.free_configs += o.free_configs;
+        self.hit_blocks += o.hit_blocks;
+        self.hit_configs += o.hit_configs;
+        self.exact_configs += o.exact_configs;
+    }
+
+    /// Configurations accounted for.
+    pub fn configs(&self) -> u64 {
+        self.free_configs + self.hit_configs + self.exact_configs
+    }
+}
+
+/// Per joint of `body`'s chain, root first, a bound on the distance of every point of the
+/// body's sphere tree (the engine's shifted f32 points) to that joint's pivot in every pose
+/// [mm]: `reach_k = max |p − pivot_k|`, `reach_i = |pivot_{i+1} − pivot_i| + reach_{i+1}`
+/// (the certified cells' recurrence, `certify::reaches`, on the points the queries use).
+pub fn reaches(scene: &Scene, prep: &Prepared, body: usize) -> Vec<(usize, f64)> {
+    let pts = prep.trees[body].points.iter();
+    super::certify::reaches_of(scene, body, pts.map(|p| p.as_dvec3() + prep.origin))
+}
+
+/// Per axis of the pair table (`job.joints`), the relative displacement per radian of that
+/// joint [mm/rad]: A's reach plus B's reach to it, 0 for the chains' common prefix.
+pub fn weights(scene: &Scene, prep: &Prepared, job: &PairJob) -> Vec<f64> {
+    let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
+    let shared = ca.iter().zip(&cb).take_while(|(x, y)| x == y).count();
+    let mut w = vec![0.0; job.joints.len()];
+    for body in [job.a, job.b] {
+        for (j, r) in reaches(scene, prep, body) {
+            if ca[..shared].contains(&j) {
+                continue;
+            }
+            let k = job
+                .joints
+                .iter()
+                .position(|x| *x == j)
+                .expect("chain joint");
+            w[k] += r;
+        }
+    }
+    w
+}
+
+/// The block stage's geometry for one pair table.
+pub struct BlockGeometry {
+    /// Values per table axis.
+    pub dims: Vec<usize>,
+    /// Row-major strides of the table.
+    pub strides: Vec<usize>,
+    /// [`weights`] times the axis step in radians: mm per grid step.
+    pub per_step: Vec<f64>,
+}
+
+impl BlockGeometry {
+    pub fn new(scene: &Scene, prep: &Prepared, job: &PairJob) -> Self {
+        let g = job.grid(scene);
+        let w = weights(scene, prep, job);
+        BlockGeometry {
+            dims: g.axes.iter().map(|a| a.count).collect(),
+            strides: (0..g.dims()).map(|k| g.stride(k)).collect(),
+            per_step: g
+                .axes
+                .iter()
+                .zip(&w)
+                .map(|(a, w)| w * a.step.to_radians())
+                .collect(),
+        }
+    }
+
+    /// The representative (middle) of the block `lo .. hi` (exclusive) and the bound `D` [mm]
+    /// on every sample pair's change of distance over the block, rounded up to f32.
+    pub fn representative(&self, lo: &[usize], hi: &[usize], rep: &mut [usize]) -> f32 {
+        let mut d = 0.0f64;
+        for k in 0..lo.len() {
+            rep[k] = (lo[k] + hi[k] - 1) / 2;
+            let h = (rep[k] - lo[k]).max(hi[k] - 1 - rep[k]);
+            d += self.per_step[k] * h as f64;
+        }
+        // The f64 sum's own rounding, and the cast to f32, in the safe direction.
+        let d = d * (1.0 + 1e-9);
+        let f = d as f32;
+        if (f as f64) < d {
+            f.next_up()
+        } else {
+            f
+        }
+    }
+
+    /// The axis to halve: the largest contribution to `D` among axes with more than one value.
+    fn split_axis(&self, lo: &[usize], hi: &[usize]) -> Option<usize> {
+        (0..lo.len())
+            .filter(|&k| hi[k] - lo[k] > 1)
+            .max_by(|&a, &b| {
+                let ka = (self.per_step[a] * (hi[a] - lo[a]) as f64, hi[a] - lo[a]);
+                let kb = (self.per_step[b] * (hi[b] - lo[b]) as f64, hi[b] - lo[b]);
+                ka.partial_cmp(&kb).unwrap_or(std::cmp::Ordering::Equal)
+            })
+    }
+}
+
+/// Evaluate one pair over its sub-grid with configuration blocks; advances `progress` by the
+/// configurations settled. Codes and clearance equal
+/// [`super::cpu::eval_pair_per_config`]'s outside the band.
+pub fn eval_pair(
+    scene: &Scene,
+    prep: &Prepared,
+    job: &PairJob,
+    cap: Option<f32>,
+    progress: &indicatif::ProgressBar,
+) -> (PairTable, BlockStats) {
+    let ev = PairEval::new(scene, prep, job, cap);
+    let geo = BlockGeometry::new(scene, prep, job);
+    let n: usize = geo.dims.iter().product();
+    let mut codes = vec![0u8; n];
+    let mut clr = cap.map(|c| vec![c; n]);
+    let mut stats = BlockStats::default();
+    if geo.dims.is_empty() {
+        // Two fixed bodies: one configuration.
+        let (c, d) = ev.eval(&[], &mut [0; 2]);
+        codes[0] = c;
+        if let Some(cl) = clr.as_mut() {
+            cl[0] = d;
+        }
+        stats.exact_configs = 1;
+    } else if n > 0 {
+        let free_at = cap.map_or(job.thr, |c| c.max(job.thr + 2.0 * BAND_MM)) + SETTLE_MARGIN;
+        let hit_at = cap.is_none().then_some(job.thr - SETTLE_MARGIN);
+        // Tasks are runs of first-axis values (contiguous in the table): enough of them to
+        // keep every thread busy while blocks can still span several values.
+        let n0 = geo.dims[0];
+        let rows = (n0 / (8 * rayon::current_num_threads())).max(1);
+        let chunk = rows * geo.strides[0];
+        let run = |t: usize, out_c: &mut [u8], out_d: Option<&mut [f32]>| {
+            let lo0 = t * rows;
+            let task = Task {
+                ev: &ev,
+                geo: &geo,
+                base: lo0 * geo.strides[0],
+                free_at,
+                hit_at,
+            };
+            let mut lo = vec![0; geo.dims.len()];
+            let mut hi = geo.dims.clone();
+            lo[0] = lo0;
+            hi[0] = (lo0 + rows).min(n0);
+            let st = task.run(lo, hi, out_c, out_d, progress);
+            st
+        };
+        stats = match clr.as_mut() {
+            Some(cl) => codes
+                .par_chunks_mut(chunk)
+                .zip(cl.par_chunks_mut(chunk))
+                .enumerate()
+                .map(|(t, (c, d))| run(t, c, Some(d)))
+                .reduce(BlockStats::default, |mut a, b| {
+                    a.merge(&b);
+                    a
+                }),
+            None => codes
+                .par_chunks_mut(chunk)
+                .enumerate()
+                .map(|(t, c)| run(t, c, None))
+                .reduce(BlockStats::default, |mut a, b| {
+                    a.merge(&b);
+                    a
+                }),
+        };
+    }
+    (
+        PairTable {
+            joints: job.joints.clone(),
+            codes,
+            clearance: clr,
+        },
+        stats,
+    )
+}
+
+/// One task's blocks: a run of first-axis values, its slice of the table starting at `base`.
+struct Task<'a, 'b> {
+    ev: &'a PairEval<'b>,
+    geo: &'a BlockGeometry,
+    base: usize,
+    free_at: f32,
+    hit_at: Option<f32>,
+}
+
+impl Task<'_, '_> {
+    fn run(
+        &self,
+        lo: Vec<usize>,
+        hi: Vec<usize>,
+        out_c: &mut [u8],
+        mut out_d: Option<&mut [f32]>,
+        progress: &indicatif::ProgressBar,
+    ) -> BlockStats {
+        let k = lo.len();
+        let mut st = BlockStats::default();
+        let mut hint = [0u32; 2];
+        let mut rep = vec![0usize; k];
+        let mut stack = vec![(lo, hi)];
+        while let Some((lo, hi)) = stack.pop() {
+            let len: usize = lo.iter().zip(&hi).map(|(l, h)| h - l).product();
+            if len <= LEAF_CONFIGS {
+                self.exact(&lo, &hi, out_c, out_d.as_deref_mut(), &mut hint);
+                st.exact_configs += len as u64;
+                progress.inc(len as u64);
+                continue;
+            }
+            let d_block = self.geo.representative(&lo, &hi, &mut rep);
+            st.blocks_tested += 1;
+            let free_level = self.free_at + d_block;
+            // Root spheres and capsules first (nanoseconds); a tree query only where it can
+            // pay for itself: a small block, or one whose bound is within reach of the
+            // threshold (a large far block that the bounds cannot settle is split instead).
+            let settled_free = if self.ev.beyond_by_bounds(&rep, free_level) {
+                true
+            } else if len <= TREE_CONFIGS || d_block <= TREE_REACH * self.free_at {
+                self.ev.beyond(&rep, free_level, &mut hint)
+            } else {
+                false
+            };
+            if settled_free {
+                // Free and saturated: the table already says so.
+                st.free_blocks += 1;
+                st.free_configs += len as u64;
+                progress.inc(len as u64);
+                continue;
+            }
+            if self
+                .hit_at
+                .is_some_and(|h| self.ev.within(&rep, h - d_block, &mut hint))
+            {
+                self.fill(&lo, &hi, out_c, CODE_COLLIDE | CODE_DEEP);
+                st.hit_blocks += 1;
+                st.hit_configs += len as u64;
+                progress.inc(len as u64);
+                continue;
+            }
+            let a = self
+                .geo
+                .split_axis(&lo, &hi)
+                .expect("a block of > 1 configuration");
+            let mid = (lo[a] + hi[a]) / 2;
+            let (mut hi1, mut lo2) = (hi.clone(), lo.clone());
+            hi1[a] = mid;
+            lo2[a] = mid;
+            // The far half first on the stack, so the near half (lower indices) runs next and
+            // the witness hint follows the table's order.
+            stack.push((lo2, hi));
+            stack.push((lo, hi1));
+        }
+        st
+    }
+
+    /// Every configuration of the block by the per-configuration query, in table order (the
+    /// witness hint then comes from the neighbour just done).
+    fn exact(
+        &self,
+        lo: &[usize],
+        hi: &[usize],
+        out_c: &mut [u8],
+        mut out_d: Option<&mut [f32]>,
+        hint: &mut [u32; 2],
+    ) {
+        let mut idx = lo.to_vec();
+        loop {
+            let (c, d) = self.ev.eval(&idx, hint);
+            let i = self.local(&idx);
+            out_c[i] = c;
+            if let Some(o) = out_d.as_deref_mut() {
+                o[i] = d;
+            }
+            if !odometer(&mut idx, lo, hi) {
+                break;
+            }
+        }
+    }
+
+    /// Set every code of the block to `code`, innermost runs at a time.
+    fn fill(&self, lo: &[usize], hi: &[usize], out_c: &mut [u8], code: u8) {
+        let k = lo.len();
+        let run = hi[k - 1] - lo[k - 1];
+        let mut idx = lo.to_vec();
+        loop {
+            let i = self.local(&idx);
+            out_c[i..i + run].fill(code);
+            // Advance all but the last axis.
+            let mut a = k - 1;
+            loop {
+                if a == 0 {
+                    return;
+                }
+                a -= 1;
+                idx[a] += 1;
+                if idx[a] < hi[a] {
+                    break;
+                }
+                idx[a] = lo[a];
+            }
+        }
+    }
+
+    #[inline]
+    fn local(&self, idx: &[usize]) -> usize {
+        idx.iter()
+            .zip(&self.geo.strides)
+            .map(|(i, s)| i * s)
+            .sum::<usize>()
+            - self.base
+    }
+}
+
+/// Next multi-index of the box `lo .. hi` in row-major order; false after the last.
+fn odometer(idx: &mut [usize], lo: &[usize], hi: &[usize]) -> bool {
+    for a in (0..idx.len()).rev() {
+        idx[a] += 1;
+        if idx[a] < hi[a] {
+            return true;
+        }
+        idx[a] = lo[a];
+    }
+    false
+}
