@@ -1,7 +1,7 @@
 //! Typed errors. Every error says which file, field or value is wrong; the binary maps
 //! [`Error::exit_code`] to the process exit status (contract §3: 1 runtime, 2 bad input).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// What went wrong, and whose fault it is.
 #[derive(Debug, thiserror::Error)]
@@ -50,68 +50,6 @@ impl Error {
     }
 }
 
-/// Write `bytes` to `path` atomically: a temporary file in the same folder, fsync, rename.
-/// A crash never leaves a half-written file under the final name (contract §2).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    write_atomic_with(path, |f| {
-        use std::io::Write;
-        f.write_all(bytes)
-    })
-}
-
-/// Test hook: milliseconds to wait after creating the temporary file (at most 60 s).
-pub const SLOW_WRITE_ENV: &str = "CONFMAP_TEST_SLOW_WRITE_MS";
-
-/// Like [`write_atomic`], with a writer callback for large or streamed outputs.
-///
-/// The temporary file comes from `tempfile` (`O_CREAT|O_EXCL`, random name, never follows a
-/// symlink), is registered for removal on SIGINT/SIGTERM ([`crate::output`]) and removed on
-/// failure. The final path is checked again here ([`crate::output::check_output`]: no folder,
-/// device, FIFO or symlink), and every error names it, never the temporary file.
-pub fn write_atomic_with(
-    path: &Path,
-    fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-) -> Result<()> {
-    use std::io::Write;
-    crate::output::check_output(path, &[])?;
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir).map_err(|e| Error::write(path, e))?;
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::input(format!("{}: not a file name", path.display())))?;
-    let tmp = tempfile::Builder::new()
-        .prefix(&format!(".{}.", name.to_string_lossy()))
-        .suffix(".tmp")
-        .tempfile_in(&dir)
-        .map_err(|e| Error::write(path, e))?;
-    let tmp_path = tmp.path().to_path_buf();
-    crate::output::register(&tmp_path);
-    let result = (|| -> std::io::Result<()> {
-        // Test hook: hold the temporary file open a while, so a test can signal the process
-        // while the file exists (tests/hostile_output.rs).
-        if let Some(ms) = std::env::var(SLOW_WRITE_ENV)
-            .ok()
-            .and_then(|v| v.parse::<u64>().ok())
-        {
-            std::thread::sleep(std::time::Duration::from_millis(ms.min(60_000)));
-        }
-        let mut w = std::io::BufWriter::new(tmp.as_file().try_clone()?);
-        fill(&mut w)?;
-        w.flush()?;
-        w.get_ref().sync_all()?;
-        Ok(())
-    })();
-    let done = match result {
-        // Dropping `tmp` removes the temporary file.
-        Err(e) => Err(Error::write(path, e)),
-        Ok(()) => tmp
-            .persist(path)
-            .map(|_| ())
-            .map_err(|e| Error::write(path, e.error)),
-    };
-    crate::output::unregister(&tmp_path);
-    done
-}
+// The one atomic writer lives in `crate::output` (with the checks it shares); re-exported here
+// because every writer of the library names it `error::write_atomic*`.
+pub use crate::output::{write_atomic, write_atomic_with, SLOW_WRITE_ENV};

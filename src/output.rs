@@ -1,9 +1,14 @@
-//! Output paths (contract §2): which paths a command may write, safe default names, and the
-//! registry of live temporary files that a SIGINT/SIGTERM removes before the process exits.
+//! Outputs (contract §2, §3): which paths a command may write, safe default names, the one
+//! atomic writer ([`write_atomic_with`]) and the registry of live temporary files that a
+//! SIGINT/SIGTERM removes before the process exits.
 //!
 //! Every command that writes calls [`check_output`] on each output **before** its computation,
-//! so a refused `-o` costs nothing; [`crate::error::write_atomic_with`] checks again at write
-//! time (the path may have changed meanwhile) and creates the temporary file exclusively.
+//! so a refused `-o` costs nothing; [`write_atomic_with`] checks again at write time (the path
+//! may have changed meanwhile) and creates the temporary file exclusively.
+//!
+//! Folders: only the default `out/` is created ([`default_dir`]); the folder of an explicit
+//! `-o` must exist (exit 2 naming it), so a typo never makes a tree of folders, as root least of
+//! all. I/O failures while writing are exit 1.
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -27,6 +32,14 @@ pub(crate) fn unregister(p: &Path) {
     l.retain(|x| x != p);
 }
 
+/// Remove every live temporary file (before an early exit: a closed stdout, a signal).
+pub fn remove_live_temporaries() {
+    let l = LIVE.lock().unwrap_or_else(|e| e.into_inner());
+    for p in l.iter() {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
 /// Install the SIGINT/SIGTERM handler of the binary: a thread waits for the signal, removes the
 /// live temporary files and exits with 128 + signal (130, 143). A thread, not the handler
 /// itself, does the work, since taking a lock is not async-signal-safe. Call once, from `main`.
@@ -37,10 +50,7 @@ pub fn install_signal_cleanup() {
     };
     std::thread::spawn(move || {
         if let Some(sig) = signals.forever().next() {
-            let l = LIVE.lock().unwrap_or_else(|e| e.into_inner());
-            for p in l.iter() {
-                let _ = std::fs::remove_file(p);
-            }
+            remove_live_temporaries();
             std::process::exit(128 + sig);
         }
     });
@@ -67,8 +77,9 @@ fn kind(m: &std::fs::Metadata) -> &'static str {
 
 /// Refuse (exit 2) an output path that names a folder, a device, a FIFO, a socket or a symbolic
 /// link, that has no file name, or that is the same file as one of `inputs` (same device and
-/// inode, so a hard link or another spelling of the path is caught too). A path that does not
-/// exist yet is fine: its folder is created at write time.
+/// inode, so a hard link or another spelling of the path is caught too), or whose folder does
+/// not exist. A path that does not exist yet in an existing folder is fine. A folder that is not
+/// one (`-o afile/run.csv`) or cannot be looked at is an I/O failure: exit 1.
 pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
     let shown = esc(&path.display().to_string()).into_owned();
     if path.file_name().is_none() {
@@ -76,10 +87,11 @@ pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
             "output {shown}: not a file name (ends in `..` or `/`)"
         )));
     }
+    check_parent(path)?;
     let m = match std::fs::symlink_metadata(path) {
         Ok(m) => m,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(Error::input(format!("output {shown}: {e}"))),
+        Err(e) => return Err(Error::write(path, e)),
     };
     if !m.file_type().is_file() {
         return Err(Error::input(format!(
@@ -99,6 +111,137 @@ pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The folder an output goes to (`.` for a bare file name).
+fn parent_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// The folder of `path` must exist (exit 2 naming it: bad usage) and be a folder (else exit 1).
+fn check_parent(path: &Path) -> Result<()> {
+    let dir = parent_of(path);
+    match std::fs::metadata(&dir) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => Err(Error::runtime(format!(
+            "output {}: cannot write: {} is not a folder",
+            esc(&path.display().to_string()),
+            esc(&dir.display().to_string())
+        ))),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(Error::input(format!(
+            "output {}: the folder {} does not exist (create it first; only the default out/ is \
+             made)",
+            esc(&path.display().to_string()),
+            esc(&dir.display().to_string())
+        ))),
+        Err(e) => Err(Error::write(path, e)),
+    }
+}
+
+/// Make `dir` if it is missing (one level: its own folder must exist, as for a file output).
+/// For the default `out/`, and for a folder that an explicit `-o` names as the output itself
+/// (`export --format c|npy -o DIR`, a group build's `-o DIR`).
+pub fn output_dir(dir: &Path) -> Result<()> {
+    if dir.is_dir() {
+        return Ok(());
+    }
+    check_parent(dir)?;
+    match std::fs::create_dir(dir) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && dir.is_dir() => Ok(()),
+        Err(e) => Err(Error::write(dir, e)),
+    }
+}
+
+/// The default output folder `out/` (contract §3), made when missing.
+pub fn default_dir() -> Result<PathBuf> {
+    let d = PathBuf::from("out");
+    output_dir(&d)?;
+    Ok(d)
+}
+
+/// The mode of a file that a plain `File::create` would make: 0666 less the process umask, read
+/// from `/proc/self/status` (calling `umask(2)` to read it would race with other threads).
+fn create_mode() -> u32 {
+    let umask = std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("Umask:"))
+                .and_then(|v| u32::from_str_radix(v.trim(), 8).ok())
+        })
+        .unwrap_or(0o022);
+    0o666 & !umask
+}
+
+/// Write `bytes` to `path` atomically: a temporary file in the same folder, fsync, rename.
+/// A crash never leaves a half-written file under the final name (contract §2).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomic_with(path, |f| {
+        use std::io::Write;
+        f.write_all(bytes)
+    })
+}
+
+/// Test hook: milliseconds to wait after creating the temporary file (at most 60 s).
+pub const SLOW_WRITE_ENV: &str = "CONFMAP_TEST_SLOW_WRITE_MS";
+
+/// Like [`write_atomic`], with a writer callback for large or streamed outputs.
+///
+/// The temporary file comes from `tempfile` (`O_CREAT|O_EXCL`, random name, mode 0600, never
+/// follows a symlink), is registered for removal on SIGINT/SIGTERM and removed on failure. It is
+/// private while written; just before the rename it gets the mode of a plain `File::create`
+/// (0666 less the umask), so results on a shared file system are readable as any file is. The
+/// final path is checked again here ([`check_output`]: no folder, device, FIFO or symlink, an
+/// existing folder), and every error names it, never the temporary file.
+pub fn write_atomic_with(
+    path: &Path,
+    fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<()> {
+    use std::io::Write;
+    use std::os::unix::fs::PermissionsExt;
+    check_output(path, &[])?;
+    let dir = parent_of(path);
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::input(format!("{}: not a file name", path.display())))?;
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!(".{}.", name.to_string_lossy()))
+        .suffix(".tmp")
+        .tempfile_in(&dir)
+        .map_err(|e| Error::write(path, e))?;
+    let tmp_path = tmp.path().to_path_buf();
+    register(&tmp_path);
+    let result = (|| -> std::io::Result<()> {
+        // Test hook: hold the temporary file open a while, so a test can signal the process
+        // while the file exists (tests/hostile_output.rs).
+        if let Some(ms) = std::env::var(SLOW_WRITE_ENV)
+            .ok()
+            .and_then(|v| v.parse::<u64>().ok())
+        {
+            std::thread::sleep(std::time::Duration::from_millis(ms.min(60_000)));
+        }
+        let mut w = std::io::BufWriter::new(tmp.as_file().try_clone()?);
+        fill(&mut w)?;
+        w.flush()?;
+        w.get_ref().sync_all()?;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(create_mode()))?;
+        Ok(())
+    })();
+    let done = match result {
+        // Dropping `tmp` removes the temporary file.
+        Err(e) => Err(Error::write(path, e)),
+        Ok(()) => tmp
+            .persist(path)
+            .map(|_| ())
+            .map_err(|e| Error::write(path, e.error)),
+    };
+    unregister(&tmp_path);
+    done
 }
 
 /// Refuse the same output twice in one command (e.g. `drive -o X --plot X`).

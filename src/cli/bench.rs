@@ -68,8 +68,9 @@ pub fn run(a: Args) -> Result<u8> {
             a.runs,
             a.reference_samples
         );
-        let w1 = crate::bench::w1(&scene, a.runs, a.reference_samples)?;
-        print_w1(&w1);
+        let bundled = crate::cli::scenes::resolve(&scene)?;
+        let w1 = crate::bench::w1(&bundled.path, a.runs, a.reference_samples)?;
+        print_w1(&w1, a.json);
         out.insert("w1".into(), w1);
     }
     if want("planner") {
@@ -83,25 +84,26 @@ pub fn run(a: Args) -> Result<u8> {
             a.queries
         );
         let v = crate::plan::bench::run(&file, a.queries, 1)?;
-        print_planner(&v);
+        print_planner(&v, a.json);
         out.insert("planner".into(), v);
     }
+    let json = a.json;
     if want("damp") {
         eprintln!("bench: End Damping step and the 1000 s noisy scenario at 1 kHz");
         let v = crate::damp::bench::run();
         let f = |p: &str| v.pointer(p).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
-        eprintln!(
+        crate::cli::reportln!(json,
             "  End Damping step (n_o {}, n_c {}): {:.0} ns (thesis as written {:.0} ns; target ≤ 1000 ns)",
             v["step"]["n_o"], v["step"]["n_c"], f("/step/ns_per_step"), f("/step/ns_per_step_thesis_only")
         );
-        eprintln!(
+        crate::cli::reportln!(json,
             "  1000 s noisy scenario at 1 kHz: {:.3} s (as written {:.3} s; target ≤ 1 s), collided = {}",
             f("/noisy_1000s/seconds"), f("/noisy_1000s/seconds_thesis_only"), v["noisy_1000s"]["collided"]
         );
         out.insert("damp".into(), v);
     }
     if want("gpu") {
-        out.insert("gpu".into(), gpu_suite()?);
+        out.insert("gpu".into(), gpu_suite(a.json)?);
     }
     if a.json {
         crate::cli::emit_json(&Value::Object(out));
@@ -112,11 +114,18 @@ pub fn run(a: Args) -> Result<u8> {
 /// `gpu` vs `cpu` on the 5° scene and W1 in the same run, on each software or `WGPU_BACKEND`
 /// adapter, with per-stage figures (issue 10).
 #[cfg(feature = "gpu")]
-fn gpu_suite() -> Result<Value> {
+fn gpu_suite(json: bool) -> Result<Value> {
     eprintln!(
         "bench: gpu vs cpu (occupancy) on {:?}",
         crate::gpu::bench::SCENES
     );
+    // Bundled scenes work from any folder (unpacked while the suite runs).
+    let bundled = crate::gpu::bench::SCENES
+        .iter()
+        .map(|s| crate::cli::scenes::resolve(std::path::Path::new(s)))
+        .collect::<Result<Vec<_>>>()?;
+    let paths: Vec<String> = bundled.iter().map(|r| r.path.display().to_string()).collect();
+    let scenes: Vec<&str> = paths.iter().map(String::as_str).collect();
     let mut runs = Vec::new();
     let mut last_err = None;
     for ctx in crate::gpu::bench::contexts() {
@@ -128,20 +137,20 @@ fn gpu_suite() -> Result<Value> {
                 continue;
             }
         };
-        let v = crate::gpu::bench::run(Some(&ctx), crate::gpu::bench::SCENES, false)?;
-        eprintln!("  adapter: {}", ctx.describe());
+        let v = crate::gpu::bench::run(Some(&ctx), &scenes, false)?;
+        crate::cli::reportln!(json,"  adapter: {}", ctx.describe());
         for r in v["scenes"].as_array().into_iter().flatten() {
             let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
-            eprintln!(
+            crate::cli::reportln!(json,
                 "  {}: {} configurations, gpu {:.3} s ({:.3e}/s), cpu {:.3} s ({:.3e}/s), gpu/cpu {:.3}, bits differing {}",
                 r["scene"], r["configs"], f("gpu_seconds"), f("gpu_configs_per_s"), f("cpu_seconds"), f("cpu_configs_per_s"), f("gpu_over_cpu"), r["bits_differing"]
             );
             let (c, t) = (&r["stages"]["cull"], &r["stages"]["traversal"]);
-            eprintln!(
+            crate::cli::reportln!(json,
                 "    stage cull: {} configurations in, {} of {} B-blocks culled whole, {} survivors out, {:.3} s",
                 c["configs_in"], c["b_blocks_culled_whole"], c["b_blocks_tested"], c["survivors_out"], c["seconds"].as_f64().unwrap_or(f64::NAN)
             );
-            eprintln!(
+            crate::cli::reportln!(json,
                 "    stage traversal: {} survivors in, {} node-pair steps, active lanes {}, {:.3} s",
                 t["survivors_in"], t["node_pair_steps"],
                 t["active_lane_fraction"].as_f64().map_or("-".into(), |x| format!("{:.1} %", 100.0 * x)),
@@ -157,7 +166,7 @@ fn gpu_suite() -> Result<Value> {
 }
 
 #[cfg(not(feature = "gpu"))]
-fn gpu_suite() -> Result<Value> {
+fn gpu_suite(json: bool) -> Result<Value> {
     Err(Error::runtime(
         "bench --suite gpu: this binary was built without the `gpu` feature",
     ))
@@ -168,11 +177,11 @@ pub const SUITES: &[&str] = &["build", "planner", "damp", "gpu", "all"];
 
 /// The 5° double-turret file, built when missing.
 fn planner_file() -> Result<PathBuf> {
-    let out = PathBuf::from("out/double-turret-5deg.cspace");
+    let out = crate::output::default_dir()?.join("double-turret-5deg.cspace");
     if !out.exists() {
-        let scene = crate::scene::Scene::load(std::path::Path::new(
-            "meshes/double_turret/scene_5deg.toml",
-        ))?;
+        let bundled =
+            crate::cli::scenes::resolve(std::path::Path::new("meshes/double_turret/scene_5deg.toml"))?;
+        let scene = crate::scene::Scene::load(&bundled.path)?;
         let opts = crate::engine::BuildOptions {
             clearance: true,
             ..Default::default()
@@ -190,8 +199,8 @@ fn planner_file() -> Result<PathBuf> {
     Ok(out)
 }
 
-fn print_planner(v: &Value) {
-    eprintln!(
+fn print_planner(v: &Value, json: bool) {
+    crate::cli::reportln!(json,
         "  {:<12} {:>12} {:>10} {:>16} {:>14}",
         "method", "mean/query", "max", "moves", "thesis T. 3.3"
     );
@@ -200,7 +209,7 @@ fn print_planner(v: &Value) {
         let thesis = r["thesis_mean_seconds"]
             .as_f64()
             .map_or("—".to_string(), |t| format!("{:.1} ms", t * 1e3));
-        eprintln!(
+        crate::cli::reportln!(json,
             "  {:<12} {:>9.3} ms {:>7.2} ms {:>8.1} ± {:<5.1} {:>14}",
             r["method"].as_str().unwrap_or(""),
             f("mean_seconds") * 1e3,
@@ -212,31 +221,31 @@ fn print_planner(v: &Value) {
     }
 }
 
-fn print_w1(v: &Value) {
+fn print_w1(v: &Value, json: bool) {
     let f = |p: &str| v.pointer(p).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
-    eprintln!(
+    crate::cli::reportln!(json,
         "W1 {} ({} configurations, {} points, {} pairs, {} threads):",
         v["scene"], v["configs"], v["points"], v["pairs"], v["threads"]
     );
-    eprintln!(
+    crate::cli::reportln!(json,
         "  cpu occupancy : median {:.3} s, {:.3e} configs/s, peak RSS {:.0} MiB",
         f("/cpu_occupancy/median_s"),
         f("/cpu_occupancy/configs_per_s"),
         f("/cpu_occupancy/peak_rss_mib")
     );
-    eprintln!(
+    crate::cli::reportln!(json,
         "  cpu clearance : median {:.3} s, {:.3e} configs/s, peak RSS {:.0} MiB",
         f("/cpu_clearance/median_s"),
         f("/cpu_clearance/configs_per_s"),
         f("/cpu_clearance/peak_rss_mib")
     );
-    eprintln!(
+    crate::cli::reportln!(json,
         "  reference     : {:.3} ms per configuration ({} sampled) → {:.1} h extrapolated",
         f("/reference/per_config_s") * 1e3,
         v["reference"]["configs_sampled"],
         f("/reference/extrapolated_s") / 3600.0
     );
-    eprintln!(
+    crate::cli::reportln!(json,
         "  cpu vs reference: {:.3e} × faster per configuration (thesis: 179 h → {:.2e} ×)",
         f("/speedup_cpu_vs_reference"),
         f("/speedup_vs_thesis")

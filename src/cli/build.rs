@@ -15,7 +15,8 @@ pub const DEFAULT_SCENE: &str = "meshes/double_turret/scene.toml";
 /// Build a C-space.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Scene TOML (default: the bundled double turret).
+    /// Scene TOML (default: meshes/double_turret/scene.toml, bundled in the binary: `confmap
+    /// scenes`).
     pub scene: Option<PathBuf>,
     /// Output file (default `out/<name>.cspace`). With `[[cspace]]` groups: a folder, or a file
     /// name whose stem gets `-<group>` appended.
@@ -69,10 +70,9 @@ pub fn run(a: Args) -> Result<u8> {
     let backend: Backend = a.backend.parse()?;
     let shard: Option<engine::shard::Shard> = a.shard.as_deref().map(str::parse).transpose()?;
     let slab_mode = engine::slab::SlabMode::from_option(a.slab.as_deref())?;
-    let scene_path = a
-        .scene
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(DEFAULT_SCENE));
+    // A bundled scene's path works from any folder (kept unpacked while the build runs).
+    let resolved = crate::cli::scenes::resolve(a.scene.as_deref().unwrap_or(Path::new(DEFAULT_SCENE)))?;
+    let scene_path = resolved.path.clone();
     // A refused -o costs nothing: checked before the scene is even loaded (a folder -o is
     // checked with the group outputs below).
     if let Some(o) = a.output.as_deref().filter(|o| !o.is_dir()) {
@@ -85,14 +85,17 @@ pub fn run(a: Args) -> Result<u8> {
         progress: true,
     };
     let targets: Vec<(Scene, PathBuf)> = if scene.groups.is_empty() {
-        let out = a.output.clone().unwrap_or_else(|| match shard {
-            Some(s) => crate::output::default_path(
-                Path::new("out"),
+        let out = match (&a.output, shard) {
+            (Some(o), _) => o.clone(),
+            (None, Some(s)) => crate::output::default_path(
+                &crate::output::default_dir()?,
                 &format!("{}.part-{}-of-{}", scene.name, s.index, s.count),
                 "cspace",
             ),
-            None => crate::output::default_path(Path::new("out"), &scene.name, "cspace"),
-        });
+            (None, None) => {
+                crate::output::default_path(&crate::output::default_dir()?, &scene.name, "cspace")
+            }
+        };
         vec![(scene.clone(), out)]
     } else {
         scene
@@ -100,10 +103,10 @@ pub fn run(a: Args) -> Result<u8> {
             .iter()
             .map(|g| {
                 let sub = scene.group_scene(g);
-                let out = group_output(a.output.as_deref(), &scene.name, &g.name);
-                (sub, out)
+                let out = group_output(a.output.as_deref(), &scene.name, &g.name)?;
+                Ok((sub, out))
             })
-            .collect()
+            .collect::<Result<_>>()?
     };
     // Every output is checked before any computation: not an input (scene, meshes), not a
     // folder/device/FIFO/symlink, no two groups on one file.
@@ -183,7 +186,8 @@ pub fn run(a: Args) -> Result<u8> {
         }
         let disp = engine::certify::displacement_per_step(sc);
         res = write_file_shard(sc, res, &opts, &disp, out, shard_of.as_ref())?;
-        eprintln!(
+        crate::cli::reportln!(
+            a.json,
             "build: {} backend, {:.3} s, {} of {} colliding, band {}; worst displacement per step: {}",
             res.backend,
             res.seconds,
@@ -238,11 +242,13 @@ fn disp_json(d: &[(String, f64)]) -> Value {
 
 /// Output of one `[[cspace]]` group. Names from the scene pass through
 /// [`crate::output::safe_stem`], so no scene or group name can leave the chosen folder.
-fn group_output(out: Option<&Path>, scene: &str, group: &str) -> PathBuf {
+/// A folder `-o` (or the default `out/`) is made when missing, if its own folder exists.
+fn group_output(out: Option<&Path>, scene: &str, group: &str) -> Result<PathBuf> {
     let both = format!("{scene}-{group}");
-    match out {
-        None => crate::output::default_path(Path::new("out"), &both, "cspace"),
+    Ok(match out {
+        None => crate::output::default_path(&crate::output::default_dir()?, &both, "cspace"),
         Some(p) if p.is_dir() || p.extension().is_none() => {
+            crate::output::output_dir(p)?;
             crate::output::default_path(p, &both, "cspace")
         }
         Some(p) => {
@@ -253,7 +259,7 @@ fn group_output(out: Option<&Path>, scene: &str, group: &str) -> PathBuf {
             let dir = p.parent().unwrap_or(Path::new(""));
             dir.join(format!("{stem}-{}.cspace", crate::output::safe_stem(group)))
         }
-    }
+    })
 }
 
 /// Run the chosen backend (auto: a hardware GPU if there is one, else the CPU, saying which).

@@ -157,7 +157,7 @@ pub fn run(a: Args) -> Result<u8> {
     if a.json {
         crate::cli::emit_json(&v);
     } else {
-        eprintln!(
+        crate::cli::outln!(
             "{}: {} steps in {:.3} s, collided = {}, n_c = {}, max |v| = [{:.3}, {:.3}] deg/s, max |a| = [{:.3}, {:.3}] deg/s², max |j| = [{:.1}, {:.1}] deg/s³",
             a.scenario.display(),
             s.steps,

@@ -152,11 +152,14 @@ pub fn run(a: Args) -> Result<u8> {
     }
     // Outputs are checked before the input is even read: a refused -o costs nothing.
     if a.format != Format::Png || !a.output.is_dir() {
-        check_output_dir(&a.output, a.format)?;
+        check_output_dir(&a.output, a.format, false)?;
         let mut inputs = vec![a.file.as_path()];
         inputs.extend(a.path.as_deref());
-        for p in planned_outputs(&a) {
-            crate::output::check_output(&p, &inputs)?;
+        // Files in a folder still to be made cannot clash with anything.
+        if a.format == Format::Png || a.output.is_dir() {
+            for p in planned_outputs(&a) {
+                crate::output::check_output(&p, &inputs)?;
+            }
         }
     }
     let file = CSpaceFile::read(&a.file)?;
@@ -249,7 +252,7 @@ pub fn run(a: Args) -> Result<u8> {
             ]
         }
     };
-    check_output_dir(&a.output, a.format)?;
+    check_output_dir(&a.output, a.format, true)?;
     for (k, (p, _)) in streamed.iter().enumerate() {
         let n = file.configs() as u64;
         let pb = crate::cli::progress(n, p.file_name().and_then(|f| f.to_str()).unwrap_or("npy"));
@@ -282,7 +285,7 @@ pub fn run(a: Args) -> Result<u8> {
         crate::cli::emit_json(&v);
     } else {
         for f in &files {
-            eprintln!("wrote {f}");
+            crate::cli::outln!("wrote {f}");
         }
     }
     Ok(0)
@@ -316,14 +319,24 @@ fn check_export_memory(a: &Args, file: &CSpaceFile) -> Result<()> {
     )
 }
 
-/// For folder outputs: `-o` must not be an existing non-folder.
-fn check_output_dir(out: &Path, f: Format) -> Result<()> {
-    if f != Format::Png && out.exists() && !out.is_dir() {
+/// For folder outputs: `-o` must not be an existing non-folder, and its own folder must exist;
+/// with `create`, the `-o` folder is made (just before writing, after every input check).
+fn check_output_dir(out: &Path, f: Format, create: bool) -> Result<()> {
+    if f == Format::Png {
+        return Ok(());
+    }
+    if out.exists() && !out.is_dir() {
         return Err(Error::input(format!(
             "-o {}: exists and is not a folder (--format {} writes a folder)",
             out.display(),
             format!("{f:?}").to_lowercase()
         )));
     }
-    Ok(())
+    if create {
+        crate::output::output_dir(out)
+    } else if out.is_dir() {
+        Ok(())
+    } else {
+        crate::output::check_output(out, &[])
+    }
 }

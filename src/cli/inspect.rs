@@ -31,7 +31,7 @@ pub fn run(a: Args) -> Result<u8> {
         crate::cli::emit_json(&v);
     } else {
         let h = &f.header;
-        eprintln!(
+        crate::cli::outln!(
             "{}: scene `{}`, δ = {} mm, certified = {}",
             esc(&a.file.display().to_string()),
             esc(&h.scene),
@@ -39,7 +39,7 @@ pub fn run(a: Args) -> Result<u8> {
             h.certified
         );
         for ax in &h.axes {
-            eprintln!(
+            crate::cli::outln!(
                 "  axis {:>6}: {} … {} step {} ({} values{})",
                 esc(&ax.name),
                 ax.min,
@@ -49,13 +49,13 @@ pub fn run(a: Args) -> Result<u8> {
                 if ax.wrap { ", wraps" } else { "" }
             );
         }
-        eprintln!("  {n} configurations, {colliding} colliding, free fraction {free_fraction:.4}");
-        eprintln!(
+        crate::cli::outln!("  {n} configurations, {colliding} colliding, free fraction {free_fraction:.4}");
+        crate::cli::outln!(
             "  clearance section: {}",
             if f.clearance.is_some() { "yes" } else { "no" }
         );
         if let Some(d) = h.extra.get("displacement_per_step_mm") {
-            eprintln!("  worst point displacement per grid step [mm]: {d}");
+            crate::cli::outln!("  worst point displacement per grid step [mm]: {d}");
         }
     }
     Ok(0)

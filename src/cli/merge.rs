@@ -41,7 +41,8 @@ pub fn run(a: Args) -> Result<u8> {
     pb.finish_and_clear();
     f.write(&a.output)?;
     let colliding = f.occupancy.count_ones();
-    eprintln!(
+    crate::cli::reportln!(
+        a.json,
         "merge: {} shards → {} ({} configurations, {} colliding), {:.3} s",
         a.parts.len(),
         a.output.display(),

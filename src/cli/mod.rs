@@ -1,6 +1,6 @@
 //! Command line (contract §3): what the user typed (clap structs, one file per command),
-//! dispatched to the library. Human text goes to stderr; `--json` prints exactly one object
-//! on stdout.
+//! dispatched to the library. A command's result, human or `--json` (exactly one object), goes
+//! to stdout through [`outln!`]; progress, warnings and status lines go to stderr.
 
 use std::process::ExitCode;
 
@@ -16,14 +16,56 @@ pub mod inspect;
 pub mod merge;
 pub mod plan;
 pub mod query;
+pub mod completions;
 pub mod scene;
+pub mod scenes;
 pub mod stats;
+pub mod stdout;
 pub mod verify;
 pub mod view;
 
+#[cfg(feature = "gpu")]
+macro_rules! features {
+    () => {
+        "gpu"
+    };
+}
+#[cfg(not(feature = "gpu"))]
+macro_rules! features {
+    () => {
+        "none (no gpu)"
+    };
+}
+
+/// `confmap --version`: the version, the git commit it was built from and the compiled features.
+pub const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (commit ",
+    env!("CONFMAP_GIT_COMMIT"),
+    "; features: ",
+    features!(),
+    ")"
+);
+
+const AFTER_HELP: &str = "\
+With no command, confmap runs `confmap build` on the default scene, the double turret at 2°
+(meshes/double_turret/scene.toml; bundled in the binary, so it works from any folder), and
+writes out/double-turret.cspace.
+
+Examples:
+  confmap                                        build the default scene
+  confmap scenes                                 list the bundled scenes
+  confmap inspect out/double-turret.cspace       header and occupancy of a file
+  confmap query out/double-turret.cspace --at 40,-10,160,16
+  confmap plan out/double-turret.cspace --start 40,-10,160,16 --target 264,0,10,-10 -o path.csv
+  confmap completions bash > /etc/bash_completion.d/confmap
+
+Results go to stdout (`--json`: exactly one JSON object), progress and notes to stderr.
+Exit codes: 0 success, 1 runtime failure, 2 bad usage or bad input.";
+
 /// Robot configuration spaces from point clouds: build, plan, drive, export.
 #[derive(Parser, Debug)]
-#[command(name = "confmap", version, about, long_about = None)]
+#[command(name = "confmap", version = VERSION, about, long_about = None, after_help = AFTER_HELP)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
@@ -56,6 +98,10 @@ pub enum Command {
     Verify(verify::Args),
     /// Write a self-contained HTML page to explore a `.cspace` file in a browser.
     View(view::Args),
+    /// List the scenes bundled in the binary, or write them out (`--extract DIR`).
+    Scenes(scenes::Args),
+    /// Print a shell completion script (bash, zsh, fish) on stdout.
+    Completions(completions::Args),
 }
 
 /// Entry point used by `main.rs`.
@@ -75,7 +121,10 @@ pub fn main() -> ExitCode {
         cli.command
             .unwrap_or_else(|| Command::Build(build::Args::default())),
     ) {
-        Ok(code) => ExitCode::from(code),
+        Ok(code) => {
+            stdout::flush();
+            ExitCode::from(code)
+        }
         Err(e) => {
             // Messages quote names from files: no raw control characters reach the terminal.
             eprintln!("error: {}", crate::term::esc_text(&e.to_string()));
@@ -99,12 +148,16 @@ pub fn dispatch(cmd: Command) -> Result<u8> {
         Command::View(a) => view::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Verify(a) => verify::run(a),
+        Command::Scenes(a) => scenes::run(a),
+        Command::Completions(a) => completions::run(a),
     }
 }
 
+pub(crate) use stdout::{outln, reportln};
+
 /// Print exactly one JSON object on stdout.
 pub fn emit_json(v: &serde_json::Value) {
-    println!("{}", serde_json::to_string_pretty(v).expect("json"));
+    outln!("{}", serde_json::to_string_pretty(v).expect("json"));
 }
 
 /// Parse a comma-separated list of angles, naming the flag on error.
@@ -118,6 +171,31 @@ pub fn parse_angles(flag: &str, s: &str) -> Result<Vec<f64>> {
                 .ok_or_else(|| crate::error::Error::input(format!("{flag}: `{t}` is not a number")))
         })
         .collect()
+}
+
+/// Say on stderr when `given` angles (of `flag`) are not grid values, and what they snapped to
+/// (`idx`): a plan or a lookup for another configuration than typed must not pass silently. A
+/// full-turn axis's angle that differs by whole turns only is not a snap.
+pub fn snap_notice(flag: &str, grid: &crate::cspace::Grid, given: &[f64], idx: &[usize]) {
+    let snapped = grid.angles(idx);
+    let moved: Vec<String> = grid
+        .axes
+        .iter()
+        .zip(given.iter().zip(&snapped))
+        .filter(|(ax, (g, s))| {
+            let d = *g - *s;
+            let d = if ax.wrap { d - 360.0 * (d / 360.0).round() } else { d };
+            d.abs() > 1e-9
+        })
+        .map(|(ax, (g, s))| format!("{} {g} → {}", crate::term::esc(&ax.name), crate::plan::output::tidy(*s)))
+        .collect();
+    if !moved.is_empty() {
+        eprintln!(
+            "note: {flag} snapped to the grid: {} ({})",
+            snapped.iter().map(|s| crate::plan::output::tidy(*s).to_string()).collect::<Vec<_>>().join(","),
+            moved.join(", ")
+        );
+    }
 }
 
 /// A progress bar on stderr (the library's [`crate::progress::bar`], which `main` enables).

@@ -128,6 +128,8 @@ fn plan_single(a: &Args, path: &str, method: &str, converge: Converge) -> Result
     let ta = crate::cli::parse_angles("--target", &a.target)?;
     let s = to_grid(&grid, &sa, "--start")?;
     let t = to_grid(&grid, &ta, "--target")?;
+    crate::cli::snap_notice("--start", &grid, &sa, &s);
+    crate::cli::snap_notice("--target", &grid, &ta, &t);
     for (what, ang, c) in [("start", &sa, &s), ("target", &ta, &t)] {
         if f.occupancy.get(grid.index(c)) {
             return Err(collision_error(
@@ -241,6 +243,8 @@ fn plan_chain(a: &Args, paths: &[&str], method: &str, converge: Converge) -> Res
     let ta = crate::cli::parse_angles("--target", &a.target)?;
     let s = to_grid(&grid, &sa, "--start")?;
     let t = to_grid(&grid, &ta, "--target")?;
+    crate::cli::snap_notice("--start", &grid, &sa, &s);
+    crate::cli::snap_notice("--target", &grid, &ta, &t);
     for (what, ang, c) in [("start", &sa, &s), ("target", &ta, &t)] {
         if let Some(&p) = chain.colliding(c).first() {
             let (name, f) = &chain.files[p];
@@ -399,7 +403,7 @@ pub fn run(a: Args) -> Result<u8> {
                 None => format!("{k} {v}"),
             })
             .collect();
-        eprintln!(
+        crate::cli::outln!(
             "path found: {} grid steps, {:.3} ms, method {method}{}{}",
             p.steps(),
             o.seconds * 1e3,
@@ -411,20 +415,22 @@ pub fn run(a: Args) -> Result<u8> {
             o.clearance
                 .map_or(String::new(), |c| format!(", min clearance {c} mm"))
         );
-        for r in p.angles(&o.grid) {
-            println!(
-                "{}",
-                r.into_iter()
-                    .map(|v| output::tidy(v).to_string())
-                    .collect::<Vec<_>>()
-                    .join(",")
-            );
-        }
+        // With -o the CSV is the result; without, the path's rows are (one per line).
         if let Some(out) = &a.output {
-            eprintln!("wrote {}", out.display());
+            crate::cli::outln!("wrote {} ({} rows)", out.display(), p.steps() + 1);
+        } else {
+            for r in p.angles(&o.grid) {
+                crate::cli::outln!(
+                    "{}",
+                    r.into_iter()
+                        .map(|v| output::tidy(v).to_string())
+                        .collect::<Vec<_>>()
+                        .join(",")
+                );
+            }
         }
         if let Some(r) = &verified {
-            eprintln!(
+            crate::cli::outln!(
                 "verified against the surfaces: min clearance {:.4} mm at t = {:.3} s{}",
                 r.min_clearance_mm,
                 r.at_t_s,

@@ -48,6 +48,7 @@ pub fn run(a: Args) -> Result<u8> {
             ax.max()
         ))
     })?;
+    crate::cli::snap_notice("--at", &grid, &angles, &idx);
     let i = grid.index(&idx);
     let collision = f.occupancy.get(i);
     let clearance = f.clearance_at(i);
@@ -57,7 +58,7 @@ pub fn run(a: Args) -> Result<u8> {
             "index": idx, "angles": snapped, "collision": collision, "clearance_mm": clearance,
         }));
     } else {
-        println!(
+        crate::cli::outln!(
             "{} at {:?} (grid {:?}){}",
             if collision { "collision" } else { "free" },
             snapped,

@@ -56,7 +56,8 @@ pub fn describe(s: &Scene) -> Value {
 }
 
 pub fn run(a: Args) -> Result<u8> {
-    let s = Scene::load(&a.scene)?;
+    let scene = crate::cli::scenes::resolve(&a.scene)?;
+    let s = Scene::load(&scene.path)?;
     if a.json {
         crate::cli::emit_json(&describe(&s));
         return Ok(0);
@@ -64,11 +65,11 @@ pub fn run(a: Args) -> Result<u8> {
     // Values that print as ±0.000000 (rounding residue of base rotations) print as 0.
     let c = |x: f64| if x.abs() < 5e-7 { 0.0 } else { x };
     let v = |x: crate::math::DVec3| format!("[{:.6}, {:.6}, {:.6}]", c(x.x), c(x.y), c(x.z));
-    eprintln!("{}: scene `{}`", a.scene.display(), s.name);
-    eprintln!("joints ({}):", s.joints.len());
+    crate::cli::outln!("{}: scene `{}`", a.scene.display(), s.name);
+    crate::cli::outln!("joints ({}):", s.joints.len());
     for j in &s.joints {
         let parent = j.parent.map_or("world", |p| s.joints[p].name.as_str());
-        eprintln!(
+        crate::cli::outln!(
             "  {:<20} parent {:<16} axis {} pivot {} grid {}..{} step {} ({}{})",
             j.name,
             parent,
@@ -81,19 +82,19 @@ pub fn run(a: Args) -> Result<u8> {
             if j.axis.wrap { ", wrap" } else { "" }
         );
     }
-    eprintln!("bodies ({}, {} points):", s.bodies.len(), s.point_count());
+    crate::cli::outln!("bodies ({}, {} points):", s.bodies.len(), s.point_count());
     for b in &s.bodies {
         let joint = b.joint.map_or("world", |j| s.joints[j].name.as_str());
-        eprintln!(
+        crate::cli::outln!(
             "  {:<20} joint {:<16} {:>7} points",
             b.name,
             joint,
             b.points.len()
         );
     }
-    eprintln!("checked pairs ({}):", s.pairs.len());
+    crate::cli::outln!("checked pairs ({}):", s.pairs.len());
     for &(a, b) in &s.pairs {
-        eprintln!("  {} – {}", s.bodies[a].name, s.bodies[b].name);
+        crate::cli::outln!("  {} – {}", s.bodies[a].name, s.bodies[b].name);
     }
     Ok(0)
 }

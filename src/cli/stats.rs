@@ -13,8 +13,8 @@ use crate::plan::stats::random_runs;
 pub struct Args {
     /// The `.cspace` file (1 to 4 axes; with --chain, the joint C-space of all turrets).
     pub file: PathBuf,
-    /// Number of random free start/target pairs (default 1000; 20 with --chain).
-    #[arg(long)]
+    /// Number of random free start/target pairs, at least 1 (default 1000; 20 with --chain).
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     pub runs: Option<usize>,
     /// Compare FILE, the joint C-space of all turrets, with the aligned chain of these pair
     /// files (contract §4) on the same random pairs free in FILE: moves and time of `full` on
@@ -75,11 +75,11 @@ pub fn run(a: Args) -> Result<u8> {
     if a.json {
         crate::cli::emit_json(&v);
     } else {
-        println!(
+        crate::cli::outln!(
             "{} random free pairs (seed {}), {} connected, rct found {}",
             runs, a.seed, v["connected"], v["rct_found"]
         );
-        println!("sequence  first        second       success  optimal");
+        crate::cli::outln!("sequence  first        second       success  optimal");
         let names = |x: &serde_json::Value| {
             x.as_array()
                 .into_iter()
@@ -89,7 +89,7 @@ pub fn run(a: Args) -> Result<u8> {
                 .join("-")
         };
         for s in v["sequences"].as_array().into_iter().flatten() {
-            println!(
+            crate::cli::outln!(
                 "{:>8}  {:<12} {:<12} {:>7}  {:>7}",
                 s["number"].to_string(),
                 names(&s["first"]),
@@ -105,13 +105,13 @@ pub fn run(a: Args) -> Result<u8> {
                 .flatten()
                 .map(|o| format!("{}:{}/{}", o["option"], o["success"], o["tried"]))
                 .collect();
-            println!("{shape} options (success/tried): {}", o.join(" "));
+            crate::cli::outln!("{shape} options (success/tried): {}", o.join(" "));
         }
-        println!("option    found  mean_steps  std_steps  mean_ms  cpu_ms");
+        crate::cli::outln!("option    found  mean_steps  std_steps  mean_ms  cpu_ms");
         for m in ["fast", "medium", "optimum", "full"] {
             let c = &v["converge"][m];
             let f = |x: &serde_json::Value| x.as_f64().map_or("-".into(), |x| format!("{x:.2}"));
-            println!(
+            crate::cli::outln!(
                 "{m:<8} {:>6}  {:>10}  {:>9}  {:>7}  {:>6}",
                 c["found"].to_string(),
                 f(&c["mean_steps"]),
@@ -155,11 +155,11 @@ fn run_chain(a: &Args, chain: &str) -> Result<u8> {
         crate::cli::emit_json(&v);
         return Ok(0);
     }
-    println!(
+    crate::cli::outln!(
         "{runs} random pairs free in {what} (seed {}), {} found by every method; full setup {:.3} s",
         a.seed, v["common"], v["full_setup_seconds"].as_f64().unwrap_or(f64::NAN)
     );
-    println!("method      files          found  mean_steps  std_steps  ×full  mean_s   max_s   free_in_joint");
+    crate::cli::outln!("method      files          found  mean_steps  std_steps  ×full  mean_s   max_s   free_in_joint");
     let f2 =
         |x: &serde_json::Value, p: usize| x.as_f64().map_or("-".into(), |x| format!("{x:.p$}"));
     for key in METHODS {
@@ -173,7 +173,7 @@ fn run_chain(a: &Args, chain: &str) -> Result<u8> {
                 v["chain_free_in_joint"][key].to_string(),
             )
         };
-        println!(
+        crate::cli::outln!(
             "{key:<11} {files:<14} {:>5}  {:>10}  {:>9}  {ratio:>5}  {:>6}  {:>6}  {free:>13}",
             m["found"].to_string(),
             f2(&m["mean_steps"], 2),

@@ -71,7 +71,8 @@ pub fn run(a: Args) -> Result<u8> {
                 return Err(Error::input("--plot needs --path"));
             }
             let count = parse_samples(&a.samples)?;
-            let scene = Scene::load(&a.scene)?;
+            let bundled = crate::cli::scenes::resolve(&a.scene)?;
+            let scene = Scene::load(&bundled.path)?;
             let f = CSpaceFile::read(file)?;
             let sub = Model::scene_for_file(&scene, &f.header, file)?;
             let model = Model::new(&sub)?;
@@ -85,7 +86,7 @@ pub fn run(a: Args) -> Result<u8> {
             if a.json {
                 crate::cli::emit_json(&r.to_json());
             } else {
-                eprintln!(
+                crate::cli::outln!(
                     "{}: {} configurations against the surfaces of {}: {} agree, {} band, {} false collisions, {} missed collisions{} ({:.2} s, {:.0} configs/s)",
                     file.display(),
                     r.samples,
@@ -103,7 +104,7 @@ pub fn run(a: Args) -> Result<u8> {
                     r.samples as f64 / r.seconds.max(1e-9)
                 );
                 for w in r.worst.iter().take(if r.violations() > 0 { 10 } else { 3 }) {
-                    eprintln!(
+                    crate::cli::outln!(
                         "  {} at {} (bit {}): pair {}, surface {} mm, threshold {} mm",
                         w["verdict"].as_str().unwrap_or("?"),
                         w["checked_at"],
@@ -131,7 +132,8 @@ pub fn run(a: Args) -> Result<u8> {
                     )));
                 }
             }
-            let scene = Scene::load(&a.scene)?;
+            let bundled = crate::cli::scenes::resolve(&a.scene)?;
+            let scene = Scene::load(&bundled.path)?;
             let names = path::csv_axes(csv)?;
             let names: Vec<&str> = names.iter().map(String::as_str).collect();
             let sub =
@@ -148,7 +150,7 @@ pub fn run(a: Args) -> Result<u8> {
                 v["plot"] = serde_json::json!(a.plot.as_ref().map(|p| p.display().to_string()));
                 crate::cli::emit_json(&v);
             } else {
-                eprintln!(
+                crate::cli::outln!(
                     "{}: {} moves, min surface clearance {:.4} mm at t = {:.3} s{}; {} ({:.3} s)",
                     csv.display(),
                     r.moves,

@@ -12,7 +12,7 @@ use crate::view::{self, ViewPath};
 pub struct Args {
     /// The `.cspace` file.
     pub file: PathBuf,
-    /// Output HTML file [default: view.html].
+    /// Output HTML file.
     #[arg(short = 'o', long = "output", default_value = "view.html")]
     pub output: PathBuf,
     /// Planned paths to overlay (CSV of `plan -o`: header `t_s,<axis names>`); repeatable.
@@ -30,6 +30,9 @@ pub fn run(a: Args) -> Result<u8> {
             a.output.display()
         )));
     }
+    let mut inputs = vec![a.file.as_path()];
+    inputs.extend(a.paths.iter().map(PathBuf::as_path));
+    crate::output::check_output(&a.output, &inputs)?;
     let file = CSpaceFile::read(&a.file)?;
     let name = a
         .file
@@ -47,7 +50,7 @@ pub fn run(a: Args) -> Result<u8> {
     write_atomic_with(&a.output, |mut w| {
         std::io::Write::write_all(&mut w, page.as_bytes())
     })?;
-    eprintln!(
+    crate::cli::outln!(
         "wrote {} ({:.1} MiB); open it in a browser",
         a.output.display(),
         page.len() as f64 / (1u64 << 20) as f64
