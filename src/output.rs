@@ -121,11 +121,15 @@ fn parent_of(path: &Path) -> PathBuf {
     }
 }
 
-/// The folder of `path` must exist (exit 2 naming it: bad usage) and be a folder (else exit 1).
+/// The folder of `path` must exist (exit 2 naming it: bad usage) and be a folder (else exit 1);
+/// only the default `out/` may be missing, since the writer makes it.
 fn check_parent(path: &Path) -> Result<()> {
     let dir = parent_of(path);
     match std::fs::metadata(&dir) {
         Ok(m) if m.is_dir() => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound && dir == Path::new(DEFAULT_DIR) => {
+            Ok(())
+        }
         Ok(_) => Err(Error::runtime(format!(
             "output {}: cannot write: {} is not a folder",
             esc(&path.display().to_string()),
@@ -156,11 +160,20 @@ pub fn output_dir(dir: &Path) -> Result<()> {
     }
 }
 
-/// The default output folder `out/` (contract §3), made when missing.
-pub fn default_dir() -> Result<PathBuf> {
-    let d = PathBuf::from("out");
-    output_dir(&d)?;
-    Ok(d)
+/// The default output folder `out/` (contract §3), the one folder made without being asked
+/// (by [`write_atomic_with`], just before writing, so a refusal leaves nothing behind), also
+/// for an explicit `-o out/NAME`.
+pub const DEFAULT_DIR: &str = "out";
+
+/// [`check_output`] for an output in a folder that this command may make ([`output_dir`]): the
+/// default `out/`, or a folder `-o`. While that folder is missing only its own folder is checked.
+pub fn check_output_in_new_dir(path: &Path, inputs: &[&Path]) -> Result<()> {
+    let dir = parent_of(path);
+    if dir.is_dir() {
+        check_output(path, inputs)
+    } else {
+        check_parent(&dir)
+    }
 }
 
 /// The mode of a file that a plain `File::create` would make: 0666 less the process umask, read
@@ -205,6 +218,9 @@ pub fn write_atomic_with(
     use std::os::unix::fs::PermissionsExt;
     check_output(path, &[])?;
     let dir = parent_of(path);
+    if dir == Path::new(DEFAULT_DIR) {
+        output_dir(&dir)?;
+    }
     let name = path
         .file_name()
         .ok_or_else(|| Error::input(format!("{}: not a file name", path.display())))?;

@@ -212,11 +212,12 @@ fn device_fifo_and_folder_outputs_are_refused() {
         ],
         "a folder",
     );
-    // An output whose folder cannot be made: the message names the final path, not a temp file.
+    // An output whose folder is a file: an I/O failure (exit 1, issue 22), and the message
+    // names the final path, not a temp file.
     std::fs::write(s.w().join("afile"), "x").unwrap();
     let before = s.snapshot();
     let (code, _, err) = confmap(&s.w(), &["build", "scene.toml", "-o", "afile/x.cspace"]);
-    assert_eq!(code, 2, "{err}");
+    assert_eq!(code, 1, "{err}");
     assert!(
         err.contains("afile/x.cspace") && !err.contains(".tmp"),
         "{err}"

@@ -1,6 +1,6 @@
 //! `confmap bench [--json]`: speed figures with ratios against baselines run in the same process.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
@@ -177,8 +177,9 @@ pub const SUITES: &[&str] = &["build", "planner", "damp", "gpu", "all"];
 
 /// The 5° double-turret file, built when missing.
 fn planner_file() -> Result<PathBuf> {
-    let out = crate::output::default_dir()?.join("double-turret-5deg.cspace");
+    let out = Path::new(crate::output::DEFAULT_DIR).join("double-turret-5deg.cspace");
     if !out.exists() {
+        crate::output::output_dir(Path::new(crate::output::DEFAULT_DIR))?;
         let bundled =
             crate::cli::scenes::resolve(std::path::Path::new("meshes/double_turret/scene_5deg.toml"))?;
         let scene = crate::scene::Scene::load(&bundled.path)?;

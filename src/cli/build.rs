@@ -85,17 +85,18 @@ pub fn run(a: Args) -> Result<u8> {
         progress: true,
     };
     let targets: Vec<(Scene, PathBuf)> = if scene.groups.is_empty() {
-        let out = match (&a.output, shard) {
-            (Some(o), _) => o.clone(),
-            (None, Some(s)) => crate::output::default_path(
-                &crate::output::default_dir()?,
+        let out = a.output.clone().unwrap_or_else(|| match shard {
+            Some(s) => crate::output::default_path(
+                Path::new(crate::output::DEFAULT_DIR),
                 &format!("{}.part-{}-of-{}", scene.name, s.index, s.count),
                 "cspace",
             ),
-            (None, None) => {
-                crate::output::default_path(&crate::output::default_dir()?, &scene.name, "cspace")
-            }
-        };
+            None => crate::output::default_path(
+                Path::new(crate::output::DEFAULT_DIR),
+                &scene.name,
+                "cspace",
+            ),
+        });
         vec![(scene.clone(), out)]
     } else {
         scene
@@ -103,17 +104,25 @@ pub fn run(a: Args) -> Result<u8> {
             .iter()
             .map(|g| {
                 let sub = scene.group_scene(g);
-                let out = group_output(a.output.as_deref(), &scene.name, &g.name)?;
-                Ok((sub, out))
+                let out = group_output(a.output.as_deref(), &scene.name, &g.name);
+                (sub, out)
             })
-            .collect::<Result<_>>()?
+            .collect()
     };
     // Every output is checked before any computation: not an input (scene, meshes), not a
     // folder/device/FIFO/symlink, no two groups on one file.
     let mut inputs: Vec<&Path> = vec![&scene_path];
     inputs.extend(scene.bodies.iter().map(|b| b.source.as_path()));
+    // The default out/ and a folder -o are made just before writing (nothing on a refusal).
+    let makes_dir = a.output.as_deref().is_none_or(|o| {
+        !scene.groups.is_empty() && (o.is_dir() || o.extension().is_none())
+    });
     for (_, out) in &targets {
-        crate::output::check_output(out, &inputs)?;
+        if makes_dir {
+            crate::output::check_output_in_new_dir(out, &inputs)?;
+        } else {
+            crate::output::check_output(out, &inputs)?;
+        }
     }
     crate::output::check_distinct(&targets.iter().map(|(_, o)| o.as_path()).collect::<Vec<_>>())?;
     // Each target (a group too) is restricted to the shard's range of its own first axis.
@@ -185,6 +194,9 @@ pub fn run(a: Args) -> Result<u8> {
             c.verdict(res.backend)?;
         }
         let disp = engine::certify::displacement_per_step(sc);
+        if makes_dir {
+            crate::output::output_dir(out.parent().unwrap_or(Path::new(".")))?;
+        }
         res = write_file_shard(sc, res, &opts, &disp, out, shard_of.as_ref())?;
         crate::cli::reportln!(
             a.json,
@@ -242,13 +254,11 @@ fn disp_json(d: &[(String, f64)]) -> Value {
 
 /// Output of one `[[cspace]]` group. Names from the scene pass through
 /// [`crate::output::safe_stem`], so no scene or group name can leave the chosen folder.
-/// A folder `-o` (or the default `out/`) is made when missing, if its own folder exists.
-fn group_output(out: Option<&Path>, scene: &str, group: &str) -> Result<PathBuf> {
+fn group_output(out: Option<&Path>, scene: &str, group: &str) -> PathBuf {
     let both = format!("{scene}-{group}");
-    Ok(match out {
-        None => crate::output::default_path(&crate::output::default_dir()?, &both, "cspace"),
+    match out {
+        None => crate::output::default_path(Path::new(crate::output::DEFAULT_DIR), &both, "cspace"),
         Some(p) if p.is_dir() || p.extension().is_none() => {
-            crate::output::output_dir(p)?;
             crate::output::default_path(p, &both, "cspace")
         }
         Some(p) => {
@@ -259,7 +269,7 @@ fn group_output(out: Option<&Path>, scene: &str, group: &str) -> Result<PathBuf>
             let dir = p.parent().unwrap_or(Path::new(""));
             dir.join(format!("{stem}-{}.cspace", crate::output::safe_stem(group)))
         }
-    })
+    }
 }
 
 /// Run the chosen backend (auto: a hardware GPU if there is one, else the CPU, saying which).
