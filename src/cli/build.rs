@@ -22,8 +22,10 @@ pub struct Args {
     /// name whose stem gets `-<group>` appended.
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
-    /// auto | gpu | cpu | reference.
-    #[arg(long, default_value = "auto")]
+    /// Where the work runs: `auto`, a hardware GPU when there is one, else the CPU (it says
+    /// which); `gpu`, any GPU adapter, software ones included; `cpu`, the fast CPU backend;
+    /// `reference`, the thesis algorithm as written (f64, slow: the oracle).
+    #[arg(long, default_value = "auto", value_parser = ["auto", "gpu", "cpu", "reference"])]
     pub backend: String,
     /// Also store clearance (distance minima, f16).
     #[arg(long)]
