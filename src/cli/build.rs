@@ -15,14 +15,17 @@ pub const DEFAULT_SCENE: &str = "meshes/double_turret/scene.toml";
 /// Build a C-space.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Scene TOML (default: the bundled double turret).
+    /// Scene TOML (default: meshes/double_turret/scene.toml, bundled in the binary: `confmap
+    /// scenes`).
     pub scene: Option<PathBuf>,
     /// Output file (default `out/<name>.cspace`). With `[[cspace]]` groups: a folder, or a file
     /// name whose stem gets `-<group>` appended.
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
-    /// auto | gpu | cpu | reference.
-    #[arg(long, default_value = "auto")]
+    /// Where the work runs: `auto`, a hardware GPU when there is one, else the CPU (it says
+    /// which); `gpu`, any GPU adapter, software ones included; `cpu`, the fast CPU backend;
+    /// `reference`, the thesis algorithm as written (f64, slow: the oracle).
+    #[arg(long, default_value = "auto", value_parser = ["auto", "gpu", "cpu", "reference"])]
     pub backend: String,
     /// Also store clearance (distance minima, f16).
     #[arg(long)]
@@ -69,10 +72,9 @@ pub fn run(a: Args) -> Result<u8> {
     let backend: Backend = a.backend.parse()?;
     let shard: Option<engine::shard::Shard> = a.shard.as_deref().map(str::parse).transpose()?;
     let slab_mode = engine::slab::SlabMode::from_option(a.slab.as_deref())?;
-    let scene_path = a
-        .scene
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(DEFAULT_SCENE));
+    // A bundled scene's path works from any folder (kept unpacked while the build runs).
+    let resolved = crate::cli::scenes::resolve(a.scene.as_deref().unwrap_or(Path::new(DEFAULT_SCENE)))?;
+    let scene_path = resolved.path.clone();
     // A refused -o costs nothing: checked before the scene is even loaded (a folder -o is
     // checked with the group outputs below).
     if let Some(o) = a.output.as_deref().filter(|o| !o.is_dir()) {
@@ -87,11 +89,15 @@ pub fn run(a: Args) -> Result<u8> {
     let targets: Vec<(Scene, PathBuf)> = if scene.groups.is_empty() {
         let out = a.output.clone().unwrap_or_else(|| match shard {
             Some(s) => crate::output::default_path(
-                Path::new("out"),
+                Path::new(crate::output::DEFAULT_DIR),
                 &format!("{}.part-{}-of-{}", scene.name, s.index, s.count),
                 "cspace",
             ),
-            None => crate::output::default_path(Path::new("out"), &scene.name, "cspace"),
+            None => crate::output::default_path(
+                Path::new(crate::output::DEFAULT_DIR),
+                &scene.name,
+                "cspace",
+            ),
         });
         vec![(scene.clone(), out)]
     } else {
@@ -109,8 +115,16 @@ pub fn run(a: Args) -> Result<u8> {
     // folder/device/FIFO/symlink, no two groups on one file.
     let mut inputs: Vec<&Path> = vec![&scene_path];
     inputs.extend(scene.bodies.iter().map(|b| b.source.as_path()));
+    // The default out/ and a folder -o are made just before writing (nothing on a refusal).
+    let makes_dir = a.output.as_deref().is_none_or(|o| {
+        !scene.groups.is_empty() && (o.is_dir() || o.extension().is_none())
+    });
     for (_, out) in &targets {
-        crate::output::check_output(out, &inputs)?;
+        if makes_dir {
+            crate::output::check_output_in_new_dir(out, &inputs)?;
+        } else {
+            crate::output::check_output(out, &inputs)?;
+        }
     }
     crate::output::check_distinct(&targets.iter().map(|(_, o)| o.as_path()).collect::<Vec<_>>())?;
     // Each target (a group too) is restricted to the shard's range of its own first axis.
@@ -182,8 +196,12 @@ pub fn run(a: Args) -> Result<u8> {
             c.verdict(res.backend)?;
         }
         let disp = engine::certify::displacement_per_step(sc);
+        if makes_dir {
+            crate::output::output_dir(out.parent().unwrap_or(Path::new(".")))?;
+        }
         res = write_file_shard(sc, res, &opts, &disp, out, shard_of.as_ref())?;
-        eprintln!(
+        crate::cli::reportln!(
+            a.json,
             "build: {} backend, {:.3} s, {} of {} colliding, band {}; worst displacement per step: {}",
             res.backend,
             res.seconds,
@@ -241,7 +259,7 @@ fn disp_json(d: &[(String, f64)]) -> Value {
 fn group_output(out: Option<&Path>, scene: &str, group: &str) -> PathBuf {
     let both = format!("{scene}-{group}");
     match out {
-        None => crate::output::default_path(Path::new("out"), &both, "cspace"),
+        None => crate::output::default_path(Path::new(crate::output::DEFAULT_DIR), &both, "cspace"),
         Some(p) if p.is_dir() || p.extension().is_none() => {
             crate::output::default_path(p, &both, "cspace")
         }
