@@ -111,7 +111,7 @@ fn timed_cpu(
     opts: &BuildOptions,
     method: engine::CpuMethod,
     runs: usize,
-) -> Result<Value> {
+) -> Result<(Value, engine::BuildOutput)> {
     reset_peak_rss();
     let mut secs = Vec::new();
     let mut last = None;
@@ -127,13 +127,15 @@ fn timed_cpu(
             None => engine::build_cpu_with(scene, opts, method),
         };
         secs.push(out.seconds);
-        last = Some((out.occupancy.count_ones(), out.band, st));
+        last = Some((out, st));
     }
-    let (colliding, band, st) = last.expect("runs ≥ 1");
-    Ok(json!({
+    let (out, st) = last.expect("runs ≥ 1");
+    let v = json!({
         "runs": runs, "seconds": secs, "median_s": median(secs.clone()),
-        "colliding": colliding, "band": band, "blocks": st, "peak_rss_mib": peak_rss_mib(),
-    }))
+        "colliding": out.occupancy.count_ones(), "band": out.band, "blocks": st,
+        "peak_rss_mib": peak_rss_mib(),
+    });
+    Ok((v, out))
 }
 
 /// Issue 19: the block stage against the per-configuration path on the same scene in the
@@ -151,13 +153,15 @@ pub fn blocks_vs_per_config(scene: &Scene, runs: usize) -> Result<Value> {
         ),
     ] {
         let r = if opts.clearance { runs.min(3) } else { runs };
-        let per = timed_cpu(scene, &opts, engine::CpuMethod::PerConfig, r)?;
-        let blk = timed_cpu(scene, &opts, engine::CpuMethod::Blocks, r)?;
+        let (per, po) = timed_cpu(scene, &opts, engine::CpuMethod::PerConfig, r)?;
+        let (blk, bo) = timed_cpu(scene, &opts, engine::CpuMethod::Blocks, r)?;
         let ratio = per["median_s"].as_f64().unwrap() / blk["median_s"].as_f64().unwrap();
-        let agree = per["colliding"] == blk["colliding"] && per["band"] == blk["band"];
+        // Bit for bit (both paths agree exactly outside the band, and the band is queried one
+        // configuration at a time by both), clearance included.
+        let same = po.occupancy == bo.occupancy && po.clearance == bo.clearance && po.band == bo.band;
         out.insert(
             name.into(),
-            json!({"per_config": per, "blocks": blk, "speedup": ratio, "same_counts": agree}),
+            json!({"per_config": per, "blocks": blk, "speedup": ratio, "same_bits": same}),
         );
     }
     Ok(Value::Object(out))
@@ -173,16 +177,18 @@ pub fn growth(scene: &Scene, steps: &[f64], runs: usize, per_config_up_to: u64) 
             let s = regrid(scene, step);
             let n: u64 = s.axes().iter().map(|a| a.count as u64).product();
             let opts = BuildOptions::default();
-            let blk = timed_cpu(&s, &opts, engine::CpuMethod::Blocks, runs)?;
-            let per = if n <= per_config_up_to {
-                Some(timed_cpu(&s, &opts, engine::CpuMethod::PerConfig, runs)?)
+            let (blk, bo) = timed_cpu(&s, &opts, engine::CpuMethod::Blocks, runs)?;
+            let (per, same) = if n <= per_config_up_to {
+                let (p, po) = timed_cpu(&s, &opts, engine::CpuMethod::PerConfig, runs)?;
+                (Some(p), Some(po.occupancy == bo.occupancy && po.band == bo.band))
             } else {
-                None
+                (None, None)
             };
             let speedup = per.as_ref().map(|p| {
                 p["median_s"].as_f64().unwrap() / blk["median_s"].as_f64().unwrap()
             });
-            Ok(json!({"step_deg": step, "configs": n, "blocks": blk, "per_config": per, "speedup": speedup}))
+            Ok(json!({"step_deg": step, "configs": n, "blocks": blk, "per_config": per,
+                      "speedup": speedup, "same_bits": same}))
         })
         .collect::<Result<Vec<Value>>>()?;
     Ok(Value::Array(rows))

@@ -89,17 +89,17 @@ pub fn run(a: Args) -> Result<u8> {
                 "--growth: step {bad} deg must be positive and divide 360"
             )));
         }
-        let sc = crate::scene::Scene::load(&scene)?;
+        let sc = crate::scene::Scene::load(&bundled.path)?;
         eprintln!(
             "bench: blocks against the per-configuration path on {} ({} runs)",
             scene.display(),
             a.runs
         );
         let b = crate::bench::blocks_vs_per_config(&sc, a.runs)?;
-        print_blocks(&b);
+        print_blocks(&b, a.json);
         out.insert("blocks".into(), b);
         let g = crate::bench::growth(&sc, &a.growth, a.runs.min(3), a.per_config_max)?;
-        print_growth(&g);
+        print_growth(&g, a.json);
         out.insert("growth".into(), g);
     }
     if want("planner") {
@@ -282,7 +282,7 @@ fn print_w1(v: &Value, json: bool) {
     );
 }
 
-fn print_blocks(v: &Value) {
+fn print_blocks(v: &Value, json: bool) {
     for mode in ["occupancy", "clearance"] {
         let f = |p: &str| {
             v[mode]
@@ -290,8 +290,9 @@ fn print_blocks(v: &Value) {
                 .and_then(|x| x.as_f64())
                 .unwrap_or(f64::NAN)
         };
-        eprintln!(
-            "  {mode:<10}: blocks median {:.3} s, per configuration {:.3} s: {:.1}× ({} of {} configs queried one by one; counts agree: {})",
+        crate::cli::reportln!(
+            json,
+            "  {mode:<10}: blocks median {:.3} s, per configuration {:.3} s: {:.1}× ({} of {} pair-table configurations queried one by one; same bits: {})",
             f("/blocks/median_s"),
             f("/per_config/median_s"),
             f("/speedup"),
@@ -302,13 +303,14 @@ fn print_blocks(v: &Value) {
                     .iter()
                     .map(|k| b[*k].as_u64().unwrap_or(0))
                     .sum::<u64>()),
-            v[mode]["same_counts"]
+            v[mode]["same_bits"]
         );
     }
 }
 
-fn print_growth(v: &Value) {
-    eprintln!(
+fn print_growth(v: &Value, json: bool) {
+    crate::cli::reportln!(
+        json,
         "  {:>6} {:>15} {:>13} {:>13} {:>13} {:>10} {:>10} {:>8}",
         "step",
         "configs",
@@ -322,7 +324,8 @@ fn print_growth(v: &Value) {
     for r in v.as_array().into_iter().flatten() {
         let b = &r["blocks"]["blocks"];
         let per = r["per_config"]["median_s"].as_f64();
-        eprintln!(
+        crate::cli::reportln!(
+            json,
             "  {:>5}° {:>15} {:>13} {:>13} {:>13} {:>10.3} {:>10} {:>8}",
             r["step_deg"],
             r["configs"],
