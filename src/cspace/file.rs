@@ -225,23 +225,10 @@ impl CSpaceFile {
     /// 16-byte prefix (magic, header length, checked against the file size), then the header
     /// (validated in full), then only the sections' bytes, after the memory budget allows them.
     pub fn read(path: &Path) -> Result<Self> {
-        use std::io::{Read, Seek, SeekFrom};
+        use std::io::{Seek, SeekFrom};
         let ctx = |e: Error| e.context(esc(&path.display().to_string()));
         let io = |e: std::io::Error| Error::read(path, e);
-        let meta = std::fs::metadata(path).map_err(io)?;
-        if !meta.is_file() {
-            return Err(ctx(Error::input(
-                "not a regular file (a .cspace input must be a file, not a folder, FIFO or device)",
-            )));
-        }
-        let len = meta.len();
-        let mut f = std::fs::File::open(path).map_err(io)?;
-        let mut pre = [0u8; 16];
-        let got = read_up_to(&mut f, &mut pre).map_err(io)?;
-        let n = prefix(&pre[..got], len).map_err(ctx)?;
-        let mut json = vec![0u8; n as usize];
-        f.read_exact(&mut json).map_err(io)?;
-        let (header, lay) = parse_header(&json, 16 + n, len).map_err(ctx)?;
+        let (header, lay, mut f) = open_header(path)?;
         check_memory(
             &format!("{}: a grid of {} configurations", path.display(), lay.count),
             estimate(lay.end - lay.data_start, 1.0, 0),
@@ -267,6 +254,15 @@ impl CSpaceFile {
         assemble(header, &lay, words, clearance).map_err(ctx)
     }
 
+    /// The header and where the sections lie, validated as [`CSpaceFile::read`] validates them
+    /// (regular file, prefix, header, `header_crc32`, section sizes within the file), reading
+    /// only the prefix and the header: for memory-mapped readers. The sections' CRC-32, trailing
+    /// bits and clearance values are not checked (that needs their bytes: see
+    /// [`CSpaceFile::from_bytes`]).
+    pub fn read_header(path: &Path) -> Result<(Header, Layout)> {
+        open_header(path).map(|(h, lay, _)| (h, lay))
+    }
+
     /// Parse and verify bytes: magic, version, header (and its `header_crc32` when present),
     /// section bounds, sizes, CRC-32, clearance values. Pure and never panicking: the entry
     /// point for fuzzing.
@@ -285,6 +281,29 @@ impl CSpaceFile {
     pub fn parse(bytes: &[u8]) -> Result<Self> {
         Self::from_bytes(bytes)
     }
+}
+
+/// Open `path` and read and validate its prefix and header (see [`CSpaceFile::read`]); the
+/// file is returned positioned after the header.
+fn open_header(path: &Path) -> Result<(Header, Layout, std::fs::File)> {
+    use std::io::Read;
+    let ctx = |e: Error| e.context(esc(&path.display().to_string()));
+    let io = |e: std::io::Error| Error::read(path, e);
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(ctx(Error::input(
+            "not a regular file (a .cspace input must be a file, not a folder, FIFO or device)",
+        )));
+    }
+    let len = meta.len();
+    let mut f = std::fs::File::open(path).map_err(io)?;
+    let mut pre = [0u8; 16];
+    let got = read_up_to(&mut f, &mut pre).map_err(io)?;
+    let n = prefix(&pre[..got], len).map_err(ctx)?;
+    let mut json = vec![0u8; n as usize];
+    f.read_exact(&mut json).map_err(io)?;
+    let (header, lay) = parse_header(&json, 16 + n, len).map_err(ctx)?;
+    Ok((header, lay, f))
 }
 
 /// Key of the header checksum (contract §2), always the header's last key.
@@ -386,14 +405,18 @@ fn prefix(pre: &[u8], len: u64) -> Result<u64> {
     Ok(n)
 }
 
-/// Where the sections lie, validated against the axes and the file length.
-struct Layout {
-    count: u64,
-    data_start: u64,
+/// Where the sections lie, validated against the axes and the file length: section `s` holds
+/// bytes `data_start + s.offset .. data_start + s.offset + s.bytes` of the file.
+#[derive(Clone, Debug)]
+pub struct Layout {
+    /// Configurations of the grid (the product of the axis counts).
+    pub count: u64,
+    /// First byte of the data (a multiple of 64).
+    pub data_start: u64,
     /// End of the last section (absolute); the reader reads `data_start..end`.
-    end: u64,
-    occ: SectionInfo,
-    clr: Option<SectionInfo>,
+    pub end: u64,
+    pub occ: SectionInfo,
+    pub clr: Option<SectionInfo>,
 }
 
 /// Parse and validate the header: version, `header_crc32`, format, positive finite δ and
