@@ -303,7 +303,7 @@ impl CSpace {
         let d = PyDict::new(py);
         match arr.ndim() {
             1 => {
-                let a = arr.as_slice()?.to_vec();
+                let a: Vec<f64> = arr.as_array().iter().copied().collect();
                 let idx = self.snap(&a).py_err()?;
                 let i = self.grid.index(&idx);
                 d.set_item("index", idx.clone())?;

@@ -82,6 +82,9 @@ def test_query_one_and_many_as_the_cli(tmp_path):
     hi = np.array([a["min"] + (a["count"] - 1) * a["step"] for a in cs.axes])
     pts = lo + rng.random((25, 4)) * (hi - lo)
     many = cs.query(pts)
+    # strided input (a transposed copy's transpose) reads the same
+    assert np.array_equal(cs.query(np.asfortranarray(pts))["index"], many["index"])
+    assert cs.query(np.asfortranarray(pts)[3])["index"] == list(many["index"][3])
     assert many["index"].shape == (25, 4) and many["collision"].dtype == np.bool_
     assert many["collision"].any() and not many["collision"].all()
     for k in range(0, 25, 6):
