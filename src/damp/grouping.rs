@@ -1,26 +1,14 @@
-//! ObstacleGrouping, thesis Algorithm 4.5: the occupied cells of a 2-D C-space section are
-//! grouped (cells within `s_d` grid steps of each other, Chebyshev, traverse wrapping) into at
-//! most `n_o − 2` groups, growing `s_d` by `g_s` until they fit; each group becomes its
-//! bounding rectangle, linked to the nearer elevation limit; the two limits are the last two
-//! obstacles (returned separately here: End Damping adds them itself).
-//!
-//! Thesis as printed: line 17 declares success when `o ≥ n_o − 1` *and* `p` is empty, so a map
-//! with fewer than `n_o − 2` groups would never succeed (s_d would grow forever). We follow the
-//! text around it: success when every cell is grouped into at most `n_o − 2` groups.
+//! ObstacleGrouping, thesis Algorithm 4.5, on `.cspace` axes: the checks and messages of
+//! `confmap`, the `Vec`s for the scratch, and the algorithm itself from the `no_std` core
+//! (`confmap_controller::grouping`, which the controller runs on its own section).
 //!
 //! Public API for the exports (`confmap export --format rects`): [`obstacle_grouping`].
 
-use super::obstacle::{wrap180, Hang, Rect};
+pub use confmap_controller::grouping::Grouped;
+use confmap_controller::grouping::{self as core_grouping, GridAxis, GroupingError, Params, Scratch};
+
 use crate::cspace::Axis;
 use crate::error::{Error, Result};
-
-/// A grouped obstacle: its rectangle [deg] (traverse within [−180, 180]) and the limit it is
-/// linked to.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Grouped {
-    pub rect: Rect,
-    pub hang: Hang,
-}
 
 /// Inputs of Algorithm 4.5 besides the map.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -92,139 +80,63 @@ pub fn obstacle_grouping(
             ta.name
         )));
     }
-    let [ll, ul] = params
+    let limits = params
         .limits
         .unwrap_or([ea.min - ea.step / 2.0, ea.max() + ea.step / 2.0]);
-    // Line 3: p = find(MAP2D == 1), within the elevation limits.
-    let p: Vec<usize> = (0..occ.len())
-        .filter(|&i| occ[i] && (ll..=ul).contains(&ea.value(i % ne)))
-        .collect();
     let max_groups = params.n_o - 2;
-    let mut s_d = params.s_d;
-    let groups = loop {
-        // lines 4–15 (with a cap: s_d beyond the map size joins everything)
-        if let Some(g) = group_cells(&p, nt, ne, s_d, max_groups) {
-            break g;
-        }
-        s_d += params.g_s; // line 18
-    };
-    // lines 19–21: rectangles linked to the nearer limit
-    let mut out = Vec::new();
-    for g in &groups {
-        let (e_lo_i, e_hi_i) = g
-            .iter()
-            .fold((usize::MAX, 0), |(a, b), &c| (a.min(c % ne), b.max(c % ne)));
-        let e_lo = (ea.value(e_lo_i) - ea.step / 2.0).max(ll);
-        let e_hi = (ea.value(e_hi_i) + ea.step / 2.0).min(ul);
-        let (hang, e) = if e_lo - ll <= ul - e_hi {
-            (Hang::Lower, [ll, e_hi])
-        } else {
-            (Hang::Upper, [e_lo, ul])
+    let cells = occ.len();
+    let mut left = vec![false; cells];
+    let mut queue = vec![0u32; cells];
+    let mut cols = vec![false; nt];
+    let mut starts = vec![0usize; max_groups + 1];
+    let mut out = vec![
+        Grouped {
+            rect: confmap_controller::Rect {
+                t: [0.0; 2],
+                e: [0.0; 2]
+            },
+            hang: confmap_controller::Hang::Lower,
         };
-        for t in traverse_extent(g, nt, ne, ta) {
-            out.push(Grouped {
-                rect: Rect { t, e },
-                hang,
-            });
-        }
-    }
+        2 * max_groups
+    ];
+    let grid = |a: &Axis| GridAxis {
+        min: a.min,
+        step: a.step,
+        count: a.count,
+    };
+    let n = core_grouping::obstacle_grouping(
+        |i| occ[i],
+        [grid(ta), grid(ea)],
+        &Params {
+            n_o: params.n_o,
+            s_d: params.s_d,
+            g_s: params.g_s,
+            limits,
+        },
+        Scratch {
+            left: &mut left,
+            queue: &mut queue,
+            cols: &mut cols,
+            starts: &mut starts,
+        },
+        &mut out,
+    )
+    .map_err(|e| {
+        Error::input(match e {
+            GroupingError::MapTooLarge => format!(
+                "grouping: a section of {nt}×{ne} cells is more than 2³² cells"
+            ),
+            other => format!("grouping: axes `{}`, `{}`: {other:?}", ta.name, ea.name),
+        })
+    })?;
+    out.truncate(n);
     Ok(out)
-}
-
-/// Lines 4–15 for one s_d: breadth-first groups of cells within `s_d` (Chebyshev, traverse
-/// wrapping). `None` when more than `max_groups` groups are found (line 16).
-fn group_cells(
-    p: &[usize],
-    nt: usize,
-    ne: usize,
-    s_d: usize,
-    max_groups: usize,
-) -> Option<Vec<Vec<usize>>> {
-    let mut left = vec![false; nt * ne];
-    for &c in p {
-        left[c] = true;
-    }
-    let s = s_d as isize;
-    let full_t = 2 * s_d + 1 >= nt;
-    let mut groups = Vec::new();
-    for &start in p {
-        if !left[start] {
-            continue;
-        }
-        if groups.len() == max_groups {
-            return None; // line 16: one group too many
-        }
-        left[start] = false;
-        let mut u = vec![start]; // line 5
-        let mut head = 0;
-        while head < u.len() {
-            let f = u[head]; // lines 7–8
-            head += 1;
-            let (ft, fe) = ((f / ne) as isize, (f % ne) as isize);
-            let dts: Vec<isize> = if full_t {
-                (0..nt as isize).map(|x| x - ft).collect()
-            } else {
-                (-s..=s).collect()
-            };
-            for dt in dts {
-                let zt = (ft + dt).rem_euclid(nt as isize) as usize;
-                for de in -s..=s {
-                    let ze = fe + de;
-                    if ze < 0 || ze >= ne as isize {
-                        continue;
-                    }
-                    let z = zt * ne + ze as usize; // line 9: findNeighbor
-                    if left[z] {
-                        left[z] = false; // lines 11–13
-                        u.push(z);
-                    }
-                }
-            }
-        }
-        groups.push(u); // line 15
-    }
-    Some(groups)
-}
-
-/// Traverse extent of a group as rectangles within [−180, 180]: the smallest arc covering its
-/// cells (each cell ± half a step), split at ±180°.
-fn traverse_extent(g: &[usize], nt: usize, ne: usize, ta: &Axis) -> Vec<[f64; 2]> {
-    let mut used = vec![false; nt];
-    for &c in g {
-        used[c / ne] = true;
-    }
-    // largest circular run of unused columns
-    let (mut best_len, mut best_end) = (0usize, 0usize);
-    let mut run = 0usize;
-    for k in 0..2 * nt {
-        if !used[k % nt] {
-            run += 1;
-            if run > best_len && run <= nt {
-                best_len = run;
-                best_end = k % nt;
-            }
-        } else {
-            run = 0;
-        }
-    }
-    let h = ta.step / 2.0;
-    if best_len == 0 {
-        return vec![[-180.0, 180.0]];
-    }
-    let first = (best_end + 1) % nt; // first used column after the gap
-    let cols = nt - best_len;
-    let lo = wrap180(ta.value(first) - h);
-    let hi = lo + cols as f64 * ta.step;
-    if hi <= 180.0 {
-        vec![[lo, hi]]
-    } else {
-        vec![[lo, 180.0], [-180.0, hi - 360.0]]
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::damp::obstacle::{wrap180, Hang};
     fn axes() -> (Axis, Axis) {
         (
             Axis {

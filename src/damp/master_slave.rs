@@ -86,6 +86,11 @@ impl MasterSlave {
         Ok(ms)
     }
 
+    /// The master's `[traverse, elevation]` axes: the section's.
+    pub fn master_axes(&self) -> [&Axis; 2] {
+        [self.axis(self.master[0]), self.axis(self.master[1])]
+    }
+
     fn axis(&self, k: usize) -> &Axis {
         &self.file.header.axes[k]
     }

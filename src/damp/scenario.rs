@@ -138,24 +138,17 @@ fn positive(field: &str, v: f64) -> Result<f64> {
 }
 
 /// Accepted ranges (contract §5): what keeps the thesis quantities (StopDis Eq. 4.10–4.20,
-/// n_c Eq. 4.7, ω_a Eq. 4.6) finite and every loop bounded.
+/// n_c Eq. 4.7, ω_a Eq. 4.6) finite and every loop bounded. The controller's own (the core
+/// checks its inputs against the same numbers), plus the run's length.
 pub mod ranges {
-    /// Angles [deg] (start, limits, obstacles, targets, slave position): ±100 turns.
-    pub const ANGLE: f64 = 36_000.0;
-    /// Speeds [deg/s] (limits.velocity, step commands).
-    pub const VELOCITY: (f64, f64) = (1e-6, 1e6);
-    /// limits.acceleration [deg/s²].
-    pub const ACCELERATION: (f64, f64) = (1e-6, 1e8);
-    /// limits.jerk [deg/s³].
-    pub const JERK: (f64, f64) = (1e-6, 1e10);
-    /// dt [s].
-    pub const DT: (f64, f64) = (1e-6, 1.0);
+    pub use confmap_controller::controller::ranges::*;
+    pub use confmap_controller::controller::MAX_NC as MAX_NC_U64;
     /// duration [s] (10⁹ steps at most, and the memory budget).
     pub const DURATION: f64 = 1e7;
     /// Control steps per run.
     pub const MAX_STEPS: f64 = 1e9;
     /// n_c of Eq. 4.7: a step visits O(n_o), but n_c itself must be a count.
-    pub const MAX_NC: usize = 1 << 40;
+    pub const MAX_NC: usize = MAX_NC_U64 as usize;
 }
 
 /// A vector field with exactly `N` values.
@@ -300,7 +293,7 @@ impl Scenario {
         let barrier_raw = fixed::<2>("barrier", &raw.barrier)?;
         let mut barrier = [0.0; 2];
         for (k, b) in barrier.iter_mut().enumerate() {
-            *b = bounded(&format!("barrier[{k}]"), barrier_raw[k], 360.0)?;
+            *b = bounded(&format!("barrier[{k}]"), barrier_raw[k], ranges::BARRIER)?;
             if *b < 0.0 {
                 return Err(bad(
                     &format!("barrier[{k}]"),
@@ -308,7 +301,7 @@ impl Scenario {
                 ));
             }
         }
-        let plant_lag = bounded("plant_lag", raw.plant_lag.unwrap_or(0.0), ranges::DURATION)?;
+        let plant_lag = bounded("plant_lag", raw.plant_lag.unwrap_or(0.0), ranges::LAG)?;
         if plant_lag < 0.0 {
             return Err(bad("plant_lag", format!("must be ≥ 0, got {plant_lag}")));
         }
@@ -321,6 +314,16 @@ impl Scenario {
                 format!(
                     "elevation {start_e} must lie strictly inside elevation_range [{}, {}]",
                     er[0], er[1]
+                ),
+            ));
+        }
+        let cap = super::DRIVE_CAPACITY - 2;
+        if raw.obstacle.len() > cap {
+            return Err(bad(
+                "obstacle",
+                format!(
+                    "{} obstacles, the controller holds at most {cap}",
+                    raw.obstacle.len()
                 ),
             ));
         }
@@ -430,6 +433,15 @@ impl Scenario {
                     )
                 })?;
                 let n_o = m.max_obstacles.unwrap_or(6);
+                if n_o > super::DRIVE_CAPACITY {
+                    return Err(bad(
+                        "master.max_obstacles",
+                        format!(
+                            "n_o = {n_o}, the controller holds at most {} (the two limits included)",
+                            super::DRIVE_CAPACITY
+                        ),
+                    ));
+                }
                 if n_o < 3 {
                     return Err(bad(
                         "master.max_obstacles",

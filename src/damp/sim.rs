@@ -2,7 +2,8 @@
 //! optional noise, or the position loop) → End Damping (Alg. 4.1) → plant (ideal or
 //! first-order lag), one row per control step.
 
-use super::end_damping::{Config, EndDamping, StepInfo};
+use super::controller::{Controller, Status};
+use super::end_damping::{Config, StepInfo};
 use super::master_slave::MasterSlave;
 use super::noise::Noise;
 use super::obstacle::Obstacle;
@@ -10,6 +11,7 @@ use super::plant::{Plant, PlantState};
 use super::position_loop::PositionLoop;
 use super::scenario::{Command, Scenario};
 use crate::damp::collision_det::collision_det;
+use super::DRIVE_CAPACITY;
 use crate::error::Result;
 
 /// One control step of a run (the CSV row of contract §3).
@@ -101,8 +103,8 @@ pub fn run(sc: &Scenario, opts: RunOptions, mut on_row: impl FnMut(&Row)) -> Res
         Some(ms) => ms.regroup(slave)?.unwrap_or_default(),
         None => sc.obstacles.clone(),
     };
-    let mut ed = EndDamping::new(cfg, &initial);
-    check_nc(ed.n_c())?;
+    let mut ed: Controller<DRIVE_CAPACITY> =
+        Controller::new(cfg, &initial).map_err(|s| refused(s, initial.len()))?;
     // contract §5: a run may not begin inside an obstacle that is already there (the master's
     // obstacles come from its C-space, so this is checked here, not only in the scenario).
     if let Some(o) = initial
@@ -115,7 +117,7 @@ pub fn run(sc: &Scenario, opts: RunOptions, mut on_row: impl FnMut(&Row)) -> Res
         )));
     }
     let mut summary = Summary {
-        n_c: ed.n_c(),
+        n_c: ed.n_c() as usize,
         regroups: master.is_some() as usize,
         obstacles: initial.len(),
         rects: initial.clone(),
@@ -146,9 +148,8 @@ pub fn run(sc: &Scenario, opts: RunOptions, mut on_row: impl FnMut(&Row)) -> Res
                     slave[1] + w[1] * sc.dt,
                 ];
                 if let Some(obs) = ms.regroup(slave)? {
-                    ed.set_obstacles(&obs);
-                    check_nc(ed.n_c())?;
-                    summary.n_c = summary.n_c.max(ed.n_c());
+                    ed.set_obstacles(&obs).map_err(|s| refused(s, obs.len()))?;
+                    summary.n_c = summary.n_c.max(ed.n_c() as usize);
                     summary.regroups += 1;
                     was_active = vec![false; ed.obstacles().len()];
                     trapped = vec![false; ed.obstacles().len()];
@@ -170,7 +171,8 @@ pub fn run(sc: &Scenario, opts: RunOptions, mut on_row: impl FnMut(&Row)) -> Res
                 None => [0.0; 2],
             },
         };
-        let (w, info): ([f64; 2], StepInfo) = ed.step(cmd, p, t);
+        // the controller's clock is k·dt, the same t
+        let (w, info): ([f64; 2], StepInfo) = ed.step(cmd, p.pos).map_err(|s| refused(s, 0))?;
         let next = plant_model.step(p, w);
         let acc = [
             (next.vel[0] - p.vel[0]) / sc.dt,
@@ -214,17 +216,22 @@ pub fn run(sc: &Scenario, opts: RunOptions, mut on_row: impl FnMut(&Row)) -> Res
     Ok(summary)
 }
 
-/// Refuse an n_c (Eq. 4.7) that saturated: the limits make the look-ahead distance too large
-/// against the narrowest obstacle for the count to mean anything.
-fn check_nc(n_c: usize) -> Result<()> {
-    if n_c > super::scenario::ranges::MAX_NC {
-        return Err(crate::error::Error::input(format!(
-            "n_c of Eq. 4.7 = ⌈max look-ahead / narrowest obstacle width⌉ is {n_c}, more than {}: \
+/// Why the controller refused the scenario's data (the scenario file was validated, so only
+/// an n_c (Eq. 4.7) that saturated or too many obstacles are expected here).
+fn refused(s: Status, n_obstacles: usize) -> crate::error::Error {
+    let msg = match s {
+        Status::NcTooLarge => format!(
+            "n_c of Eq. 4.7 = ⌈max look-ahead / narrowest obstacle width⌉ is more than {}: \
              raise limits.acceleration or limits.jerk, lower limits.velocity, or widen the obstacles",
-            super::scenario::ranges::MAX_NC
-        )));
-    }
-    Ok(())
+            super::controller::MAX_NC
+        ),
+        Status::TooManyObstacles => format!(
+            "{n_obstacles} obstacles: the controller holds at most {} (obstacle, master.max_obstacles)",
+            DRIVE_CAPACITY - 2
+        ),
+        other => format!("the controller refused the scenario: {other:?}"),
+    };
+    crate::error::Error::input(msg)
 }
 
 /// Steps a run takes (contract §5: `duration / dt`, rounded).

@@ -4,18 +4,18 @@
 //!
 //! Uses CollisionDet (Alg. 4.2), ConvAxis (Alg. 4.3), SpeedShaper (Alg. 4.4), the look-ahead
 //! positions (Eq. 4.1–4.5, 4.8) and n_c (Eq. 4.7). With [`Config::guard`] on, the braking guard
-//! ([`super::guard`]) vets each output (the fix for the failures of the algorithm as written,
+//! ([`crate::guard`]) vets each output (the fix for the failures of the algorithm as written,
 //! docs/damping.md).
 
-use super::collision_det::collision_det;
-use super::conv_axis::{conv_axis, CONV_ELEVATION};
-use super::guard::braking_safe;
-use super::lookahead::{
+use crate::collision_det::collision_det;
+use crate::conv_axis::{conv_axis, CONV_ELEVATION};
+use crate::guard::braking_safe;
+use crate::lookahead::{
     equivalent_count, lookahead_distance, lookahead_distance_at_rest, LookAhead,
 };
-use super::obstacle::{Hang, Obstacle};
-use super::plant::{Plant, PlantState};
-use super::{avoiding_speed, max_lookahead, shape, AxisLimits, AxisState};
+use crate::obstacle::{Hang, Obstacle};
+use crate::plant::{Plant, PlantState};
+use crate::{avoiding_speed, max_lookahead, shape, AxisLimits, AxisState, Status};
 
 /// Fixed parameters of one End Damping instance.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,7 +29,7 @@ pub struct Config {
     /// The closed speed loop the guard predicts (and `drive` simulates).
     pub plant: Plant,
     /// Our fixes (default in `drive`): vet every output with the braking guard and shape with
-    /// the terminal settle ([`super::shaper::speed_shaper_settled`]); off = thesis as written.
+    /// the terminal settle ([`crate::shaper::speed_shaper_settled`]); off = thesis as written.
     pub guard: bool,
 }
 
@@ -54,68 +54,94 @@ pub struct StepInfo {
     pub guard: u8,
 }
 
-/// Algorithm 4.1 with its state (ω'_pre, a'_pre per axis).
+/// Algorithm 4.1 with its state (ω'_pre, a'_pre per axis), for at most `N` obstacles (the two
+/// elevation limits included: `N − 2` user obstacles).
+///
+/// # Memory
+/// Two copies of each obstacle slot (as given, and grown by the guard margin) plus a fixed
+/// part: `tests/damp_core.rs` measures `size_of::<EndDamping<N>>()` against
+/// [`state_bytes`].
 #[derive(Clone, Debug)]
-pub struct EndDamping {
+pub struct EndDamping<const N: usize> {
     cfg: Config,
-    /// User obstacles followed by the two elevation-limit obstacles.
-    obstacles: Vec<Obstacle>,
+    /// User obstacles followed by the two elevation-limit obstacles; `len` of them are used.
+    obstacles: [Obstacle; N],
     /// The same, grown by [`GUARD_MARGIN`] on every side, for the guard.
-    inflated: Vec<Obstacle>,
-    n_c: usize,
+    inflated: [Obstacle; N],
+    len: usize,
+    n_c: u64,
     /// ω_a of Eq. 4.6 for the elevation axis.
     w_a: f64,
     state: [AxisState; 2],
     la: LookAhead,
 }
 
-impl EndDamping {
+/// Bytes of an [`EndDamping`] with room for `n` user obstacles (`N = n + 2`) on this target.
+pub const fn state_bytes(n: usize) -> usize {
+    core::mem::size_of::<EndDamping<0>>() + 2 * (n + 2) * core::mem::size_of::<Obstacle>()
+}
+
+impl<const N: usize> EndDamping<N> {
     /// A controller at rest for `obstacles` (without the elevation limits: they are added).
-    pub fn new(cfg: Config, obstacles: &[Obstacle]) -> Self {
+    /// Fails only when they do not fit: more than `N − 2` user obstacles.
+    pub fn new(cfg: Config, obstacles: &[Obstacle]) -> Result<Self, Status> {
         let mut ed = EndDamping {
             cfg,
-            obstacles: Vec::new(),
-            inflated: Vec::new(),
+            obstacles: [Obstacle::EMPTY; N],
+            inflated: [Obstacle::EMPTY; N],
+            len: 0,
             n_c: 1,
             w_a: avoiding_speed(cfg.barrier[1], &cfg.limits[1]),
             state: [AxisState::default(); 2],
             la: LookAhead::default(),
         };
-        ed.set_obstacles(obstacles);
-        ed
+        ed.set_obstacles(obstacles)?;
+        Ok(ed)
     }
 
     /// Replace the obstacles (master–slave regrouping, §4.4.2) and recompute n_c (Eq. 4.7).
-    pub fn set_obstacles(&mut self, obstacles: &[Obstacle]) {
-        self.obstacles.clear();
-        self.obstacles
-            .extend(obstacles.iter().filter(|o| !o.elv_limit).copied());
-        let min_w = self
-            .obstacles
-            .iter()
-            .map(|o| o.rect.width())
-            .fold(f64::INFINITY, f64::min);
+    /// Elevation-limit obstacles in `obstacles` are skipped (the limits are added last). On
+    /// [`Status::TooManyObstacles`] nothing changes.
+    pub fn set_obstacles(&mut self, obstacles: &[Obstacle]) -> Result<(), Status> {
+        let users = obstacles.iter().filter(|o| !o.elv_limit);
+        if users.clone().count() > N.saturating_sub(2) {
+            return Err(Status::TooManyObstacles);
+        }
+        let mut len = 0;
+        let mut min_w = f64::INFINITY;
+        for (slot, o) in self.obstacles.iter_mut().zip(users) {
+            *slot = *o;
+            min_w = min_w.min(o.rect.width());
+            len += 1;
+        }
         self.n_c = equivalent_count(max_lookahead(&self.cfg.limits[0]), min_w);
-        self.obstacles
-            .extend(Obstacle::limits(self.cfg.elevation_range));
+        for (slot, o) in self.obstacles[len..]
+            .iter_mut()
+            .zip(Obstacle::limits(self.cfg.elevation_range))
+        {
+            *slot = o;
+            len += 1;
+        }
+        self.len = len;
         let m = GUARD_MARGIN;
-        self.inflated = self
-            .obstacles
-            .iter()
-            .map(|o| {
-                let mut g = *o;
-                if o.rect.t[1] - o.rect.t[0] < 360.0 - 2.0 * m {
-                    g.rect.t = [o.rect.t[0] - m, o.rect.t[1] + m];
-                }
-                g.rect.e = [o.rect.e[0] - m, o.rect.e[1] + m];
-                g
-            })
-            .collect();
+        for (g, o) in self.inflated.iter_mut().zip(&self.obstacles[..len]) {
+            *g = *o;
+            if o.rect.t[1] - o.rect.t[0] < 360.0 - 2.0 * m {
+                g.rect.t = [o.rect.t[0] - m, o.rect.t[1] + m];
+            }
+            g.rect.e = [o.rect.e[0] - m, o.rect.e[1] + m];
+        }
+        Ok(())
     }
 
     /// n_c of Eq. 4.7 for the current obstacles.
-    pub fn n_c(&self) -> usize {
+    pub fn n_c(&self) -> u64 {
         self.n_c
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &Config {
+        &self.cfg
     }
 
     /// ω_a of Eq. 4.6.
@@ -125,7 +151,7 @@ impl EndDamping {
 
     /// The obstacles, elevation limits last.
     pub fn obstacles(&self) -> &[Obstacle] {
-        &self.obstacles
+        &self.obstacles[..self.len]
     }
 
     /// Shaped speed and acceleration per axis (ω'_pre, a'_pre).
@@ -161,7 +187,7 @@ impl EndDamping {
         let mut conv_first = 0u8;
         let mut n_hit = 0usize;
         let mut differ = false;
-        for o in self.obstacles.iter().filter(|o| o.active(t)) {
+        for o in self.obstacles[..self.len].iter().filter(|o| o.active(t)) {
             let elv = collision_det(self.la.elv, &o.rect); // line 3
             let trc = collision_det(self.la.tra, &o.rect); // line 4
             if collision_det(self.la.cur, &o.rect) && emrg.is_none() {
@@ -230,7 +256,7 @@ impl EndDamping {
         ];
 
         let chosen = if cfg.guard && emrg.is_none() {
-            let (grown, real) = (&self.inflated, &self.obstacles);
+            let (grown, real) = (&self.inflated[..self.len], &self.obstacles[..self.len]);
             let safe = |s: [AxisState; 2], obs: &[Obstacle]| {
                 braking_safe(&cfg.plant, plant, s, &cfg.limits, obs, t)
             };

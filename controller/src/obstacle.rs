@@ -2,6 +2,8 @@
 //! elevation between the limits; every obstacle hangs from the lower or the upper elevation
 //! limit, and the limits themselves are obstacles (Alg. 4.1 line 7, "ElvLimits").
 
+use crate::math::rem_euclid;
+
 /// Which elevation limit an obstacle adheres to (thesis §4.1): decides rise or depress in the
 /// avoiding and emergency phases (Alg. 4.1 lines 25, 35).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -42,6 +44,17 @@ pub struct Obstacle {
 pub const LIMIT_DEPTH: f64 = 1.0e4;
 
 impl Obstacle {
+    /// An unused slot of a fixed-capacity obstacle set (never active).
+    pub const EMPTY: Obstacle = Obstacle {
+        rect: Rect {
+            t: [0.0, 0.0],
+            e: [0.0, 0.0],
+        },
+        hang: Hang::Lower,
+        active_from: f64::INFINITY,
+        elv_limit: false,
+    };
+
     /// A user obstacle; `hang` from which limit it touches (lower wins if it touches both).
     pub fn new(rect: Rect, hang: Hang, active_from: f64) -> Self {
         Obstacle {
@@ -85,5 +98,5 @@ impl Obstacle {
 /// Wrap a traverse angle into [−180, 180) (the `mod(· + 180, 360) − 180` of Eq. 4.5).
 #[inline]
 pub fn wrap180(x: f64) -> f64 {
-    (x + 180.0).rem_euclid(360.0) - 180.0
+    rem_euclid(x + 180.0, 360.0) - 180.0
 }

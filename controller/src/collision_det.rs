@@ -1,6 +1,6 @@
 //! CollisionDet, thesis Algorithm 4.2: is a point inside a Cartesian rectangle (closed)?
 
-use super::obstacle::Rect;
+use crate::obstacle::Rect;
 
 /// Algorithm 4.2 lines 1–4. The point's traverse is in [−180, 180) (Eq. 4.5); a rectangle may
 /// end at +180, so the point is also tried one turn up (the same configuration, thesis §4.1:

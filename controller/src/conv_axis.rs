@@ -2,7 +2,7 @@
 //! axis (2) when an equivalent look-ahead position is near the top/bottom face, else on the
 //! traverse axis (1).
 
-use super::obstacle::Rect;
+use crate::obstacle::Rect;
 
 /// Elevation (Alg. 4.3 line 4).
 pub const CONV_ELEVATION: u8 = 2;

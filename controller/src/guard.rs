@@ -9,10 +9,10 @@
 //! StopDis tolerance of `p + StopDis`), then, only if the box touches an obstacle, an exact
 //! step-by-step simulation with the same shaper and plant.
 
-use super::obstacle::Rect;
-use super::obstacle::{wrap180, Obstacle};
-use super::plant::{Plant, PlantState};
-use super::{sgn, speed_shaper_settled, stop_dis, AxisLimits, AxisState};
+use crate::obstacle::Rect;
+use crate::obstacle::{wrap180, Obstacle};
+use crate::plant::{Plant, PlantState};
+use crate::{sgn, speed_shaper_settled, stop_dis, AxisLimits, AxisState};
 
 /// Most steps the exact check simulates before giving up (counts as unsafe).
 pub const MAX_SIM_STEPS: usize = 20_000;

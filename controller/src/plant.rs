@@ -1,7 +1,8 @@
 //! The closed speed loop ("closed box", thesis Fig. 4.2 block 3): ideal (the axis moves at the
 //! shaped speed) or a first-order lag, integrated exactly over one control period.
 
-use super::obstacle::wrap180;
+use crate::math::exp;
+use crate::obstacle::wrap180;
 
 /// Model of both axes' closed speed loops.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,7 +25,7 @@ pub struct PlantState {
 impl Plant {
     pub fn new(lag: f64, dt: f64) -> Self {
         let alpha = if lag > 0.0 {
-            1.0 - (-dt / lag).exp()
+            1.0 - exp(-dt / lag)
         } else {
             1.0
         };

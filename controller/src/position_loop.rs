@@ -4,8 +4,9 @@
 //! target, so a target near the antipode does not make it flip back and forth. Targets may
 //! change at any time.
 
-use super::obstacle::wrap180;
-use super::AxisLimits;
+use crate::obstacle::wrap180;
+use crate::math::sqrt;
+use crate::AxisLimits;
 
 /// Proportional gain [1/s] of the position loop.
 pub const KP: f64 = 2.0;
@@ -13,9 +14,10 @@ pub const KP: f64 = 2.0;
 /// The position controller's state.
 #[derive(Clone, Debug, Default)]
 pub struct PositionLoop {
-    target: Option<[f64; 2]>,
+    /// The target the direction was chosen for.
+    pub target: Option<[f64; 2]>,
     /// +1 CCW (increasing traverse), −1 CW.
-    dir: f64,
+    pub dir: f64,
 }
 
 impl PositionLoop {
@@ -46,7 +48,7 @@ impl PositionLoop {
 /// at half the deceleration limit further out, the speed limit far away.
 fn law(e: f64, lim: &AxisLimits) -> f64 {
     let m = e.abs();
-    e.signum() * lim.velocity.min(KP * m).min((lim.acceleration * m).sqrt())
+    e.signum() * lim.velocity.min(KP * m).min(sqrt(lim.acceleration * m))
 }
 
 #[cfg(test)]

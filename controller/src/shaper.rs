@@ -2,7 +2,8 @@
 //! nonlinear filter of the thesis' reference [67]) with the speed and acceleration clips the
 //! thesis adds. Implemented line by line as written, MATLAB `sign` semantics (`sgn(0) = 0`).
 
-use super::sgn;
+use crate::math::sqrt;
+use crate::sgn;
 
 /// Kinematic limits of one axis [deg/s, deg/s², deg/s³] (the same for both signs, as the
 /// thesis assumes).
@@ -44,7 +45,7 @@ pub fn speed_shaper(w_c: f64, pre: AxisState, lim: &AxisLimits, ts: f64) -> Axis
     let d = lim.jerk * ts * ts;
     let a_i = ts * pre.a;
     let y = a_i + w_dif;
-    let a1 = (d * (d + 8.0 * y.abs())).sqrt();
+    let a1 = sqrt(d * (d + 8.0 * y.abs()));
     let a2 = a_i + sgn(y) * (a1 - d) / 2.0;
     let sy = (sgn(y + d) - sgn(y - d)) / 2.0;
     let a = (a_i + y - a2) * sy + a2;

@@ -9,7 +9,8 @@
 //! tests check the closed form against a phase-by-phase integration and against the discrete
 //! shaper.
 
-use super::{sgn, AxisLimits};
+use crate::math::{powf, sqrt};
+use crate::{sgn, AxisLimits};
 
 /// Eq. 4.10–4.20: signed stopping distance [deg] from `(w0, a0)` under `lim`'s acceleration and
 /// jerk limits (the speed limit plays no part).
@@ -27,10 +28,10 @@ pub fn stop_dis(w0: f64, a0: f64, lim: &AxisLimits) -> f64 {
     // Eq. 4.11: peak acceleration of the stopping profile.
     let a_x = if s_w0 == s_wi {
         // case sgn(ω₀) = sgn(ω₀ + ω_i): decelerate through a negative peak
-        -s_w0 * (2.0 * a0_p2 + (4.0 * j * w0).abs()).sqrt() / 2.0
+        -s_w0 * sqrt(2.0 * a0_p2 + (4.0 * j * w0).abs()) / 2.0
     } else {
         // case sgn(ω₀) ≠ sgn(ω₀ + ω_i): the speed crosses zero; come back
-        -s_wi * (j * (w0 + w_i)).abs().sqrt()
+        -s_wi * sqrt((j * (w0 + w_i)).abs())
     };
     if a_max <= a_x.abs() {
         // Eq. 4.12 case d₁ (Eq. 4.13): the acceleration saturates at a_max.
@@ -79,11 +80,11 @@ pub fn avoiding_speed(delta: f64, lim: &AxisLimits) -> f64 {
     // boundary between the two cases: ω* = a_max²/j, StopDis(ω*, 0) = a_max³/j²
     if delta < a_max_p2 * a_max / (j * j) {
         // inverse of d₂: δ = ω^{3/2}/√j
-        (delta * j.sqrt()).powf(2.0 / 3.0)
+        powf(delta * sqrt(j), 2.0 / 3.0)
     } else {
         // inverse of d₁: ω² + ω·a_max²/j − 2a_max·δ = 0
         let b = a_max_p2 / j;
-        (-b + (b * b + 8.0 * a_max * delta).sqrt()) / 2.0
+        (-b + sqrt(b * b + 8.0 * a_max * delta)) / 2.0
     }
 }
 

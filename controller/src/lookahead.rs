@@ -7,9 +7,10 @@
 //! axes" and lies on the vector from p^i to (p_t^i + Δ_t^la, p_e^i + Δ_e^la). We place the
 //! n-th position at the fraction (n_c − n + 1)/n_c of that vector, on both axes.
 
-use super::collision_det::collision_det;
-use super::obstacle::{wrap180, Rect};
-use super::{sgn, stop_dis, AxisLimits, AxisState};
+use crate::collision_det::collision_det;
+use crate::obstacle::{wrap180, Rect};
+use crate::math::{ceil, floor};
+use crate::{sgn, stop_dis, AxisLimits, AxisState};
 
 /// Eq. 4.2/4.3: `Δ^la = StopDis(ω, a) + sgn(ω)·δ`.
 #[inline]
@@ -31,12 +32,12 @@ pub fn lookahead_distance_at_rest(s: AxisState, cmd: f64, lim: &AxisLimits, barr
 }
 
 /// Eq. 4.7: `n_c = ⌈max(Δ_t^la) / w_t^o⌉`, with `max(Δ_t^la)` from
-/// [`super::max_lookahead`] and `w_t^o` the narrowest obstacle's traverse width. At least 1.
-pub fn equivalent_count(max_lookahead: f64, min_width: f64) -> usize {
+/// [`crate::max_lookahead`] and `w_t^o` the narrowest obstacle's traverse width. At least 1.
+pub fn equivalent_count(max_lookahead: f64, min_width: f64) -> u64 {
     if min_width.is_nan() || min_width <= 0.0 || min_width.is_infinite() {
         return 1;
     }
-    ((max_lookahead / min_width).ceil() as usize).max(1)
+    (ceil(max_lookahead / min_width) as u64).max(1)
 }
 
 /// All look-ahead positions of one control step (Alg. 4.1 line 1). The n_c equivalent
@@ -52,12 +53,12 @@ pub struct LookAhead {
     pub tra: [f64; 2],
     /// `[Δ_t^la, Δ_e^la]`
     pub delta: [f64; 2],
-    pub n_c: usize,
+    pub n_c: u64,
 }
 
 impl LookAhead {
     /// Fill in the positions for position `p` (traverse in [−180, 180)).
-    pub fn update(&mut self, p: [f64; 2], d_t: f64, d_e: f64, n_c: usize) {
+    pub fn update(&mut self, p: [f64; 2], d_t: f64, d_e: f64, n_c: u64) {
         self.cur = p;
         self.elv = [p[0], p[1] + d_e];
         self.tra = [wrap180(p[0] + d_t), p[1]];
@@ -68,8 +69,9 @@ impl LookAhead {
     /// Equivalent position n = 1…n_c, Eq. 4.8 (see the module note): the fraction
     /// (n_c − n + 1)/n_c of the look-ahead vector.
     #[inline]
-    pub fn equiv(&self, n: usize) -> [f64; 2] {
-        let f = (self.n_c - n + 1) as f64 / self.n_c as f64;
+    pub fn equiv(&self, n: u64) -> [f64; 2] {
+        // n ∈ 1..=n_c by the callers; saturating keeps any other n panic-free
+        let f = (self.n_c.saturating_sub(n).saturating_add(1)) as f64 / self.n_c as f64;
         [
             wrap180(self.cur[0] + self.delta[0] * f),
             self.cur[1] + self.delta[1] * f,
@@ -99,9 +101,9 @@ impl LookAhead {
             return;
         }
         let mut scan = |lo: f64, hi: f64| -> bool {
-            let k_lo = ((lo * n_c).ceil() as i64 - 1).max(1) as usize;
-            let k_hi = (((hi * n_c).floor() as i64) + 1).min(self.n_c as i64);
-            for k in k_lo..=(k_hi.max(0) as usize) {
+            let k_lo = (ceil(lo * n_c) as i64).saturating_sub(1).max(1) as u64;
+            let k_hi = (floor(hi * n_c) as i64).saturating_add(1).min(self.n_c as i64);
+            for k in k_lo..=(k_hi.max(0) as u64) {
                 let pt = self.equiv(self.n_c - k + 1);
                 if collision_det(pt, r) && !visit(pt) {
                     return false;
@@ -116,8 +118,8 @@ impl LookAhead {
         // traverse: p_t + f·d_t ∈ [t0 + 360m, t1 + 360m] for some whole m
         let (x0, x1) = (p_t + f_lo * d_t, p_t + f_hi * d_t);
         let (xa, xb) = (x0.min(x1), x0.max(x1));
-        let m_lo = ((xa - r.t[1]) / 360.0).floor() as i64 - 1;
-        let m_hi = ((xb - r.t[0]) / 360.0).ceil() as i64 + 1;
+        let m_lo = (floor((xa - r.t[1]) / 360.0) as i64).saturating_sub(1);
+        let m_hi = (ceil((xb - r.t[0]) / 360.0) as i64).saturating_add(1);
         for m in m_lo..=m_hi {
             let sh = 360.0 * m as f64;
             let (a, b) = ((r.t[0] + sh - p_t) / d_t, (r.t[1] + sh - p_t) / d_t);
@@ -140,7 +142,7 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         for _ in 0..20_000 {
             let mut la = LookAhead::default();
-            let n_c = rng.random_range(1..300);
+            let n_c: u64 = rng.random_range(1..300);
             la.update(
                 [
                     rng.random_range(-180.0..180.0),
@@ -158,7 +160,7 @@ mod tests {
                 ],
                 e: [rng.random_range(-20.0..30.0), 60.0],
             };
-            let full: Vec<usize> = (1..=n_c)
+            let full: Vec<u64> = (1..=n_c)
                 .filter(|&n| collision_det(la.equiv(n), &r))
                 .collect();
             let mut fast = Vec::new();
