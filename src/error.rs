@@ -73,22 +73,8 @@ pub fn write_atomic_with(
     fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
 ) -> Result<()> {
     use std::io::Write;
-    crate::output::check_output(path, &[])?;
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir).map_err(|e| Error::write(path, e))?;
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::input(format!("{}: not a file name", path.display())))?;
-    let tmp = tempfile::Builder::new()
-        .prefix(&format!(".{}.", name.to_string_lossy()))
-        .suffix(".tmp")
-        .tempfile_in(&dir)
-        .map_err(|e| Error::write(path, e))?;
+    let tmp = temp_beside(path)?;
     let tmp_path = tmp.path().to_path_buf();
-    crate::output::register(&tmp_path);
     let result = (|| -> std::io::Result<()> {
         // Test hook: hold the temporary file open a while, so a test can signal the process
         // while the file exists (tests/hostile_output.rs).
@@ -115,3 +101,58 @@ pub fn write_atomic_with(
     crate::output::unregister(&tmp_path);
     done
 }
+
+/// The checked final path's temporary file in the same folder (created with it), registered
+/// for removal on SIGINT/SIGTERM.
+fn temp_beside(path: &Path) -> Result<tempfile::NamedTempFile> {
+    crate::output::check_output(path, &[])?;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir).map_err(|e| Error::write(path, e))?;
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::input(format!("{}: not a file name", path.display())))?;
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!(".{}.", name.to_string_lossy()))
+        .suffix(".tmp")
+        .tempfile_in(&dir)
+        .map_err(|e| Error::write(path, e))?;
+    crate::output::register(tmp.path());
+    Ok(tmp)
+}
+
+/// Write several files as a set: each to a temporary file beside its final name first, then
+/// all renamed. A failure before the renames leaves none of them; the renames themselves are
+/// each atomic, so a reader sees every file either old or complete.
+pub fn write_atomic_set(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
+    use std::io::Write;
+    let mut staged = Vec::with_capacity(files.len());
+    for (path, bytes) in files {
+        let mut tmp = temp_beside(path)?;
+        let r = tmp
+            .write_all(bytes)
+            .and_then(|_| tmp.as_file().sync_all());
+        staged.push((path, tmp));
+        if let Err(e) = r {
+            for (_, t) in &staged {
+                crate::output::unregister(t.path());
+            }
+            return Err(Error::write(path, e));
+        }
+    }
+    let mut result = Ok(());
+    for (path, tmp) in staged {
+        let tmp_path = tmp.path().to_path_buf();
+        if result.is_ok() {
+            result = tmp
+                .persist(path)
+                .map(|_| ())
+                .map_err(|e| Error::write(path, e.error));
+        }
+        crate::output::unregister(&tmp_path);
+    }
+    result
+}
+

@@ -21,6 +21,9 @@ pub enum Format {
     Png,
     /// Master–slave rectangle atlas for End Damping (-o DIR).
     Rects,
+    /// End Damping controller data: a scenario's safety config and the grouped obstacles of
+    /// the driven section, as C for confmap_controller.h (-o DIR; needs --scenario).
+    Controller,
 }
 
 /// Export a `.cspace` file.
@@ -73,6 +76,10 @@ pub struct Args {
     /// rects: n_o, the most obstacle rectangles per slave pose (thesis Alg. 4.5) [default: 6].
     #[arg(long)]
     pub max_obstacles: Option<usize>,
+    /// controller: the scenario (contract §5) whose limits, barriers, elevation range, lag
+    /// and period the controller gets; for a 4-D file its `[master]` picks the section.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
     /// One JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -91,7 +98,7 @@ impl Args {
         flag(
             self.prefix.is_some(),
             "--prefix",
-            &[Format::C, Format::Rects],
+            &[Format::C, Format::Rects, Format::Controller],
         );
         flag(self.word.is_some(), "--word", &[Format::C]);
         flag(self.axes.is_some(), "--axes", &[Format::Png, Format::Rects]);
@@ -105,8 +112,9 @@ impl Args {
         flag(
             self.max_obstacles.is_some(),
             "--max-obstacles",
-            &[Format::Rects],
+            &[Format::Rects, Format::Controller],
         );
+        flag(self.scenario.is_some(), "--scenario", &[Format::Controller]);
         if wrong.is_empty() {
             Ok(())
         } else {
@@ -142,6 +150,13 @@ fn planned_outputs(a: &Args) -> Vec<PathBuf> {
                 .map(|e| a.output.join(format!("{p}.{e}")))
                 .collect()
         }
+        Format::Controller => {
+            let p = pre("confmap_cd");
+            vec![
+                a.output.join(format!("{p}.h")),
+                a.output.join(format!("{p}.c")),
+            ]
+        }
     }
 }
 
@@ -155,6 +170,7 @@ pub fn run(a: Args) -> Result<u8> {
         check_output_dir(&a.output, a.format)?;
         let mut inputs = vec![a.file.as_path()];
         inputs.extend(a.path.as_deref());
+        inputs.extend(a.scenario.as_deref());
         for p in planned_outputs(&a) {
             crate::output::check_output(&p, &inputs)?;
         }
@@ -248,6 +264,22 @@ pub fn run(a: Args) -> Result<u8> {
                 (a.output.join(format!("{prefix}.c")), c.into_bytes()),
             ]
         }
+        Format::Controller => {
+            let prefix = a
+                .prefix
+                .clone()
+                .unwrap_or_else(|| "confmap_cd".into());
+            let path = a.scenario.as_deref().ok_or_else(|| {
+                Error::input("--format controller needs --scenario SCENARIO.toml (its safety config)")
+            })?;
+            let sc = crate::damp::Scenario::load(path)?;
+            let data = export::controller::controller_data(&file, &sc, a.max_obstacles)?;
+            let (h, c) = data.c_sources(&prefix)?;
+            vec![
+                (a.output.join(format!("{prefix}.h")), h.into_bytes()),
+                (a.output.join(format!("{prefix}.c")), c.into_bytes()),
+            ]
+        }
     };
     check_output_dir(&a.output, a.format)?;
     for (k, (p, _)) in streamed.iter().enumerate() {
@@ -260,8 +292,13 @@ pub fn run(a: Args) -> Result<u8> {
         pb.finish_and_clear();
         r?;
     }
-    for (p, bytes) in &outputs {
-        write_atomic(p, bytes)?;
+    if a.format == Format::Controller {
+        // the header and the source belong together: both or neither under their names
+        crate::error::write_atomic_set(&outputs)?;
+    } else {
+        for (p, bytes) in &outputs {
+            write_atomic(p, bytes)?;
+        }
     }
     let files: Vec<String> = streamed
         .iter()
@@ -299,6 +336,13 @@ fn check_export_memory(a: &Args, file: &CSpaceFile) -> Result<()> {
         // About 12 characters per 32-bit word of C text (20 per 64-bit word).
         Format::C => estimate(n, 0.75, 1 << 20),
         Format::Png => 0,
+        // A copy of the occupancy (master–slave holds its own), one 2-D section unpacked and
+        // its grouping scratch.
+        Format::Controller => {
+            let ax = &file.header.axes;
+            let sec = ax.iter().map(|x| x.count as u64).fold(1u64, u64::max);
+            estimate(n, 0.125, sec.saturating_mul(sec).saturating_mul(8))
+        }
         // Per slave pose: its rectangles; per thread: one master section.
         Format::Rects => {
             let ax = &file.header.axes;
