@@ -158,7 +158,8 @@ pub fn blocks_vs_per_config(scene: &Scene, runs: usize) -> Result<Value> {
         let ratio = per["median_s"].as_f64().unwrap() / blk["median_s"].as_f64().unwrap();
         // Bit for bit (both paths agree exactly outside the band, and the band is queried one
         // configuration at a time by both), clearance included.
-        let same = po.occupancy == bo.occupancy && po.clearance == bo.clearance && po.band == bo.band;
+        let same =
+            po.occupancy == bo.occupancy && po.clearance == bo.clearance && po.band == bo.band;
         out.insert(
             name.into(),
             json!({"per_config": per, "blocks": blk, "speedup": ratio, "same_bits": same}),
@@ -180,15 +181,20 @@ pub fn growth(scene: &Scene, steps: &[f64], runs: usize, per_config_up_to: u64) 
             let (blk, bo) = timed_cpu(&s, &opts, engine::CpuMethod::Blocks, runs)?;
             let (per, same) = if n <= per_config_up_to {
                 let (p, po) = timed_cpu(&s, &opts, engine::CpuMethod::PerConfig, runs)?;
-                (Some(p), Some(po.occupancy == bo.occupancy && po.band == bo.band))
+                (
+                    Some(p),
+                    Some(po.occupancy == bo.occupancy && po.band == bo.band),
+                )
             } else {
                 (None, None)
             };
-            let speedup = per.as_ref().map(|p| {
-                p["median_s"].as_f64().unwrap() / blk["median_s"].as_f64().unwrap()
-            });
-            Ok(json!({"step_deg": step, "configs": n, "blocks": blk, "per_config": per,
-                      "speedup": speedup, "same_bits": same}))
+            let speedup = per
+                .as_ref()
+                .map(|p| p["median_s"].as_f64().unwrap() / blk["median_s"].as_f64().unwrap());
+            Ok(
+                json!({"step_deg": step, "configs": n, "blocks": blk, "per_config": per,
+                      "speedup": speedup, "same_bits": same}),
+            )
         })
         .collect::<Result<Vec<Value>>>()?;
     Ok(Value::Array(rows))

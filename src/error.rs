@@ -52,4 +52,4 @@ impl Error {
 
 // The one atomic writer lives in `crate::output` (with the checks it shares); re-exported here
 // because every writer of the library names it `error::write_atomic*`.
-pub use crate::output::{write_atomic, write_atomic_with, SLOW_WRITE_ENV};
+pub use crate::output::{write_atomic, write_atomic_set, write_atomic_with, SLOW_WRITE_ENV};

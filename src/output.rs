@@ -215,7 +215,37 @@ pub fn write_atomic_with(
     fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
 ) -> Result<()> {
     use std::io::Write;
-    use std::os::unix::fs::PermissionsExt;
+    let tmp = temp_beside(path)?;
+    let tmp_path = tmp.path().to_path_buf();
+    let result = (|| -> std::io::Result<()> {
+        // Test hook: hold the temporary file open a while, so a test can signal the process
+        // while the file exists (tests/hostile_output.rs).
+        if let Some(ms) = std::env::var(SLOW_WRITE_ENV)
+            .ok()
+            .and_then(|v| v.parse::<u64>().ok())
+        {
+            std::thread::sleep(std::time::Duration::from_millis(ms.min(60_000)));
+        }
+        let mut w = std::io::BufWriter::new(tmp.as_file().try_clone()?);
+        fill(&mut w)?;
+        w.flush()?;
+        finish_temp(&tmp)
+    })();
+    let done = match result {
+        // Dropping `tmp` removes the temporary file.
+        Err(e) => Err(Error::write(path, e)),
+        Ok(()) => tmp
+            .persist(path)
+            .map(|_| ())
+            .map_err(|e| Error::write(path, e.error)),
+    };
+    unregister(&tmp_path);
+    done
+}
+
+/// The checked final path's temporary file in the same folder (private, 0600, until
+/// [`finish_temp`]), registered for removal on SIGINT/SIGTERM; only the default `out/` is made.
+fn temp_beside(path: &Path) -> Result<tempfile::NamedTempFile> {
     check_output(path, &[])?;
     let dir = parent_of(path);
     if dir == Path::new(DEFAULT_DIR) {
@@ -229,35 +259,58 @@ pub fn write_atomic_with(
         .suffix(".tmp")
         .tempfile_in(&dir)
         .map_err(|e| Error::write(path, e))?;
-    let tmp_path = tmp.path().to_path_buf();
-    register(&tmp_path);
-    let result = (|| -> std::io::Result<()> {
-        // Test hook: hold the temporary file open a while, so a test can signal the process
-        // while the file exists (tests/hostile_output.rs).
-        if let Some(ms) = std::env::var(SLOW_WRITE_ENV)
-            .ok()
-            .and_then(|v| v.parse::<u64>().ok())
-        {
-            std::thread::sleep(std::time::Duration::from_millis(ms.min(60_000)));
+    register(tmp.path());
+    Ok(tmp)
+}
+
+/// Flush a finished temporary file to disk and give it the mode a plain create would.
+fn finish_temp(tmp: &tempfile::NamedTempFile) -> std::io::Result<()> {
+    use std::os::unix::fs::PermissionsExt;
+    tmp.as_file().sync_all()?;
+    tmp.as_file()
+        .set_permissions(std::fs::Permissions::from_mode(create_mode()))
+}
+
+/// Write several files as a set: each to a temporary file beside its final name first, then
+/// all renamed. A failure before the renames leaves none of them; the renames themselves are
+/// each atomic, so a reader sees every file either old or complete.
+pub fn write_atomic_set(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
+    use std::io::Write;
+    let mut staged: Vec<(&PathBuf, tempfile::NamedTempFile)> = Vec::with_capacity(files.len());
+    for (path, bytes) in files {
+        let tmp = match temp_beside(path) {
+            Ok(t) => t,
+            Err(e) => {
+                for (_, t) in &staged {
+                    unregister(t.path());
+                }
+                return Err(e);
+            }
+        };
+        let r = tmp
+            .as_file()
+            .write_all(bytes)
+            .and_then(|_| finish_temp(&tmp));
+        staged.push((path, tmp));
+        if let Err(e) = r {
+            for (_, t) in &staged {
+                unregister(t.path());
+            }
+            return Err(Error::write(path, e));
         }
-        let mut w = std::io::BufWriter::new(tmp.as_file().try_clone()?);
-        fill(&mut w)?;
-        w.flush()?;
-        w.get_ref().sync_all()?;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(create_mode()))?;
-        Ok(())
-    })();
-    let done = match result {
-        // Dropping `tmp` removes the temporary file.
-        Err(e) => Err(Error::write(path, e)),
-        Ok(()) => tmp
-            .persist(path)
-            .map(|_| ())
-            .map_err(|e| Error::write(path, e.error)),
-    };
-    unregister(&tmp_path);
-    done
+    }
+    let mut result = Ok(());
+    for (path, tmp) in staged {
+        let tmp_path = tmp.path().to_path_buf();
+        if result.is_ok() {
+            result = tmp
+                .persist(path)
+                .map(|_| ())
+                .map_err(|e| Error::write(path, e.error));
+        }
+        unregister(&tmp_path);
+    }
+    result
 }
 
 /// Refuse the same output twice in one command (e.g. `drive -o X --plot X`).

@@ -48,7 +48,10 @@ pub fn bar(len: u64, msg: &str) -> indicatif::ProgressBar {
     let pb = make_bar(len, msg);
     TAP.with(|t| {
         if let Some(tap) = t.borrow().as_ref() {
-            tap.0.lock().unwrap_or_else(|p| p.into_inner()).push(pb.clone());
+            tap.0
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .push(pb.clone());
         }
     });
     pb
@@ -115,7 +118,11 @@ fn watch_plain(pb: &indicatif::ProgressBar, msg: String, every: Duration) {
 pub fn plain_line(msg: &str, pos: u64, len: u64, elapsed: Duration) -> String {
     let s = elapsed.as_secs_f64().max(1e-9);
     let rate = pos as f64 / s;
-    let pct = if len > 0 { 100.0 * pos as f64 / len as f64 } else { 0.0 };
+    let pct = if len > 0 {
+        100.0 * pos as f64 / len as f64
+    } else {
+        0.0
+    };
     let eta = if pos > 0 && len > pos {
         human_duration((len - pos) as f64 / rate)
     } else {
@@ -194,7 +201,10 @@ mod tests {
     #[test]
     fn plain_lines_read_as_people_write() {
         let l = super::plain_line("reference", 1200, 1_166_400, Duration::from_secs(4));
-        assert_eq!(l, "progress: reference 1200/1166400 (0.1 %), 300/s, eta 1h 04m");
+        assert_eq!(
+            l,
+            "progress: reference 1200/1166400 (0.1 %), 300/s, eta 1h 04m"
+        );
         assert_eq!(
             super::plain_line("x", 0, 10, Duration::from_secs(10)),
             "progress: x 0/10 (0.0 %), 0.00/s, eta ?"
@@ -213,7 +223,9 @@ mod tests {
         b.inc(7); // past its length: counted as its length
         super::set_tap(None);
         let _c = super::bar(100, "not tapped");
-        std::thread::spawn(|| super::bar(1000, "other thread")).join().unwrap();
+        std::thread::spawn(|| super::bar(1000, "other thread"))
+            .join()
+            .unwrap();
         assert_eq!(tap.totals(), (9, 15));
     }
 }

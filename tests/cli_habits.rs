@@ -51,7 +51,14 @@ fn file_5deg() -> &'static Path {
         let f = d.path().join("5deg.cspace");
         let r = confmap(
             d.path(),
-            &["build", &scene_5deg(), "--backend", "cpu", "-o", f.to_str().unwrap()],
+            &[
+                "build",
+                &scene_5deg(),
+                "--backend",
+                "cpu",
+                "-o",
+                f.to_str().unwrap(),
+            ],
         );
         assert_eq!(r.code, 0, "{}", r.err);
         (d, f)
@@ -71,17 +78,33 @@ fn reports_of_inspect_scene_verify_drive_go_to_stdout() {
     let f = s(file_5deg());
     let r = confmap(d.path(), &["inspect", f]);
     assert_eq!(r.code, 0, "{}", r.err);
-    assert!(r.out.contains("configurations") && r.out.contains("axis"), "{}", r.out);
-    assert!(!r.err.contains("configurations"), "report on stderr: {}", r.err);
+    assert!(
+        r.out.contains("configurations") && r.out.contains("axis"),
+        "{}",
+        r.out
+    );
+    assert!(
+        !r.err.contains("configurations"),
+        "report on stderr: {}",
+        r.err
+    );
 
     let r = confmap(d.path(), &["scene", &scene_5deg()]);
     assert_eq!(r.code, 0, "{}", r.err);
-    assert!(r.out.contains("G1") && r.out.contains("checked pairs"), "{}", r.out);
+    assert!(
+        r.out.contains("G1") && r.out.contains("checked pairs"),
+        "{}",
+        r.out
+    );
     assert!(r.err.is_empty(), "{}", r.err);
 
     let r = confmap(d.path(), &["verify", &scene_5deg(), f, "--samples", "50"]);
     assert_eq!(r.code, 0, "{}", r.err);
-    assert!(r.out.contains("50 configurations against the surfaces"), "{}", r.out);
+    assert!(
+        r.out.contains("50 configurations against the surfaces"),
+        "{}",
+        r.out
+    );
     assert!(!r.err.contains("against the surfaces"), "{}", r.err);
 
     let sc = format!("{ROOT}/scenarios/narrow_left.toml");
@@ -92,7 +115,18 @@ fn reports_of_inspect_scene_verify_drive_go_to_stdout() {
 
     // --json: exactly one object on stdout, the build's report line on stderr.
     let o = d.path().join("x.cspace");
-    let r = confmap(d.path(), &["build", &scene_5deg(), "--backend", "cpu", "-o", s(&o), "--json"]);
+    let r = confmap(
+        d.path(),
+        &[
+            "build",
+            &scene_5deg(),
+            "--backend",
+            "cpu",
+            "-o",
+            s(&o),
+            "--json",
+        ],
+    );
     assert_eq!(r.code, 0, "{}", r.err);
     let v: serde_json::Value = serde_json::from_str(&r.out).expect("one JSON object");
     assert_eq!(v["configs"], 1_166_400);
@@ -115,7 +149,10 @@ fn with_closed_stdout(dir: &Path, args: &[&str]) -> (i32, String) {
         .stderr(Stdio::piped())
         .output()
         .unwrap();
-    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into())
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into(),
+    )
 }
 
 #[test]
@@ -132,16 +169,26 @@ fn closed_stdout_ends_quietly() {
     ] {
         let (code, err) = with_closed_stdout(d.path(), &args);
         assert_eq!(code, 0, "{args:?}: {err}");
-        assert!(!err.contains("panicked") && !err.contains("Broken pipe"), "{args:?}: {err}");
+        assert!(
+            !err.contains("panicked") && !err.contains("Broken pipe"),
+            "{args:?}: {err}"
+        );
     }
     // As a person types it: `| head -2` under pipefail.
     let o = Command::new("bash")
-        .args(["-c", &format!("set -o pipefail; '{BIN}' inspect '{f}' --json | head -2")])
+        .args([
+            "-c",
+            &format!("set -o pipefail; '{BIN}' inspect '{f}' --json | head -2"),
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 2);
-    assert!(o.stderr.is_empty(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 // ---- item 3: outputs get 0666 less the umask, temporary files stay private ----
@@ -166,7 +213,11 @@ fn outputs_get_the_mode_of_a_plain_create() {
             ])
             .output()
             .unwrap();
-        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
         assert_eq!(mode(&o), want, "umask {umask}");
     }
     // Another writer through the same door: plan -o under umask 022.
@@ -182,7 +233,11 @@ fn outputs_get_the_mode_of_a_plain_create() {
         ])
         .output()
         .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     assert_eq!(mode(&csv), 0o644);
 }
 
@@ -214,10 +269,17 @@ fn temporary_file_is_private_until_renamed() {
         if let Some(p) = found {
             break p;
         }
-        assert!(t0.elapsed() < Duration::from_secs(120), "no temporary file appeared");
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "no temporary file appeared"
+        );
         std::thread::sleep(Duration::from_millis(20));
     };
-    assert_eq!(mode(&tmp), 0o600, "{tmp:?} readable by others while written");
+    assert_eq!(
+        mode(&tmp),
+        0o600,
+        "{tmp:?} readable by others while written"
+    );
     assert!(child.wait().unwrap().success());
     assert_eq!(mode(&o), 0o644);
     assert!(!tmp.exists());
@@ -231,9 +293,16 @@ fn binary_copied_to_an_empty_folder_runs_its_main_job_and_lists_scenes() {
     let bin = d.path().join("confmap");
     std::fs::copy(BIN, &bin).unwrap();
     let run = |args: &[&str]| {
-        let o = Command::new(&bin).args(args).current_dir(d.path()).output().unwrap();
-        (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stdout).to_string(),
-         String::from_utf8_lossy(&o.stderr).to_string())
+        let o = Command::new(&bin)
+            .args(args)
+            .current_dir(d.path())
+            .output()
+            .unwrap();
+        (
+            o.status.code().unwrap_or(-1),
+            String::from_utf8_lossy(&o.stdout).to_string(),
+            String::from_utf8_lossy(&o.stderr).to_string(),
+        )
     };
     // The main job: no arguments builds the default scene into out/.
     let (code, _, err) = run(&[]);
@@ -248,7 +317,10 @@ fn binary_copied_to_an_empty_folder_runs_its_main_job_and_lists_scenes() {
 
     let (code, out, err) = run(&["scenes"]);
     assert_eq!(code, 0, "{err}");
-    assert!(out.contains("meshes/double_turret/scene.toml") && out.contains("(default)"), "{out}");
+    assert!(
+        out.contains("meshes/double_turret/scene.toml") && out.contains("(default)"),
+        "{out}"
+    );
     assert!(out.contains("meshes/dual_arm_cell/scene.toml"), "{out}");
 
     // --extract writes the same bytes as the checkout's meshes/.
@@ -256,18 +328,33 @@ fn binary_copied_to_an_empty_folder_runs_its_main_job_and_lists_scenes() {
     assert_eq!(code, 0, "{err}");
     let mut n = 0;
     for (rel, root) in walk(Path::new(ROOT), "meshes") {
-        assert_eq!(std::fs::read(d.path().join("x").join(&rel)).unwrap(), std::fs::read(root).unwrap(), "{rel}");
+        assert_eq!(
+            std::fs::read(d.path().join("x").join(&rel)).unwrap(),
+            std::fs::read(root).unwrap(),
+            "{rel}"
+        );
         n += 1;
     }
     assert!(n > 10);
 
     // A bundled scene builds the same bits as the checkout's file (same scene_sha256 too).
-    let (code, _, err) = run(&["build", "meshes/double_turret/scene_5deg.toml", "--backend", "cpu", "-o", "b.cspace"]);
+    let (code, _, err) = run(&[
+        "build",
+        "meshes/double_turret/scene_5deg.toml",
+        "--backend",
+        "cpu",
+        "-o",
+        "b.cspace",
+    ]);
     assert_eq!(code, 0, "{err}");
     let h = |p: &Path| {
-        let v: serde_json::Value = serde_json::from_str(
-            &confmap(d.path(), &["inspect", s(p), "--json"]).out).unwrap();
-        (v["scene_sha256"].clone(), v["colliding"].clone(), v["sections"].clone())
+        let v: serde_json::Value =
+            serde_json::from_str(&confmap(d.path(), &["inspect", s(p), "--json"]).out).unwrap();
+        (
+            v["scene_sha256"].clone(),
+            v["colliding"].clone(),
+            v["sections"].clone(),
+        )
     };
     assert_eq!(h(&d.path().join("b.cspace")), h(file_5deg()));
 }
@@ -292,7 +379,14 @@ fn progress_lines_in_logs_within_15_s() {
     let d = tempfile::tempdir().unwrap();
     // The reference backend on 1.2 M configurations: minutes of work.
     let mut child = Command::new(BIN)
-        .args(["build", &scene_5deg(), "--backend", "reference", "-o", "r.cspace"])
+        .args([
+            "build",
+            &scene_5deg(),
+            "--backend",
+            "reference",
+            "-o",
+            "r.cspace",
+        ])
         .current_dir(d.path())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -321,7 +415,10 @@ fn progress_lines_in_logs_within_15_s() {
     let _ = child.wait();
     let line = line.unwrap_or_else(|| panic!("no progress line within 15 s; stderr: {seen:?}"));
     // `progress: reference 1234/1166400 (0.1 %), 310/s, eta 1h 02m`
-    assert!(line.contains("reference ") && line.contains("/1166400 (") && line.contains("/s, eta "), "{line}");
+    assert!(
+        line.contains("reference ") && line.contains("/1166400 (") && line.contains("/s, eta "),
+        "{line}"
+    );
     assert!(!d.path().join("r.cspace").exists());
 }
 
@@ -337,7 +434,16 @@ fn output_paths_missing_folder_is_2_a_file_as_folder_is_1() {
     let cases: Vec<Vec<&str>> = vec![
         vec!["build", &sc5, "--backend", "cpu", "-o", "OUT/x.cspace"],
         vec!["drive", &sc, "-o", "OUT/run.csv"],
-        vec!["plan", f, "--start", "40,-10,320,50", "--target", "300,55,50,-5", "-o", "OUT/p.csv"],
+        vec![
+            "plan",
+            f,
+            "--start",
+            "40,-10,320,50",
+            "--target",
+            "300,55,50,-5",
+            "-o",
+            "OUT/p.csv",
+        ],
         vec!["view", f, "-o", "OUT/v.html"],
         vec!["export", f, "--format", "npy", "-o", "OUT/npy"],
         vec!["scenes", "--extract", "OUT/x"],
@@ -347,14 +453,22 @@ fn output_paths_missing_folder_is_2_a_file_as_folder_is_1() {
         let args: Vec<&str> = missing.iter().map(String::as_str).collect();
         let r = confmap(d.path(), &args);
         assert_eq!(r.code, 2, "{args:?}: {}", r.err);
-        assert!(r.err.contains("no/such") && r.err.contains("does not exist"), "{args:?}: {}", r.err);
+        assert!(
+            r.err.contains("no/such") && r.err.contains("does not exist"),
+            "{args:?}: {}",
+            r.err
+        );
         assert!(!d.path().join("no").exists(), "{args:?} made the folder");
 
         let file: Vec<String> = c.iter().map(|a| a.replace("OUT/", "afile/")).collect();
         let args: Vec<&str> = file.iter().map(String::as_str).collect();
         let r = confmap(d.path(), &args);
         assert_eq!(r.code, 1, "{args:?}: {}", r.err);
-        assert!(r.err.contains("afile") && r.err.contains("not a folder"), "{args:?}: {}", r.err);
+        assert!(
+            r.err.contains("afile") && r.err.contains("not a folder"),
+            "{args:?}: {}",
+            r.err
+        );
     }
     // Only the default out/ is made.
     let r = confmap(d.path(), &["build", &scene_5deg(), "--backend", "cpu"]);
@@ -370,24 +484,67 @@ fn snapped_angles_are_said_on_stderr() {
     let f = s(file_5deg());
     let r = confmap(d.path(), &["query", f, "--at", "0,11,180,10"]);
     assert_eq!(r.code, 0, "{}", r.err);
-    assert!(r.err.contains("note: --at snapped to the grid: 0,10,180,10 (e1 11 → 10)"), "{}", r.err);
+    assert!(
+        r.err
+            .contains("note: --at snapped to the grid: 0,10,180,10 (e1 11 → 10)"),
+        "{}",
+        r.err
+    );
     // On-grid angles (a full turn more on a wrapping axis too): no note.
     let r = confmap(d.path(), &["query", f, "--at", "360,10,-180,10"]);
     assert_eq!(r.code, 0, "{}", r.err);
     assert!(r.err.is_empty(), "{}", r.err);
 
-    let r = confmap(d.path(), &["plan", f, "--start", "40,-10,320,50", "--target", "302,54,50,-5"]);
+    let r = confmap(
+        d.path(),
+        &[
+            "plan",
+            f,
+            "--start",
+            "40,-10,320,50",
+            "--target",
+            "302,54,50,-5",
+        ],
+    );
     assert_eq!(r.code, 0, "{}", r.err);
-    assert!(r.err.contains("note: --target snapped to the grid: 300,55,50,-5 (t1 302 → 300, e1 54 → 55)"), "{}", r.err);
+    assert!(
+        r.err.contains(
+            "note: --target snapped to the grid: 300,55,50,-5 (t1 302 → 300, e1 54 → 55)"
+        ),
+        "{}",
+        r.err
+    );
     assert!(!r.err.contains("--start snapped"), "{}", r.err);
     let rows = r.out.lines().filter(|l| l.contains(',')).count();
     assert!(rows > 2, "{}", r.out);
 
-    let r = confmap(d.path(), &["plan", f, "--start", "40,-10,320,50", "--target", "300,55,50,-5", "-o", "p.csv"]);
+    let r = confmap(
+        d.path(),
+        &[
+            "plan",
+            f,
+            "--start",
+            "40,-10,320,50",
+            "--target",
+            "300,55,50,-5",
+            "-o",
+            "p.csv",
+        ],
+    );
     assert_eq!(r.code, 0, "{}", r.err);
     let csv = std::fs::read_to_string(d.path().join("p.csv")).unwrap();
-    assert!(r.out.contains(&format!("wrote p.csv ({} rows)", csv.lines().count() - 1)), "{}", r.out);
-    assert_eq!(r.out.lines().count(), 2, "the CSV again on stdout: {}", r.out);
+    assert!(
+        r.out
+            .contains(&format!("wrote p.csv ({} rows)", csv.lines().count() - 1)),
+        "{}",
+        r.out
+    );
+    assert_eq!(
+        r.out.lines().count(),
+        2,
+        "the CSV again on stdout: {}",
+        r.out
+    );
 }
 
 // ---- item 8: habits people expect ----
@@ -395,10 +552,18 @@ fn snapped_angles_are_said_on_stderr() {
 #[test]
 fn completions_version_help() {
     let d = tempfile::tempdir().unwrap();
-    for (sh, mark) in [("bash", "complete -F"), ("zsh", "#compdef confmap"), ("fish", "complete -c confmap")] {
+    for (sh, mark) in [
+        ("bash", "complete -F"),
+        ("zsh", "#compdef confmap"),
+        ("fish", "complete -c confmap"),
+    ] {
         let r = confmap(d.path(), &["completions", sh]);
         assert_eq!(r.code, 0, "{}", r.err);
-        assert!(r.out.contains(mark), "{sh}: {}", &r.out[..r.out.len().min(300)]);
+        assert!(
+            r.out.contains(mark),
+            "{sh}: {}",
+            &r.out[..r.out.len().min(300)]
+        );
         for sub in ["build", "scenes", "verify", "completions"] {
             assert!(r.out.contains(sub), "{sh} lacks {sub}");
         }
@@ -408,17 +573,45 @@ fn completions_version_help() {
 
     let r = confmap(d.path(), &["--version"]);
     assert_eq!(r.code, 0);
-    let commit = Command::new("git").args(["rev-parse", "--short=12", "HEAD"]).current_dir(ROOT).output().ok()
-        .filter(|o| o.status.success()).map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    let commit = Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .current_dir(ROOT)
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
     // The binary records the commit it was built from (build.rs reruns when HEAD moves).
     let want = commit.unwrap_or_else(|| "unknown".into());
-    assert!(r.out.contains(&format!("(commit {want};")), "{} vs HEAD {want}", r.out);
-    assert!(r.out.starts_with(&format!("confmap {}", env!("CARGO_PKG_VERSION"))), "{}", r.out);
-    assert!(r.out.contains(if cfg!(feature = "gpu") { "features: gpu" } else { "features: none" }), "{}", r.out);
+    assert!(
+        r.out.contains(&format!("(commit {want};")),
+        "{} vs HEAD {want}",
+        r.out
+    );
+    assert!(
+        r.out
+            .starts_with(&format!("confmap {}", env!("CARGO_PKG_VERSION"))),
+        "{}",
+        r.out
+    );
+    assert!(
+        r.out.contains(if cfg!(feature = "gpu") {
+            "features: gpu"
+        } else {
+            "features: none"
+        }),
+        "{}",
+        r.out
+    );
 
     let r = confmap(d.path(), &["--help"]);
     assert_eq!(r.code, 0);
-    assert!(r.out.contains("With no command, confmap runs `confmap build`") && r.out.contains("Examples:"), "{}", r.out);
+    assert!(
+        r.out
+            .contains("With no command, confmap runs `confmap build`")
+            && r.out.contains("Examples:"),
+        "{}",
+        r.out
+    );
 
     let r = confmap(d.path(), &["view", "--help"]);
     assert_eq!(r.out.matches("view.html").count(), 1, "{}", r.out);
@@ -438,16 +631,26 @@ fn only_the_stdout_door_prints_to_stdout() {
             continue;
         }
         let mut text = String::new();
-        std::fs::File::open(&p).unwrap().read_to_string(&mut text).unwrap();
+        std::fs::File::open(&p)
+            .unwrap()
+            .read_to_string(&mut text)
+            .unwrap();
         for (i, l) in text.lines().enumerate() {
             let t = l.trim_start();
             if t.starts_with("//") {
                 continue;
             }
-            if t.contains("println!(") && !t.contains("eprintln!(") || t.contains("print!(") && !t.contains("eprint!(") && !t.contains("println!(") || t.contains("std::io::stdout()") && rel != "src/cli/stdout.rs" {
+            if t.contains("println!(") && !t.contains("eprintln!(")
+                || t.contains("print!(") && !t.contains("eprint!(") && !t.contains("println!(")
+                || t.contains("std::io::stdout()") && rel != "src/cli/stdout.rs"
+            {
                 bad.push(format!("{rel}:{}: {t}", i + 1));
             }
         }
     }
-    assert!(bad.is_empty(), "print through crate::cli::outln! (src/cli/stdout.rs):\n{}", bad.join("\n"));
+    assert!(
+        bad.is_empty(),
+        "print through crate::cli::outln! (src/cli/stdout.rs):\n{}",
+        bad.join("\n")
+    );
 }

@@ -149,8 +149,15 @@ fn doc_files() -> Vec<PathBuf> {
 
 /// Run the blocks of every doc (`long` ones too when `long`); returns the failures.
 fn run_docs(long: bool) -> (usize, Vec<String>) {
-    let bin_dir = Path::new(env!("CARGO_BIN_EXE_confmap")).parent().unwrap().to_path_buf();
-    let path = format!("{}:{}", bin_dir.display(), std::env::var("PATH").unwrap_or_default());
+    let bin_dir = Path::new(env!("CARGO_BIN_EXE_confmap"))
+        .parent()
+        .unwrap()
+        .to_path_buf();
+    let path = format!(
+        "{}:{}",
+        bin_dir.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
     let bless = std::env::var("CONFMAP_DOCS_BLESS").is_ok_and(|v| v == "1");
     let mut fails = Vec::new();
     let mut ran = 0;
@@ -161,7 +168,10 @@ fn run_docs(long: bool) -> (usize, Vec<String>) {
             continue;
         }
         let tmp = tempfile::tempdir().unwrap();
-        copy_dir(&Path::new(ROOT).join("scenarios"), &tmp.path().join("scenarios"));
+        copy_dir(
+            &Path::new(ROOT).join("scenarios"),
+            &tmp.path().join("scenarios"),
+        );
         std::fs::create_dir_all(tmp.path().join("docs/img")).unwrap();
         for b in bs.iter().filter(|b| long || !b.long) {
             for c in &b.cmds {
@@ -190,7 +200,10 @@ fn run_docs(long: bool) -> (usize, Vec<String>) {
             }
         }
         // Pictures: what the commands drew must be what the docs show.
-        for e in std::fs::read_dir(tmp.path().join("docs/img")).unwrap().flatten() {
+        for e in std::fs::read_dir(tmp.path().join("docs/img"))
+            .unwrap()
+            .flatten()
+        {
             let committed = Path::new(ROOT).join("docs/img").join(e.file_name());
             let made = std::fs::read(e.path()).unwrap();
             if std::fs::read(&committed).ok().as_deref() != Some(&made[..]) {
@@ -213,14 +226,24 @@ fn run_docs(long: bool) -> (usize, Vec<String>) {
 fn documented_commands_print_what_the_docs_say() {
     let (ran, fails) = run_docs(false);
     assert!(ran >= 10, "only {ran} documented commands found");
-    assert!(fails.is_empty(), "{} of {ran} documented commands drifted:\n\n{}", fails.len(), fails.join("\n\n"));
+    assert!(
+        fails.is_empty(),
+        "{} of {ran} documented commands drifted:\n\n{}",
+        fails.len(),
+        fails.join("\n\n")
+    );
 }
 
 #[test]
 #[ignore = "long documented examples (W6, GPU clearance): cargo test --release --test docs -- --ignored"]
 fn documented_long_commands_print_what_the_docs_say() {
     let (ran, fails) = run_docs(true);
-    assert!(fails.is_empty(), "{} of {ran} documented commands drifted:\n\n{}", fails.len(), fails.join("\n\n"));
+    assert!(
+        fails.is_empty(),
+        "{} of {ran} documented commands drifted:\n\n{}",
+        fails.len(),
+        fails.join("\n\n")
+    );
 }
 
 /// The repository's copy of the interface contract follows shared/spec/contract.md, where that
@@ -230,11 +253,21 @@ fn contract_copy_follows_the_shared_spec() {
     let shared = Path::new(ROOT).join("../shared/spec/contract.md");
     let copy = std::fs::read_to_string(Path::new(ROOT).join("docs/contract.md")).unwrap();
     match std::fs::read_to_string(&shared) {
-        Ok(s) => assert!(s == copy, "docs/contract.md differs from {}: copy it over", shared.display()),
-        Err(_) => eprintln!("\n!!! {} not found: docs/contract.md not compared\n", shared.display()),
+        Ok(s) => assert!(
+            s == copy,
+            "docs/contract.md differs from {}: copy it over",
+            shared.display()
+        ),
+        Err(_) => eprintln!(
+            "\n!!! {} not found: docs/contract.md not compared\n",
+            shared.display()
+        ),
     }
     let readme = std::fs::read_to_string(Path::new(ROOT).join("README.md")).unwrap();
-    assert!(readme.contains("(docs/contract.md)") && !readme.contains("../shared/"), "README links the contract outside the repository");
+    assert!(
+        readme.contains("(docs/contract.md)") && !readme.contains("../shared/"),
+        "README links the contract outside the repository"
+    );
 }
 
 #[test]

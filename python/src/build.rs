@@ -81,13 +81,23 @@ pub fn build(
             .spawn(move || {
                 confmap::progress::set_tap(Some(tap));
                 let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    run(&scene_path, &sc, backend, &opts, slab_mode, shard_of.as_ref(), &cancel)
+                    run(
+                        &scene_path,
+                        &sc,
+                        backend,
+                        &opts,
+                        slab_mode,
+                        shard_of.as_ref(),
+                        &cancel,
+                    )
                 }))
                 .unwrap_or_else(|p| Err((Kind::Plain, Error::runtime(panic_text(p)))));
                 // Nobody listens after Ctrl-C: the result is dropped here.
                 let _ = tx.send(r);
             })
-            .map_err(|e| crate::errors::Failure::new_err(format!("build: cannot start a thread: {e}")))?;
+            .map_err(|e| {
+                crate::errors::Failure::new_err(format!("build: cannot start a thread: {e}"))
+            })?;
     }
     let rx = std::sync::Mutex::new(rx); // shared with the GIL-free closure below
     let result = loop {
@@ -99,7 +109,9 @@ pub fn build(
         match got {
             Ok(r) => break r,
             Err(mpsc::RecvTimeoutError::Timeout) => {
-                let polled = py.check_signals().and_then(|()| report.update(py, tap.totals()));
+                let polled = py
+                    .check_signals()
+                    .and_then(|()| report.update(py, tap.totals()));
                 if let Err(e) = polled {
                     cancel.store(true, Ordering::Relaxed);
                     report.close(py);
@@ -107,7 +119,10 @@ pub fn build(
                 }
             }
             Err(mpsc::RecvTimeoutError::Disconnected) => {
-                break Err((Kind::Plain, Error::runtime("build: the build thread ended without a result")))
+                break Err((
+                    Kind::Plain,
+                    Error::runtime("build: the build thread ended without a result"),
+                ))
             }
         }
     };
@@ -123,16 +138,23 @@ pub fn build(
 fn shard_arg(obj: &Bound<'_, PyAny>) -> PyResult<shard::Shard> {
     let text = match obj.extract::<(i64, i64)>() {
         Ok((i, n)) => format!("{i}/{n}"),
-        Err(_) => obj.extract::<String>().map_err(|_| {
-            InputError::new_err("--shard: expected (I, N) or \"I/N\"")
-        })?,
+        Err(_) => obj
+            .extract::<String>()
+            .map_err(|_| InputError::new_err("--shard: expected (I, N) or \"I/N\""))?,
     };
     text.parse().py_err()
 }
 
 /// The scene, or its `[[cspace]]` group `group` (contract §4).
 fn pick_group(scene: &Scene, group: Option<&str>) -> PyResult<Scene> {
-    let names = || scene.groups.iter().map(|g| g.name.as_str()).collect::<Vec<_>>().join(", ");
+    let names = || {
+        scene
+            .groups
+            .iter()
+            .map(|g| g.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     match group {
         None if scene.groups.is_empty() => Ok(scene.clone()),
         None => Err(InputError::new_err(format!(
@@ -169,7 +191,11 @@ fn run(
     cancel: &AtomicBool,
 ) -> Outcome {
     let plain = |e: Error| (Kind::Plain, e);
-    let backend_kind = if backend == Backend::Gpu { Kind::Gpu } else { Kind::Plain };
+    let backend_kind = if backend == Backend::Gpu {
+        Kind::Gpu
+    } else {
+        Kind::Plain
+    };
     let res = match slab_mode.rows(sc, opts) {
         None => {
             engine::check_memory(scene_path, sc, opts).map_err(plain)?;
@@ -197,7 +223,8 @@ fn run(
         }
     };
     if backend == Backend::Auto && res.backend == "gpu" {
-        let c = engine::cross_check::run(sc, opts, &res, engine::cross_check::AUTO_SAMPLES, 0x9c0ffee);
+        let c =
+            engine::cross_check::run(sc, opts, &res, engine::cross_check::AUTO_SAMPLES, 0x9c0ffee);
         c.verdict(res.backend).map_err(|e| (Kind::Gpu, e))?;
     }
     let label = format!("C-space of scene `{}`", sc.name);
@@ -205,7 +232,12 @@ fn run(
 }
 
 /// The file `confmap build` writes for this build (`cli::build::write_file_shard`'s header).
-fn to_file(sc: &Scene, mut res: BuildOutput, opts: &BuildOptions, shard_of: Option<&shard::ShardOf>) -> CSpaceFile {
+fn to_file(
+    sc: &Scene,
+    mut res: BuildOutput,
+    opts: &BuildOptions,
+    shard_of: Option<&shard::ShardOf>,
+) -> CSpaceFile {
     let disp = engine::certify::displacement_per_step(sc);
     let mut f = CSpaceFile::new(
         &sc.name,
@@ -235,7 +267,10 @@ fn to_file(sc: &Scene, mut res: BuildOutput, opts: &BuildOptions, shard_of: Opti
     );
     if let Some(s) = shard_of {
         h.extra.insert(shard::KEY.into(), s.header_value());
-        h.extra.insert(shard::KEY_AXIS0.into(), serde_json::to_value(&s.axis0).expect("axis"));
+        h.extra.insert(
+            shard::KEY_AXIS0.into(),
+            serde_json::to_value(&s.axis0).expect("axis"),
+        );
     }
     f
 }
@@ -268,7 +303,10 @@ impl<'py> Progress<'py> {
                 return Ok(Progress::Off);
             }
             let Ok(m) = py.import("tqdm.auto") else {
-                return Ok(Progress::Text(py.import("sys")?.getattr("stderr")?, (u64::MAX, 0)));
+                return Ok(Progress::Text(
+                    py.import("sys")?.getattr("stderr")?,
+                    (u64::MAX, 0),
+                ));
             };
             let kw = pyo3::types::PyDict::new(py);
             kw.set_item("desc", "build")?;
@@ -308,7 +346,10 @@ impl<'py> Progress<'py> {
                 if *last != now {
                     *last = now;
                     let pct = 100.0 * now.0 as f64 / now.1.max(1) as f64;
-                    err.call_method1("write", (format!("\rbuild: {}/{} ({pct:.0} %)", now.0, now.1),))?;
+                    err.call_method1(
+                        "write",
+                        (format!("\rbuild: {}/{} ({pct:.0} %)", now.0, now.1),),
+                    )?;
                 }
                 Ok(())
             }

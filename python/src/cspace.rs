@@ -139,9 +139,10 @@ impl CSpace {
         match &self.store {
             Store::Owned(m) => Ok(f(&Self::lock(m).occupancy)),
             Store::Mapped { .. } => {
-                let bm = Bitmap::from_words(self.words().to_vec(), self.configs()).map_err(|e| {
-                    Error::input(format!("{}: section `occupancy`: {e}", self.label))
-                })?;
+                let bm =
+                    Bitmap::from_words(self.words().to_vec(), self.configs()).map_err(|e| {
+                        Error::input(format!("{}: section `occupancy`: {e}", self.label))
+                    })?;
                 Ok(f(&bm))
             }
         }
@@ -273,7 +274,10 @@ impl CSpace {
     fn occupancy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<bool>>> {
         let n = self.configs();
         confmap::resources::check_memory(
-            &format!("{}: the occupancy of {n} configurations as a bool array", self.label),
+            &format!(
+                "{}: the occupancy of {n} configurations as a bool array",
+                self.label
+            ),
             n as u64,
         )
         .py_err()?;
@@ -296,7 +300,11 @@ impl CSpace {
     /// keys holding arrays: ``index`` (N, n) int64, ``angles`` (N, n) float64, ``collision``
     /// (N,) bool, ``clearance_mm`` (N,) float32 or ``None``. An angle outside a non-wrapping
     /// axis raises ``InputError`` (for an array, naming its row).
-    fn query<'py>(&self, py: Python<'py>, angles: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    fn query<'py>(
+        &self,
+        py: Python<'py>,
+        angles: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let np = py.import("numpy")?;
         let arr = np.call_method1("asarray", (angles, np.getattr("float64")?))?;
         let arr: PyReadonlyArrayDyn<f64> = arr.extract()?;
@@ -309,12 +317,16 @@ impl CSpace {
                 d.set_item("index", idx.clone())?;
                 d.set_item("angles", self.grid.angles(&idx))?;
                 d.set_item("collision", self.bit(i))?;
-                d.set_item("clearance_mm", self.clearance_values().map(|c| c[i].to_f32()))?;
+                d.set_item(
+                    "clearance_mm",
+                    self.clearance_values().map(|c| c[i].to_f32()),
+                )?;
             }
             2 => {
                 let v = arr.as_array();
                 let (rows, n) = (v.shape()[0], v.shape()[1]);
-                let (mut index, mut snapped) = (Vec::with_capacity(rows * n), Vec::with_capacity(rows * n));
+                let (mut index, mut snapped) =
+                    (Vec::with_capacity(rows * n), Vec::with_capacity(rows * n));
                 let (mut collision, mut clearance) = (Vec::with_capacity(rows), Vec::new());
                 let clr = self.clearance_values();
                 for (r, row) in v.outer_iter().enumerate() {
@@ -331,19 +343,20 @@ impl CSpace {
                     index.extend(idx.iter().map(|&x| x as i64));
                 }
                 d.set_item("index", PyArray1::from_vec(py, index).reshape([rows, n])?)?;
-                d.set_item("angles", PyArray1::from_vec(py, snapped).reshape([rows, n])?)?;
+                d.set_item(
+                    "angles",
+                    PyArray1::from_vec(py, snapped).reshape([rows, n])?,
+                )?;
                 d.set_item("collision", PyArray1::from_vec(py, collision))?;
                 match clr {
                     Some(_) => d.set_item("clearance_mm", PyArray1::from_vec(py, clearance))?,
                     None => d.set_item("clearance_mm", py.None())?,
                 }
             }
-            k => {
-                return Err(InputError::new_err(format!(
-                    "query: angles must be one configuration or an (N, {}) array, not {k}-dimensional",
-                    self.grid.dims()
-                )))
-            }
+            k => return Err(InputError::new_err(format!(
+                "query: angles must be one configuration or an (N, {}) array, not {k}-dimensional",
+                self.grid.dims()
+            ))),
         }
         Ok(d)
     }
@@ -442,7 +455,8 @@ pub fn open(py: Python<'_>, path: PathBuf, check: bool) -> PyResult<CSpace> {
         let f = py.detach(|| CSpaceFile::read(&path)).py_err()?;
         return Ok(CSpace::owned(f, label));
     }
-    let file = std::fs::File::open(&path).map_err(|e| crate::errors::to_py(Error::read(&path, e)))?;
+    let file =
+        std::fs::File::open(&path).map_err(|e| crate::errors::to_py(Error::read(&path, e)))?;
     // SAFETY: the mapping is read-only; a file truncated by another process while mapped makes
     // reads fault (documented above), as with any memory-mapped reader.
     let map = unsafe { memmap2::MmapOptions::new().map(&file) }

@@ -41,7 +41,14 @@ pub fn plan<'py>(
             cs.with_bitmap(|occ| -> Result<Option<Path>> {
                 for (what, ang, c) in [("start", &start, &s), ("target", &target, &t)] {
                     if occ.get(grid.index(c)) {
-                        return Err(collision_error(what, ang, c, grid, nearest_free(grid, occ, c), cs.label()));
+                        return Err(collision_error(
+                            what,
+                            ang,
+                            c,
+                            grid,
+                            nearest_free(grid, occ, c),
+                            cs.label(),
+                        ));
                     }
                 }
                 let p = if method == "full" {
@@ -86,7 +93,11 @@ fn collision_error(
     file: &str,
 ) -> Error {
     let near = match near {
-        Some(n) => format!("nearest free cell: {} (grid {:?})", fmt_angles(&grid.angles(&n)), n),
+        Some(n) => format!(
+            "nearest free cell: {} (grid {:?})",
+            fmt_angles(&grid.angles(&n)),
+            n
+        ),
         None => "the C-space has no free cell".into(),
     };
     Error::input(format!(
@@ -97,7 +108,13 @@ fn collision_error(
 }
 
 /// `--method full` bounded by [`FULL_MAX_WORK`], with `confmap plan`'s message past it.
-fn full_bounded(grid: &Grid, occ: &Bitmap, s: &[usize], t: &[usize], file: &str) -> Result<Option<Path>> {
+fn full_bounded(
+    grid: &Grid,
+    occ: &Bitmap,
+    s: &[usize],
+    t: &[usize],
+    file: &str,
+) -> Result<Option<Path>> {
     match FullPlanner::new(grid, occ).plan_bounded(s, t, FULL_MAX_WORK, &mut |_| {}) {
         Ok((p, _)) => Ok(p),
         Err(w) => Err(Error::input(format!(
@@ -154,13 +171,17 @@ pub fn verify<'py>(
         Ok(c) => c.get(),
         Err(_) => {
             let path: PathBuf = cspace.extract().map_err(|_| {
-                pyo3::exceptions::PyTypeError::new_err("cspace: expected a confmap.CSpace or a path")
+                pyo3::exceptions::PyTypeError::new_err(
+                    "cspace: expected a confmap.CSpace or a path",
+                )
             })?;
             opened = crate::cspace::open(py, path, false)?;
             &opened
         }
     };
-    let file = cs.source().map_or_else(|| PathBuf::from(cs.label()), |p| p.to_path_buf());
+    let file = cs
+        .source()
+        .map_or_else(|| PathBuf::from(cs.label()), |p| p.to_path_buf());
     let opts = sample::Options {
         count,
         seed,

@@ -31,9 +31,7 @@ impl Scene {
     /// Load a scene TOML (str or os.PathLike). The GIL is released while meshes load.
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Scene> {
-        let s = py
-            .detach(|| confmap::scene::Scene::load(&path))
-            .py_err()?;
+        let s = py.detach(|| confmap::scene::Scene::load(&path)).py_err()?;
         Ok(Scene { inner: Arc::new(s) })
     }
 

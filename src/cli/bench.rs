@@ -153,7 +153,10 @@ fn gpu_suite(json: bool) -> Result<Value> {
         .iter()
         .map(|s| crate::cli::scenes::resolve(std::path::Path::new(s)))
         .collect::<Result<Vec<_>>>()?;
-    let paths: Vec<String> = bundled.iter().map(|r| r.path.display().to_string()).collect();
+    let paths: Vec<String> = bundled
+        .iter()
+        .map(|r| r.path.display().to_string())
+        .collect();
     let scenes: Vec<&str> = paths.iter().map(String::as_str).collect();
     let mut runs = Vec::new();
     let mut last_err = None;
@@ -167,7 +170,7 @@ fn gpu_suite(json: bool) -> Result<Value> {
             }
         };
         let v = crate::gpu::bench::run(Some(&ctx), &scenes, false)?;
-        crate::cli::reportln!(json,"  adapter: {}", ctx.describe());
+        crate::cli::reportln!(json, "  adapter: {}", ctx.describe());
         for r in v["scenes"].as_array().into_iter().flatten() {
             let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
             crate::cli::reportln!(json,
@@ -209,8 +212,9 @@ fn planner_file() -> Result<PathBuf> {
     let out = Path::new(crate::output::DEFAULT_DIR).join("double-turret-5deg.cspace");
     if !out.exists() {
         crate::output::output_dir(Path::new(crate::output::DEFAULT_DIR))?;
-        let bundled =
-            crate::cli::scenes::resolve(std::path::Path::new("meshes/double_turret/scene_5deg.toml"))?;
+        let bundled = crate::cli::scenes::resolve(std::path::Path::new(
+            "meshes/double_turret/scene_5deg.toml",
+        ))?;
         let scene = crate::scene::Scene::load(&bundled.path)?;
         let opts = crate::engine::BuildOptions {
             clearance: true,
@@ -230,16 +234,22 @@ fn planner_file() -> Result<PathBuf> {
 }
 
 fn print_planner(v: &Value, json: bool) {
-    crate::cli::reportln!(json,
+    crate::cli::reportln!(
+        json,
         "  {:<12} {:>12} {:>10} {:>16} {:>14}",
-        "method", "mean/query", "max", "moves", "thesis T. 3.3"
+        "method",
+        "mean/query",
+        "max",
+        "moves",
+        "thesis T. 3.3"
     );
     for r in v["results"].as_array().into_iter().flatten() {
         let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
         let thesis = r["thesis_mean_seconds"]
             .as_f64()
             .map_or("—".to_string(), |t| format!("{:.1} ms", t * 1e3));
-        crate::cli::reportln!(json,
+        crate::cli::reportln!(
+            json,
             "  {:<12} {:>9.3} ms {:>7.2} ms {:>8.1} ± {:<5.1} {:>14}",
             r["method"].as_str().unwrap_or(""),
             f("mean_seconds") * 1e3,
@@ -253,29 +263,38 @@ fn print_planner(v: &Value, json: bool) {
 
 fn print_w1(v: &Value, json: bool) {
     let f = |p: &str| v.pointer(p).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
-    crate::cli::reportln!(json,
+    crate::cli::reportln!(
+        json,
         "W1 {} ({} configurations, {} points, {} pairs, {} threads):",
-        v["scene"], v["configs"], v["points"], v["pairs"], v["threads"]
+        v["scene"],
+        v["configs"],
+        v["points"],
+        v["pairs"],
+        v["threads"]
     );
-    crate::cli::reportln!(json,
+    crate::cli::reportln!(
+        json,
         "  cpu occupancy : median {:.3} s, {:.3e} configs/s, peak RSS {:.0} MiB",
         f("/cpu_occupancy/median_s"),
         f("/cpu_occupancy/configs_per_s"),
         f("/cpu_occupancy/peak_rss_mib")
     );
-    crate::cli::reportln!(json,
+    crate::cli::reportln!(
+        json,
         "  cpu clearance : median {:.3} s, {:.3e} configs/s, peak RSS {:.0} MiB",
         f("/cpu_clearance/median_s"),
         f("/cpu_clearance/configs_per_s"),
         f("/cpu_clearance/peak_rss_mib")
     );
-    crate::cli::reportln!(json,
+    crate::cli::reportln!(
+        json,
         "  reference     : {:.3} ms per configuration ({} sampled) → {:.1} h extrapolated",
         f("/reference/per_config_s") * 1e3,
         v["reference"]["configs_sampled"],
         f("/reference/extrapolated_s") / 3600.0
     );
-    crate::cli::reportln!(json,
+    crate::cli::reportln!(
+        json,
         "  cpu vs reference: {:.3e} × faster per configuration (thesis: 179 h → {:.2e} ×)",
         f("/speedup_cpu_vs_reference"),
         f("/speedup_vs_thesis")

@@ -73,7 +73,8 @@ pub fn run(a: Args) -> Result<u8> {
     let shard: Option<engine::shard::Shard> = a.shard.as_deref().map(str::parse).transpose()?;
     let slab_mode = engine::slab::SlabMode::from_option(a.slab.as_deref())?;
     // A bundled scene's path works from any folder (kept unpacked while the build runs).
-    let resolved = crate::cli::scenes::resolve(a.scene.as_deref().unwrap_or(Path::new(DEFAULT_SCENE)))?;
+    let resolved =
+        crate::cli::scenes::resolve(a.scene.as_deref().unwrap_or(Path::new(DEFAULT_SCENE)))?;
     let scene_path = resolved.path.clone();
     // A refused -o costs nothing: checked before the scene is even loaded (a folder -o is
     // checked with the group outputs below).
@@ -116,9 +117,10 @@ pub fn run(a: Args) -> Result<u8> {
     let mut inputs: Vec<&Path> = vec![&scene_path];
     inputs.extend(scene.bodies.iter().map(|b| b.source.as_path()));
     // The default out/ and a folder -o are made just before writing (nothing on a refusal).
-    let makes_dir = a.output.as_deref().is_none_or(|o| {
-        !scene.groups.is_empty() && (o.is_dir() || o.extension().is_none())
-    });
+    let makes_dir = a
+        .output
+        .as_deref()
+        .is_none_or(|o| !scene.groups.is_empty() && (o.is_dir() || o.extension().is_none()));
     for (_, out) in &targets {
         if makes_dir {
             crate::output::check_output_in_new_dir(out, &inputs)?;

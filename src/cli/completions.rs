@@ -23,9 +23,15 @@ pub fn run(a: Args) -> Result<u8> {
     let mut cmd = crate::cli::Cli::command();
     let mut buf = Vec::new();
     match a.shell {
-        Shell::Bash => clap_complete::generate(clap_complete::Shell::Bash, &mut cmd, "confmap", &mut buf),
-        Shell::Zsh => clap_complete::generate(clap_complete::Shell::Zsh, &mut cmd, "confmap", &mut buf),
-        Shell::Fish => clap_complete::generate(clap_complete::Shell::Fish, &mut cmd, "confmap", &mut buf),
+        Shell::Bash => {
+            clap_complete::generate(clap_complete::Shell::Bash, &mut cmd, "confmap", &mut buf)
+        }
+        Shell::Zsh => {
+            clap_complete::generate(clap_complete::Shell::Zsh, &mut cmd, "confmap", &mut buf)
+        }
+        Shell::Fish => {
+            clap_complete::generate(clap_complete::Shell::Fish, &mut cmd, "confmap", &mut buf)
+        }
     }
     // Through the stdout door, so `| head` ends quietly here too.
     crate::cli::outln!("{}", String::from_utf8_lossy(&buf).trim_end());

@@ -49,7 +49,9 @@ pub fn run(a: Args) -> Result<u8> {
                 if ax.wrap { ", wraps" } else { "" }
             );
         }
-        crate::cli::outln!("  {n} configurations, {colliding} colliding, free fraction {free_fraction:.4}");
+        crate::cli::outln!(
+            "  {n} configurations, {colliding} colliding, free fraction {free_fraction:.4}"
+        );
         crate::cli::outln!(
             "  clearance section: {}",
             if f.clearance.is_some() { "yes" } else { "no" }

@@ -10,13 +10,13 @@ use crate::error::Result;
 
 pub mod bench;
 pub mod build;
+pub mod completions;
 pub mod drive;
 pub mod export;
 pub mod inspect;
 pub mod merge;
 pub mod plan;
 pub mod query;
-pub mod completions;
 pub mod scene;
 pub mod scenes;
 pub mod stats;
@@ -184,15 +184,29 @@ pub fn snap_notice(flag: &str, grid: &crate::cspace::Grid, given: &[f64], idx: &
         .zip(given.iter().zip(&snapped))
         .filter(|(ax, (g, s))| {
             let d = *g - *s;
-            let d = if ax.wrap { d - 360.0 * (d / 360.0).round() } else { d };
+            let d = if ax.wrap {
+                d - 360.0 * (d / 360.0).round()
+            } else {
+                d
+            };
             d.abs() > 1e-9
         })
-        .map(|(ax, (g, s))| format!("{} {g} → {}", crate::term::esc(&ax.name), crate::plan::output::tidy(*s)))
+        .map(|(ax, (g, s))| {
+            format!(
+                "{} {g} → {}",
+                crate::term::esc(&ax.name),
+                crate::plan::output::tidy(*s)
+            )
+        })
         .collect();
     if !moved.is_empty() {
         eprintln!(
             "note: {flag} snapped to the grid: {} ({})",
-            snapped.iter().map(|s| crate::plan::output::tidy(*s).to_string()).collect::<Vec<_>>().join(","),
+            snapped
+                .iter()
+                .map(|s| crate::plan::output::tidy(*s).to_string())
+                .collect::<Vec<_>>()
+                .join(","),
             moved.join(", ")
         );
     }

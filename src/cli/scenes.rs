@@ -35,7 +35,10 @@ pub fn files() -> &'static [(&'static str, &'static [u8])] {
 
 /// The bundled scene files (`meshes/**/*.toml`), in path order.
 pub fn scene_paths() -> impl Iterator<Item = &'static str> {
-    files().iter().map(|(p, _)| *p).filter(|p| p.ends_with(".toml"))
+    files()
+        .iter()
+        .map(|(p, _)| *p)
+        .filter(|p| p.ends_with(".toml"))
 }
 
 /// The scene's own description: its first comment line (every generated scene starts with one).
@@ -152,6 +155,9 @@ mod tests {
             super::bundled_name(std::path::Path::new("./meshes/double_turret/scene.toml")),
             Some(crate::cli::build::DEFAULT_SCENE)
         );
-        assert_eq!(super::bundled_name(std::path::Path::new("x/scene.toml")), None);
+        assert_eq!(
+            super::bundled_name(std::path::Path::new("x/scene.toml")),
+            None
+        );
     }
 }

@@ -77,7 +77,10 @@ pub fn run(a: Args) -> Result<u8> {
     } else {
         crate::cli::outln!(
             "{} random free pairs (seed {}), {} connected, rct found {}",
-            runs, a.seed, v["connected"], v["rct_found"]
+            runs,
+            a.seed,
+            v["connected"],
+            v["rct_found"]
         );
         crate::cli::outln!("sequence  first        second       success  optimal");
         let names = |x: &serde_json::Value| {
