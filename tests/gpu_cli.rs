@@ -107,7 +107,9 @@ fn no_adapter_is_a_clear_runtime_error_and_writes_nothing() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
-        err.contains("no GPU adapter") && err.contains("tried backends"),
+        err.contains("no GPU adapter")
+            && err.contains("tried backends metal ")
+            && !err.contains("Backends("),
         "{err}"
     );
     assert!(!out.exists());

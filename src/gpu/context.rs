@@ -157,9 +157,10 @@ impl GpuContext {
             .min_by_key(|a| rank(&a.get_info()))
             .ok_or_else(|| {
                 Error::runtime(format!(
-                    "no {}GPU adapter: tried backends {backends:?} (WGPU_BACKEND selects them); found {}. \
+                    "no {}GPU adapter: tried backends {} (WGPU_BACKEND selects them); found {}. \
                      Software adapters: Vulkan/lavapipe (apt-get install mesa-vulkan-drivers) or GL/llvmpipe (EGL, libegl-mesa0)",
                     if req == Require::Hardware { "hardware " } else { "" },
+                    backend_names(backends),
                     if tried.is_empty() { "none".to_string() } else { tried.join(", ") }
                 ))
             })?;
@@ -354,4 +355,24 @@ pub fn is_lavapipe(i: &wgpu::AdapterInfo) -> bool {
     i.backend == wgpu::Backend::Vulkan
         && i.device_type == wgpu::DeviceType::Cpu
         && (i.name.contains("llvmpipe") || i.driver.contains("llvmpipe"))
+}
+
+/// `vulkan, gl` for people, not `Backends(VULKAN | GL)`.
+pub fn backend_names(b: wgpu::Backends) -> String {
+    let names: Vec<&str> = [
+        (wgpu::Backends::VULKAN, "vulkan"),
+        (wgpu::Backends::GL, "gl"),
+        (wgpu::Backends::METAL, "metal"),
+        (wgpu::Backends::DX12, "dx12"),
+        (wgpu::Backends::BROWSER_WEBGPU, "webgpu"),
+    ]
+    .iter()
+    .filter(|(f, _)| b.contains(*f))
+    .map(|(_, n)| *n)
+    .collect();
+    if names.is_empty() {
+        "none".into()
+    } else {
+        names.join(", ")
+    }
 }
