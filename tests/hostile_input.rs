@@ -551,3 +551,32 @@ fn drive_plot_of_too_many_steps_is_refused_up_front() {
         ],
     );
 }
+
+#[test]
+fn a_memory_budget_that_is_not_a_size_is_refused_before_any_work() {
+    let s = Sandbox::new();
+    s.write("scene.toml", SCENE);
+    for bad in ["8GB", "lots", "1.5G", "-1"] {
+        s.refused(
+            &["build", "scene.toml", "--backend", "cpu"],
+            &[("CONFMAP_MEMORY_LIMIT", bad)],
+            &["CONFMAP_MEMORY_LIMIT", bad, "not a size"],
+        );
+    }
+    // The units people write are understood (a build that fits runs).
+    for good in ["8GiB", "8G", "8589934592"] {
+        let (code, _, err) = run_env(
+            &s.dir,
+            &[
+                "build",
+                "scene.toml",
+                "--backend",
+                "cpu",
+                "-o",
+                "out.cspace",
+            ],
+            &[("CONFMAP_MEMORY_LIMIT", good)],
+        );
+        assert_eq!(code, 0, "{good}: {err}");
+    }
+}

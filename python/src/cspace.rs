@@ -353,10 +353,12 @@ impl CSpace {
                     None => d.set_item("clearance_mm", py.None())?,
                 }
             }
-            k => return Err(InputError::new_err(format!(
+            k => {
+                return Err(InputError::new_err(format!(
                 "query: angles must be one configuration or an (N, {}) array, not {k}-dimensional",
                 self.grid.dims()
-            ))),
+            )))
+            }
         }
         Ok(d)
     }

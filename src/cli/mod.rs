@@ -117,6 +117,11 @@ pub fn main() -> ExitCode {
         }
     };
     crate::output::install_signal_cleanup();
+    // A malformed budget is refused before any command runs (issue 21).
+    if let Err(e) = crate::resources::limit_from_env() {
+        eprintln!("error: {e}");
+        return ExitCode::from(e.exit_code());
+    }
     match dispatch(
         cli.command
             .unwrap_or_else(|| Command::Build(build::Args::default())),
