@@ -258,9 +258,21 @@ fn temp_beside(path: &Path) -> Result<tempfile::NamedTempFile> {
         .prefix(&format!(".{}.", name.to_string_lossy()))
         .suffix(".tmp")
         .tempfile_in(&dir)
-        .map_err(|e| Error::write(path, e))?;
+        .map_err(|e| Error::write(path, without_temp_name(e)))?;
     register(tmp.path());
     Ok(tmp)
+}
+
+/// tempfile's errors carry the temporary file's random name; a message names only the final
+/// path (the same text every run, and nothing a user never asked for), so keep the OS error.
+fn without_temp_name(e: std::io::Error) -> std::io::Error {
+    if let Some(code) = e.raw_os_error() {
+        return std::io::Error::from_raw_os_error(code);
+    }
+    // tempfile's wrapper prints `{os error} at path "{temporary file}"`.
+    let text = e.to_string();
+    let text = text.split(" at path ").next().unwrap_or(&text).to_string();
+    std::io::Error::new(e.kind(), text)
 }
 
 /// Flush a finished temporary file to disk and give it the mode a plain create would.

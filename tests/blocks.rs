@@ -169,15 +169,15 @@ fn compare_whole(scene: &Scene, opts: &BuildOptions) -> (usize, usize, BlockStat
     (total, band, stats)
 }
 
+/// `clearance`: also certified and clearance builds (W1 is compared on occupancy only: its
+/// per-configuration oracle is most of this file's time).
 fn compare_all_modes(scene: &Scene, clearance: bool) -> (usize, usize, BlockStats) {
-    let mut modes = vec![
-        BuildOptions::default(),
-        BuildOptions {
+    let mut modes = vec![BuildOptions::default()];
+    if clearance {
+        modes.push(BuildOptions {
             certified: true,
             ..Default::default()
-        },
-    ];
-    if clearance {
+        });
         modes.push(BuildOptions {
             clearance: true,
             ..Default::default()
