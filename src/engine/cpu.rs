@@ -341,22 +341,11 @@ impl<'a> PairEval<'a> {
     }
 
     /// Code and clearance (saturated at the cap) of the configuration at table multi-index
-    /// `idx`: exactly what the per-configuration path computes there.
+    /// `idx`: the per-configuration path (bounds first, then the trees).
     pub fn eval(&self, idx: &[usize], hint: &mut query::Hint) -> (u8, f32) {
-        match &self.chains {
-            Chains::Disjoint {
-                stride_a, stride_b, ..
-            } => {
-                let (ia, ib) = Self::chain_indices(stride_a, stride_b, idx);
-                self.eval_ab(ia, ib, hint)
-            }
-            Chains::Shared {
-                tables_a,
-                tables_b,
-                pos_a,
-                pos_b,
-            } => {
-                let (t, slack) = Self::shared_pose(tables_a, tables_b, pos_a, pos_b, idx);
+        match self.pose_unless_beyond(idx, self.reach) {
+            None => (0, self.cap.unwrap_or(f32::INFINITY)),
+            Some((t, slack)) => {
                 let (c, d) = classify(self.ta, self.tb, &t, slack, self.thr, self.cap, hint);
                 (c, self.cap.map_or(d, |cp| d.min(cp)))
             }
