@@ -28,11 +28,11 @@ impl Error {
     }
     /// Reading an input file failed (missing, unreadable): bad input.
     pub fn read(path: &Path, e: std::io::Error) -> Self {
-        Error::Input(format!("{}: cannot read: {e}", path.display()))
+        Error::Input(format!("{}: cannot read: {e}", crate::term::shown(path)))
     }
     /// Writing an output failed: runtime.
     pub fn write(path: &Path, e: std::io::Error) -> Self {
-        Error::Runtime(format!("{}: cannot write: {e}", path.display()))
+        Error::Runtime(format!("{}: cannot write: {e}", crate::term::shown(path)))
     }
     /// Process exit code per contract §3.
     pub fn exit_code(&self) -> u8 {

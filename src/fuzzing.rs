@@ -68,6 +68,57 @@ pub fn cspace(bytes: &[u8]) -> Result<usize> {
     CSpaceFile::parse(bytes).map(|f| f.configs())
 }
 
+/// A URDF from bytes: its link and joint count.
+pub fn urdf(bytes: &[u8]) -> Result<usize> {
+    crate::scene::urdf::Urdf::parse(Path::new("fuzz.urdf"), text(bytes)?)
+        .map(|u| u.links.len() + u.joints.len())
+}
+
+/// The URDF an SRDF is fuzzed against: a root with two children, so `disable_collisions`
+/// can name real links.
+const SRDF_ROBOT: &str = r#"<robot name="r"><link name="base"/><link name="a"/><link name="b"/>
+<joint name="ja" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/>
+<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+<joint name="jb" type="fixed"><parent link="base"/><child link="b"/></joint></robot>"#;
+
+/// An SRDF from bytes, against [`SRDF_ROBOT`]: the disabled pair count.
+pub fn srdf(bytes: &[u8]) -> Result<usize> {
+    let u = crate::scene::urdf::Urdf::parse(Path::new("r.urdf"), SRDF_ROBOT)?;
+    crate::scene::urdf::parse_srdf(Path::new("fuzz.srdf"), text(bytes)?, &u).map(|p| p.len())
+}
+
+/// A path CSV from bytes, for the axes `t1,e1,t2,e2` (the double turret's), every column needed.
+pub fn path_csv(bytes: &[u8]) -> Result<usize> {
+    let axes: Vec<crate::cspace::Axis> = ["t1", "e1", "t2", "e2"]
+        .iter()
+        .map(|n| crate::cspace::Axis {
+            name: n.to_string(),
+            min: -180.0,
+            step: 2.0,
+            count: 180,
+            wrap: true,
+        })
+        .collect();
+    crate::export::path_csv::PathCsv::parse(text(bytes)?, "fuzz.csv", &axes, &[0, 1, 2, 3])
+        .map(|p| p.rows.len())
+}
+
+/// A command line from bytes (arguments split at NUL, or at whitespace when there is none):
+/// parsed by clap, the numbers door included, and never run.
+pub fn cli_args(bytes: &[u8]) -> Result<usize> {
+    use clap::Parser;
+    let t = String::from_utf8_lossy(bytes);
+    let words: Vec<&str> = if t.contains('\0') {
+        t.split('\0').collect()
+    } else {
+        t.split_whitespace().collect()
+    };
+    let argv = std::iter::once("confmap").chain(words.iter().copied());
+    crate::cli::Cli::try_parse_from(argv)
+        .map(|_| words.len())
+        .map_err(|e| Error::input(e.kind().to_string()))
+}
+
 /// Replay one corpus file through the reader its folder names (`scene_toml`, `mesh_stl`,
 /// `mesh_obj`, `mesh_ply`, `points_xyz`, `cspace_file`, `scenario_toml`).
 pub fn replay(target: &str, bytes: &[u8]) -> Option<Result<u64>> {
@@ -83,6 +134,10 @@ pub fn replay(target: &str, bytes: &[u8]) -> Option<Result<u64>> {
         }
         "cspace_file" => n(cspace(bytes)),
         "scenario_toml" => n(scenario(bytes)),
+        "urdf" => n(urdf(bytes)),
+        "srdf" => n(srdf(bytes)),
+        "path_csv" => n(path_csv(bytes)),
+        "cli_args" => n(cli_args(bytes)),
         _ => return None,
     })
 }

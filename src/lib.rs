@@ -10,11 +10,13 @@ pub mod cli;
 pub mod cspace;
 pub mod damp;
 pub mod engine;
+pub mod env;
 pub mod error;
 pub mod export;
 pub mod fuzzing;
 #[cfg(feature = "gpu")]
 pub mod gpu;
+pub mod input;
 pub mod math;
 pub mod output;
 pub mod plan;

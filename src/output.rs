@@ -14,7 +14,6 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use crate::error::{Error, Result};
-use crate::term::esc;
 
 /// Temporary files being written now; removed by the signal handler.
 static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
@@ -81,7 +80,7 @@ fn kind(m: &std::fs::Metadata) -> &'static str {
 /// not exist. A path that does not exist yet in an existing folder is fine. A folder that is not
 /// one (`-o afile/run.csv`) or cannot be looked at is an I/O failure: exit 1.
 pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
-    let shown = esc(&path.display().to_string()).into_owned();
+    let shown = crate::term::shown(&path).to_string();
     if path.file_name().is_none() {
         return Err(Error::input(format!(
             "output {shown}: not a file name (ends in `..` or `/`)"
@@ -100,12 +99,19 @@ pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
         )));
     }
     use std::os::unix::fs::MetadataExt;
+    // Every file this command has read (through the input door) is an input too.
+    if let Some(inp) = crate::input::read_as(&m) {
+        return Err(Error::input(format!(
+            "output {shown}: is the same file as the input {}; refused (it would be overwritten)",
+            crate::term::shown(&inp)
+        )));
+    }
     for inp in inputs {
         if let Ok(i) = std::fs::metadata(inp) {
             if i.dev() == m.dev() && i.ino() == m.ino() {
                 return Err(Error::input(format!(
                     "output {shown}: is the same file as the input {}; refused (it would be overwritten)",
-                    esc(&inp.display().to_string())
+                    crate::term::shown(&inp)
                 )));
             }
         }
@@ -132,14 +138,14 @@ fn check_parent(path: &Path) -> Result<()> {
         }
         Ok(_) => Err(Error::runtime(format!(
             "output {}: cannot write: {} is not a folder",
-            esc(&path.display().to_string()),
-            esc(&dir.display().to_string())
+            crate::term::shown(&path),
+            crate::term::shown(&dir)
         ))),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(Error::input(format!(
             "output {}: the folder {} does not exist (create it first; only the default out/ is \
              made)",
-            esc(&path.display().to_string()),
-            esc(&dir.display().to_string())
+            crate::term::shown(&path),
+            crate::term::shown(&dir)
         ))),
         Err(e) => Err(Error::write(path, e)),
     }
@@ -151,6 +157,15 @@ fn check_parent(path: &Path) -> Result<()> {
 pub fn output_dir(dir: &Path) -> Result<()> {
     if dir.is_dir() {
         return Ok(());
+    }
+    // Something that is not a folder already has the name (a file, FIFO, device, dangling or
+    // looping symlink): bad usage, named, before anything is written.
+    if let Ok(m) = std::fs::symlink_metadata(dir) {
+        let what = if m.is_file() { "a file" } else { kind(&m) };
+        return Err(Error::input(format!(
+            "output folder {}: is {what}, not a folder",
+            crate::term::shown(dir)
+        )));
     }
     check_parent(dir)?;
     match std::fs::create_dir(dir) {
@@ -179,8 +194,7 @@ pub fn check_output_in_new_dir(path: &Path, inputs: &[&Path]) -> Result<()> {
 /// The mode of a file that a plain `File::create` would make: 0666 less the process umask, read
 /// from `/proc/self/status` (calling `umask(2)` to read it would race with other threads).
 fn create_mode() -> u32 {
-    let umask = std::fs::read_to_string("/proc/self/status")
-        .ok()
+    let umask = crate::input::read_system("/proc/self/status")
         .and_then(|s| {
             s.lines()
                 .find_map(|l| l.strip_prefix("Umask:"))
@@ -202,6 +216,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// Test hook: milliseconds to wait after creating the temporary file (at most 60 s).
 pub const SLOW_WRITE_ENV: &str = "CONFMAP_TEST_SLOW_WRITE_MS";
 
+/// [`SLOW_WRITE_ENV`]: 0 to 60 000 ms, strictly (see [`crate::env`]).
+pub fn slow_write_from_env() -> Result<Option<u64>> {
+    crate::env::whole(SLOW_WRITE_ENV, 0, 60_000)
+}
+
 /// Like [`write_atomic`], with a writer callback for large or streamed outputs.
 ///
 /// The temporary file comes from `tempfile` (`O_CREAT|O_EXCL`, random name, mode 0600, never
@@ -220,11 +239,8 @@ pub fn write_atomic_with(
     let result = (|| -> std::io::Result<()> {
         // Test hook: hold the temporary file open a while, so a test can signal the process
         // while the file exists (tests/hostile_output.rs).
-        if let Some(ms) = std::env::var(SLOW_WRITE_ENV)
-            .ok()
-            .and_then(|v| v.parse::<u64>().ok())
-        {
-            std::thread::sleep(std::time::Duration::from_millis(ms.min(60_000)));
+        if let Ok(Some(ms)) = slow_write_from_env() {
+            std::thread::sleep(std::time::Duration::from_millis(ms));
         }
         let mut w = std::io::BufWriter::new(tmp.as_file().try_clone()?);
         fill(&mut w)?;
@@ -253,7 +269,7 @@ fn temp_beside(path: &Path) -> Result<tempfile::NamedTempFile> {
     }
     let name = path
         .file_name()
-        .ok_or_else(|| Error::input(format!("{}: not a file name", path.display())))?;
+        .ok_or_else(|| Error::input(format!("{}: not a file name", crate::term::shown(&path))))?;
     let tmp = tempfile::Builder::new()
         .prefix(&format!(".{}.", name.to_string_lossy()))
         .suffix(".tmp")
@@ -332,7 +348,7 @@ pub fn check_distinct(outputs: &[&Path]) -> Result<()> {
             if a == b {
                 return Err(Error::input(format!(
                     "output {}: named twice",
-                    esc(&a.display().to_string())
+                    crate::term::shown(&a)
                 )));
             }
         }

@@ -34,11 +34,12 @@ pub fn enabled() -> bool {
 }
 
 fn interval() -> Duration {
-    std::env::var(INTERVAL_ENV)
-        .ok()
-        .and_then(|v| v.trim().parse::<f64>().ok())
-        .filter(|s| s.is_finite() && *s >= 0.1)
-        .map_or(PLAIN_INTERVAL, |s| Duration::from_secs_f64(s.min(86_400.0)))
+    interval_from_env().ok().flatten().unwrap_or(PLAIN_INTERVAL)
+}
+
+/// [`INTERVAL_ENV`]: 0.1 s to a day, strictly (see [`crate::env`]); `None` when unset.
+pub fn interval_from_env() -> crate::error::Result<Option<Duration>> {
+    crate::env::seconds(INTERVAL_ENV, 0.1, 86_400.0)
 }
 
 /// A progress bar of `len` steps labelled `msg` when enabled: drawn by indicatif on a terminal,

@@ -28,21 +28,116 @@ pub fn limit_from_env() -> Result<Option<u64>> {
 }
 
 /// Available memory [bytes]: `CONFMAP_MEMORY_LIMIT` when set (and valid: see
-/// [`limit_from_env`]), else `MemAvailable` of `/proc/meminfo`, else `None` (unknown: nothing
-/// is refused for memory).
+/// [`limit_from_env`]), else the tightest of the limits in [`budget`]; `None` when none is
+/// known (nothing is refused for memory).
 pub fn available_bytes() -> Option<u64> {
+    budget().map(|b| b.bytes)
+}
+
+/// The memory budget and the limit that sets it, for messages.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Budget {
+    /// Bytes this process may still allocate.
+    pub bytes: u64,
+    /// Which limit: "MemAvailable", "ulimit -v (RLIMIT_AS)", "the cgroup's memory.max", …
+    pub what: String,
+}
+
+/// The one memory budget (issue 25): `CONFMAP_MEMORY_LIMIT` when set; else the least of
+/// - the machine's `MemAvailable` (`/proc/meminfo`),
+/// - the process's address-space limit `RLIMIT_AS` (`ulimit -v`) less its current `VmSize`,
+/// - its data limit `RLIMIT_DATA` (`ulimit -d`) less its current `VmData`,
+/// - for its cgroup and every parent cgroup (v2), `memory.max` less `memory.current`.
+///
+/// A process over a limit it did not see aborts (SIGABRT on a failed allocation) or is killed
+/// by the OOM killer, so every limit that can end it counts.
+pub fn budget() -> Option<Budget> {
     if let Ok(Some(b)) = limit_from_env() {
-        return Some(b);
+        return Some(Budget {
+            bytes: b,
+            what: LIMIT_ENV.into(),
+        });
     }
-    let s = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let l = s.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    Some(
-        l.split_whitespace()
-            .nth(1)?
-            .parse::<u64>()
-            .ok()?
-            .saturating_mul(1024),
-    )
+    let mut best: Option<Budget> = None;
+    let mut offer = |bytes: u64, what: &str| {
+        if best.as_ref().is_none_or(|b| bytes < b.bytes) {
+            best = Some(Budget {
+                bytes,
+                what: what.into(),
+            });
+        }
+    };
+    let kib = |text: &str, key: &str| -> Option<u64> {
+        let l = text.lines().find(|l| l.starts_with(key))?;
+        Some(
+            l.split_whitespace()
+                .nth(1)?
+                .parse::<u64>()
+                .ok()?
+                .saturating_mul(1024),
+        )
+    };
+    if let Some(m) =
+        crate::input::read_system("/proc/meminfo").and_then(|s| kib(&s, "MemAvailable:"))
+    {
+        offer(m, "the machine's MemAvailable");
+    }
+    let status = crate::input::read_system("/proc/self/status").unwrap_or_default();
+    for (res, key, what) in [
+        (
+            libc::RLIMIT_AS,
+            "VmSize:",
+            "the process's address-space limit, ulimit -v",
+        ),
+        (
+            libc::RLIMIT_DATA,
+            "VmData:",
+            "the process's data limit, ulimit -d",
+        ),
+    ] {
+        if let Some(lim) = rlimit(res) {
+            offer(lim.saturating_sub(kib(&status, key).unwrap_or(0)), what);
+        }
+    }
+    if let Some(c) = cgroup_room() {
+        offer(c, "the cgroup's memory.max");
+    }
+    best
+}
+
+/// The soft limit of resource `res`, `None` when unlimited.
+fn rlimit(res: libc::__rlimit_resource_t) -> Option<u64> {
+    let mut r = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: getrlimit writes one `rlimit` through the valid pointer it is given.
+    if unsafe { libc::getrlimit(res, &mut r) } != 0 || r.rlim_cur == libc::RLIM_INFINITY {
+        return None;
+    }
+    Some(r.rlim_cur)
+}
+
+/// Room left under `memory.max` of this process's cgroup (v2) and of its parents: the least of
+/// `memory.max − memory.current` on the way up; `None` when no level sets a limit.
+fn cgroup_room() -> Option<u64> {
+    let own = crate::input::read_system("/proc/self/cgroup")?;
+    let rel = own.lines().find_map(|l| l.strip_prefix("0::"))?.trim();
+    let mut dir = std::path::PathBuf::from("/sys/fs/cgroup").join(rel.trim_start_matches('/'));
+    let mut room: Option<u64> = None;
+    loop {
+        let read = |f: &str| crate::input::read_system(dir.join(f).to_str()?);
+        if let Some(max) = read("memory.max").and_then(|s| s.trim().parse::<u64>().ok()) {
+            let cur = read("memory.current")
+                .and_then(|s| s.trim().parse::<u64>().ok())
+                .unwrap_or(0);
+            let r = max.saturating_sub(cur);
+            room = Some(room.map_or(r, |x| x.min(r)));
+        }
+        if dir == std::path::Path::new("/sys/fs/cgroup") || !dir.pop() {
+            return room;
+        }
+    }
 }
 
 /// A size: digits, optionally followed by `B`, `K`, `M`, `G`, `KiB`, `MiB` or `GiB`
@@ -82,12 +177,13 @@ pub fn human(bytes: u64) -> String {
 /// `what` names the input and the work: "scene.toml: a grid of 4.0e9 configurations".
 pub fn check_memory(what: &str, estimate: u64) -> Result<()> {
     limit_from_env()?;
-    match available_bytes() {
-        Some(avail) if estimate > avail => Err(Error::input(format!(
-            "{what} needs about {} of memory, {} are available (refused before allocating; \
-             set {LIMIT_ENV} to change the budget)",
+    match budget() {
+        Some(b) if estimate > b.bytes => Err(Error::input(format!(
+            "{what} needs about {} of memory, {} are available ({}; refused before \
+             allocating; set {LIMIT_ENV} to change the budget)",
             human(estimate),
-            human(avail)
+            human(b.bytes),
+            b.what
         ))),
         _ => Ok(()),
     }

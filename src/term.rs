@@ -3,6 +3,7 @@
 //! terminal. JSON output needs nothing: serde_json escapes control characters itself.
 
 use std::borrow::Cow;
+use std::path::Path;
 
 /// True for characters that move the cursor, start an escape sequence or reorder text.
 fn unsafe_char(c: char) -> bool {
@@ -36,9 +37,48 @@ pub fn esc(s: &str) -> Cow<'_, str> {
     Cow::Owned(o)
 }
 
+/// A path as printed in messages: [`esc`] of its display form, so a newline or escape
+/// sequence in a file name cannot start a fake line on the terminal. The one way paths are
+/// shown (`clippy.toml` forbids `Path::display` elsewhere).
+pub fn shown<P: AsRef<Path> + ?Sized>(p: &P) -> Shown<'_> {
+    Shown(p.as_ref())
+}
+
+/// See [`shown`].
+pub struct Shown<'a>(&'a Path);
+
+impl std::fmt::Display for Shown<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        #[allow(clippy::disallowed_methods)] // the door itself
+        let d = self.0.display().to_string();
+        f.write_str(&esc(&d))
+    }
+}
+
 /// Like [`esc`] but keeps `\n`: for whole messages whose own line breaks are meant (errors).
 pub fn esc_text(s: &str) -> String {
     s.split('\n').map(|l| esc(l)).collect::<Vec<_>>().join("\n")
+}
+
+/// Longest line of a message the command line prints [characters]; the rest is cut and
+/// counted, so a 10 MB key in a TOML error cannot flood the terminal or a log.
+pub const MAX_LINE: usize = 300;
+
+/// An error message as printed: [`esc_text`], each line capped at [`MAX_LINE`] characters.
+pub fn message(s: &str) -> String {
+    esc_text(s)
+        .split('\n')
+        .map(|l| {
+            let n = l.chars().count();
+            if n <= MAX_LINE {
+                l.to_string()
+            } else {
+                let head: String = l.chars().take(MAX_LINE).collect();
+                format!("{head}… ({} more characters)", n - MAX_LINE)
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 #[cfg(test)]
@@ -53,5 +93,11 @@ mod tests {
         assert_eq!(esc("ab\u{202e}c"), "ab\\u{202e}c");
         assert_eq!(esc_text("l1\nl2\u{7}"), "l1\nl2\\u{7}");
         assert!(matches!(esc("ünïcode °"), Cow::Borrowed(_)));
+        let m = message(&format!("a\n{}", "k".repeat(10_000_000)));
+        assert!(
+            m.len() < 400 && m.ends_with("(9999700 more characters)"),
+            "{}",
+            m.len()
+        );
     }
 }

@@ -580,3 +580,142 @@ fn a_memory_budget_that_is_not_a_size_is_refused_before_any_work() {
         assert_eq!(code, 0, "{good}: {err}");
     }
 }
+
+// --- precision (issue 25, item 6) -------------------------------------------------------------
+
+/// The arm scene with everything (pivots, both bodies) moved by `dx` mm along x.
+fn shifted(dx: f64) -> String {
+    SCENE
+        .replace(
+            "pivot = [0.0, 0.0, 0.0]",
+            &format!("pivot = [{dx:e}, 0.0, 0.0]"),
+        )
+        .replace(
+            "translate = [5.0, 0.0, 10.0]",
+            &format!("translate = [{:e}, 0.0, 10.0]", dx + 5.0),
+        )
+        .replace(
+            "translate = [0.0, 0.0, 25.0]",
+            &format!("translate = [{dx:e}, 0.0, 25.0]"),
+        )
+}
+
+#[test]
+fn scenes_far_from_the_origin_give_the_same_bits_or_a_refusal() {
+    let s = Sandbox::new();
+    let bits = |name: &str, text: &str| {
+        s.write(name, text);
+        let out = format!("{name}.cspace");
+        let (code, _, err) = run(&s.dir, &["build", name, "--backend", "cpu", "-o", &out]);
+        assert_eq!(code, 0, "{name}: {err}");
+        confmap::cspace::CSpaceFile::read(&s.dir.join(&out))
+            .unwrap()
+            .occupancy
+    };
+    let at_origin = bits("origin.toml", SCENE);
+    assert!(
+        at_origin.count_ones() > 0,
+        "the arm touches the floor somewhere"
+    );
+    // 10 m away: f32 still resolves ~1 µm, so every bit is the same.
+    assert_eq!(
+        bits("near.toml", &shifted(1e4)),
+        at_origin,
+        "10 m from the origin"
+    );
+    // 10⁷ km away (and 100 km): f32 resolves only metres (or ~1 cm): refused, naming what and
+    // how far, never a file with silently different bits.
+    for dx in [1e10, 1e8] {
+        s.write("far.toml", shifted(dx));
+        s.refused(
+            &["build", "far.toml", "--backend", "cpu", "-o", "far.cspace"],
+            &[],
+            &[
+                "far.toml",
+                "from the scene's origin",
+                "f32",
+                "safe_distance",
+            ],
+        );
+        // verify reads the same scene: it refuses too instead of agreeing with wrong bits.
+        s.refused(
+            &["verify", "far.toml", "origin.toml.cspace"],
+            &[],
+            &["from the scene's origin"],
+        );
+    }
+}
+
+#[test]
+fn environment_variables_are_parsed_strictly_before_any_work() {
+    let s = Sandbox::new();
+    s.write("scene.toml", SCENE);
+    for (var, bad) in [
+        ("RAYON_NUM_THREADS", "lots"),
+        ("RAYON_NUM_THREADS", "99999999"),
+        ("RAYON_NUM_THREADS", "-1"),
+        ("CONFMAP_PROGRESS_INTERVAL_S", "NaN"),
+        ("CONFMAP_PROGRESS_INTERVAL_S", "0"),
+        ("CONFMAP_SLAB", "many"),
+        ("CONFMAP_TEST_SLOW_WRITE_MS", "1e9"),
+    ] {
+        s.refused(
+            &["build", "scene.toml", "--backend", "cpu"],
+            &[(var, bad)],
+            &[var, bad],
+        );
+    }
+    let long = "9".repeat(100_000);
+    let err = s.refused(
+        &["build", "scene.toml", "--backend", "cpu"],
+        &[("RAYON_NUM_THREADS", &long)],
+        &["RAYON_NUM_THREADS"],
+    );
+    assert!(
+        err.len() < 400,
+        "echoed input is capped: {} bytes",
+        err.len()
+    );
+    let (code, _, err) = run_env(
+        &s.dir,
+        &["build", "scene.toml", "--backend", "cpu", "-o", "t.cspace"],
+        &[("RAYON_NUM_THREADS", "1")],
+    );
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn the_budget_is_the_process_limit_too_not_only_memavailable() {
+    let s = Sandbox::new();
+    // 540 M configurations: tens of GiB, refused under a 2 GiB `ulimit -v` with exit 2 naming
+    // that limit (before issue 25 it read MemAvailable only and died of SIGABRT).
+    let two = patched("max = 330.0\nstep = 30.0", "max = 359.99\nstep = 0.01")
+        .replace("step = 15.0", "step = 0.004");
+    s.write("scene.toml", &two);
+    let bin = env!("CARGO_BIN_EXE_confmap");
+    let out = Command::new("bash")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v 2097152 && exec '{bin}' build scene.toml --backend cpu"
+        ))
+        .current_dir(&s.dir)
+        .env_remove("CONFMAP_MEMORY_LIMIT")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("ulimit -v"), "names the limit: {err}");
+}
+
+#[test]
+fn echoed_input_is_capped() {
+    let s = Sandbox::new();
+    // A 10 MB key: the TOML error quotes its line, cut to a few hundred characters.
+    s.write("scene.toml", format!("{} = 1\n", "k".repeat(10_000_000)));
+    let err = s.refused(
+        &["build", "scene.toml"],
+        &[],
+        &["scene.toml", "more characters"],
+    );
+    assert!(err.len() < 2000, "{} bytes", err.len());
+}

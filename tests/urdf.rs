@@ -698,6 +698,16 @@ fn bad_input_is_refused_with_the_urdf_element_named() {
         &[u, "link `l3`", "not a regular file"],
     );
     refuse(
+        "package path that climbs out of its package (issue 25)",
+        |_, u| {
+            *u = u.replace(
+                "package://parts/plate.stl",
+                "package://parts/../../../etc/passwd",
+            )
+        },
+        &[u, "link `l3`", "leaves its folder", "refused"],
+    );
+    refuse(
         "unresolvable package",
         |_, u| *u = u.replace("package://parts/", "package://other_pkg/"),
         &[u, "link `l3`", "package://other_pkg", "[packages]"],

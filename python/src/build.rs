@@ -159,18 +159,18 @@ fn pick_group(scene: &Scene, group: Option<&str>) -> PyResult<Scene> {
         None if scene.groups.is_empty() => Ok(scene.clone()),
         None => Err(InputError::new_err(format!(
             "{}: the scene has [[cspace]] groups ({}): pass group=NAME to build one",
-            scene.path.display(),
+            confmap::term::shown(&scene.path),
             names()
         ))),
         Some(g) => match scene.groups.iter().find(|x| x.name == g) {
             Some(x) => Ok(scene.group_scene(x)),
             None if scene.groups.is_empty() => Err(InputError::new_err(format!(
                 "{}: group `{g}`: the scene has no [[cspace]] groups",
-                scene.path.display()
+                confmap::term::shown(&scene.path)
             ))),
             None => Err(InputError::new_err(format!(
                 "{}: no [[cspace]] group `{g}` (groups: {})",
-                scene.path.display(),
+                confmap::term::shown(&scene.path),
                 names()
             ))),
         },

@@ -388,7 +388,7 @@ impl CSpace {
                 .detach(|| {
                     CSpaceFile::from_bytes(map)
                         .map(drop)
-                        .map_err(|e| e.context(confmap::term::esc(&path.display().to_string())))
+                        .map_err(|e| e.context(confmap::term::shown(&path).to_string()))
                 })
                 .py_err(),
         }
@@ -444,7 +444,7 @@ impl CSpace {
 #[pyfunction]
 #[pyo3(signature = (path, *, check = false))]
 pub fn open(py: Python<'_>, path: PathBuf, check: bool) -> PyResult<CSpace> {
-    let label = path.display().to_string();
+    let label = confmap::term::shown(&path).to_string();
     if cfg!(target_endian = "big") {
         // The sections are little-endian: no view of them on this machine, read a copy.
         let f = py.detach(|| CSpaceFile::read(&path)).py_err()?;
@@ -457,8 +457,8 @@ pub fn open(py: Python<'_>, path: PathBuf, check: bool) -> PyResult<CSpace> {
         let f = py.detach(|| CSpaceFile::read(&path)).py_err()?;
         return Ok(CSpace::owned(f, label));
     }
-    let file =
-        std::fs::File::open(&path).map_err(|e| crate::errors::to_py(Error::read(&path, e)))?;
+    let (file, _) =
+        confmap::input::open(&path, confmap::input::Kind::CSpace).map_err(crate::errors::to_py)?;
     // SAFETY: the mapping is read-only; a file truncated by another process while mapped makes
     // reads fault (documented above), as with any memory-mapped reader.
     let map = unsafe { memmap2::MmapOptions::new().map(&file) }

@@ -21,10 +21,10 @@ pub struct Args {
     #[arg(long)]
     pub scene: Option<PathBuf>,
     /// Timed runs per figure (the median is reported).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = crate::cli::numbers::count(1, 1000))]
     pub runs: usize,
     /// Random configurations timed on the reference backend.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = crate::cli::numbers::count(1, 10_000_000))]
     pub reference_samples: usize,
     /// `.cspace` file for the planner suite (default: out/double-turret-5deg.cspace, built
     /// from the bundled 5° scene when missing).
@@ -32,14 +32,14 @@ pub struct Args {
     pub cspace: Option<PathBuf>,
     /// Build suite: the growth table's grid steps [deg], the build scene regridded at each
     /// (issue 19); `4,2,1,0.5` adds the 0.5° grid (W6 for the double turret: minutes).
-    #[arg(long, default_value = "4,2,1", value_delimiter = ',')]
+    #[arg(long, default_value = "4,2,1", value_delimiter = ',', value_parser = crate::cli::numbers::step_deg)]
     pub growth: Vec<f64>,
     /// Build suite: time the per-configuration baseline only on grids of at most this many
     /// configurations (the 0.5° double turret takes about 95 s that way).
-    #[arg(long, default_value_t = 1 << 31)]
+    #[arg(long, default_value_t = 1 << 31, value_parser = crate::cli::numbers::big(1, 1 << 40))]
     pub per_config_max: u64,
     /// Random start/target pairs for the planner suite.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = crate::cli::numbers::count(1, 10_000_000))]
     pub queries: usize,
     /// One JSON object on stdout.
     #[arg(long)]
@@ -65,6 +65,17 @@ pub fn run(a: Args) -> Result<u8> {
             SUITES.join(", ")
         )));
     }
+    // A flag that the chosen suites never read is a mistake, not something to ignore.
+    for (given, flag, needs) in [
+        (a.scene.is_some(), "--scene", "build"),
+        (a.cspace.is_some(), "--cspace", "planner"),
+    ] {
+        if given && !want(needs) {
+            return Err(Error::input(format!(
+                "{flag} is for the {needs} suite, not `{suite}`"
+            )));
+        }
+    }
     if want("build") {
         let scene = a
             .scene
@@ -72,7 +83,7 @@ pub fn run(a: Args) -> Result<u8> {
             .unwrap_or_else(|| PathBuf::from(crate::cli::build::DEFAULT_SCENE));
         eprintln!(
             "bench: W1 = {} on the cpu backend, {} runs; reference on {} random configurations",
-            scene.display(),
+            crate::term::shown(&scene),
             a.runs,
             a.reference_samples
         );
@@ -92,7 +103,7 @@ pub fn run(a: Args) -> Result<u8> {
         let sc = crate::scene::Scene::load(&bundled.path)?;
         eprintln!(
             "bench: blocks against the per-configuration path on {} ({} runs)",
-            scene.display(),
+            crate::term::shown(&scene),
             a.runs
         );
         let b = crate::bench::blocks_vs_per_config(&sc, a.runs)?;
@@ -109,7 +120,7 @@ pub fn run(a: Args) -> Result<u8> {
         };
         eprintln!(
             "bench: planner on {} with {} random free pairs",
-            file.display(),
+            crate::term::shown(&file),
             a.queries
         );
         let v = crate::plan::bench::run(&file, a.queries, 1)?;
@@ -155,7 +166,7 @@ fn gpu_suite(json: bool) -> Result<Value> {
         .collect::<Result<Vec<_>>>()?;
     let paths: Vec<String> = bundled
         .iter()
-        .map(|r| r.path.display().to_string())
+        .map(|r| crate::term::shown(&r.path).to_string())
         .collect();
     let scenes: Vec<&str> = paths.iter().map(String::as_str).collect();
     let mut runs = Vec::new();
@@ -228,7 +239,7 @@ fn planner_file() -> Result<PathBuf> {
             &crate::engine::certify::displacement_per_step(&scene),
             &out,
         )?;
-        eprintln!("bench: built {}", out.display());
+        eprintln!("bench: built {}", crate::term::shown(&out));
     }
     Ok(out)
 }

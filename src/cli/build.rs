@@ -36,7 +36,7 @@ pub struct Args {
     /// After the build, recompute N random configurations with the f64 reference and fail
     /// (exit 1, nothing written) on any disagreement outside the ±1e-3 mm band. `auto` on a
     /// hardware GPU checks 256 by default; 0 turns that off.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = crate::cli::numbers::count(0, 100_000_000))]
     pub cross_check: Option<usize>,
     /// One JSON object on stdout.
     #[arg(long)]
@@ -146,7 +146,7 @@ pub fn run(a: Args) -> Result<u8> {
             sc.point_count(),
             sc.pairs.len(),
             sc.axes().iter().map(|x| x.count).product::<usize>(),
-            out.display()
+            crate::term::shown(&out)
         );
         let slab_rows = slab_mode.rows(sc, &opts);
         let mut res = match slab_rows {
@@ -218,7 +218,7 @@ pub fn run(a: Args) -> Result<u8> {
             "seconds": res.seconds,
             "backend": res.backend,
             "adapter": res.adapter.clone().unwrap_or(Value::Null),
-            "output": out.display().to_string(),
+            "output": crate::term::shown(&out).to_string(),
             "band": res.band,
             "certified": opts.certified,
             "clearance": opts.clearance,

@@ -70,7 +70,7 @@ pub fn run(a: Args) -> Result<u8> {
         crate::resources::check_memory(
             &format!(
                 "{}: --plot of {n_steps} control steps",
-                a.scenario.display()
+                crate::term::shown(&a.scenario)
             ),
             crate::resources::estimate(n_steps as u64, PLOT_BYTES_PER_STEP, 0),
         )?;
@@ -134,7 +134,7 @@ pub fn run(a: Args) -> Result<u8> {
         crate::damp::plot::plot(&sc, &s.rects, &rows, png)?;
     }
     let v = json!({
-        "scenario": a.scenario.display().to_string(),
+        "scenario": crate::term::shown(&a.scenario).to_string(),
         "collided": s.collided,
         "first_collision_s": s.first_collision,
         "steps": s.steps,
@@ -151,15 +151,15 @@ pub fn run(a: Args) -> Result<u8> {
         "conv_opt_steps": s.conv_opt_steps,
         "avoiding_steps": s.avoiding_steps,
         "guard": opts.guard,
-        "output": a.output.as_ref().map(|p| p.display().to_string()),
-        "plot": a.plot.as_ref().map(|p| p.display().to_string()),
+        "output": a.output.as_ref().map(|p| crate::term::shown(&p).to_string()),
+        "plot": a.plot.as_ref().map(|p| crate::term::shown(&p).to_string()),
     });
     if a.json {
         crate::cli::emit_json(&v);
     } else {
         crate::cli::outln!(
             "{}: {} steps in {:.3} s, collided = {}, n_c = {}, max |v| = [{:.3}, {:.3}] deg/s, max |a| = [{:.3}, {:.3}] deg/s², max |j| = [{:.1}, {:.1}] deg/s³",
-            a.scenario.display(),
+            crate::term::shown(&a.scenario),
             s.steps,
             seconds,
             s.collided,

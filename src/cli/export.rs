@@ -41,7 +41,7 @@ pub struct Args {
     #[arg(long)]
     pub prefix: Option<String>,
     /// c: occupancy word width, 32 or 64 [default: 32].
-    #[arg(long)]
+    #[arg(long, value_parser = crate::cli::numbers::small(1, 64))]
     pub word: Option<u32>,
     /// png: the section's axes, 2 (picture) or 3 (montage of slices along the third),
     /// comma-separated names, horizontal first; rects: the master turret's two axes.
@@ -61,20 +61,20 @@ pub struct Args {
     #[arg(long)]
     pub path: Option<PathBuf>,
     /// png montage: how many evenly spaced slices to show [default: all up to 12, else 12].
-    #[arg(long)]
+    #[arg(long, value_parser = crate::cli::numbers::count(1, 256))]
     pub slices: Option<usize>,
     /// png: pixels per grid cell [default: chosen for a picture about 720 pixels wide].
-    #[arg(long)]
+    #[arg(long, value_parser = crate::cli::numbers::small(1, 64))]
     pub cell: Option<u32>,
     /// png: text size, 1 to 4 [default: 1] (2 for pictures shown scaled down, e.g. in a README).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::cli::numbers::small(1, 4))]
     pub font_scale: Option<u32>,
     /// rects: the master's elevation limits `lower,upper` [deg], as a scenario's
     /// `elevation_range` [default: the elevation axis' range widened by half a step].
     #[arg(long, allow_hyphen_values = true)]
     pub limits: Option<String>,
     /// rects: n_o, the most obstacle rectangles per slave pose (thesis Alg. 4.5) [default: 6].
-    #[arg(long)]
+    #[arg(long, value_parser = crate::cli::numbers::obstacles)]
     pub max_obstacles: Option<usize>,
     /// controller: the scenario (contract §5) whose limits, barriers, elevation range, lag
     /// and period the controller gets; for a 4-D file its `[master]` picks the section.
@@ -212,7 +212,7 @@ pub fn run(a: Args) -> Result<u8> {
             if a.output.is_dir() {
                 return Err(Error::input(format!(
                     "-o {}: is a folder; --format png writes one file (e.g. -o section.png)",
-                    a.output.display()
+                    crate::term::shown(&a.output)
                 )));
             }
             let axes = &file.header.axes;
@@ -299,13 +299,17 @@ pub fn run(a: Args) -> Result<u8> {
     crate::error::write_atomic_set(&outputs)?;
     let files: Vec<String> = streamed
         .iter()
-        .map(|(p, _)| p.display().to_string())
-        .chain(outputs.iter().map(|(p, _)| p.display().to_string()))
+        .map(|(p, _)| crate::term::shown(&p).to_string())
+        .chain(
+            outputs
+                .iter()
+                .map(|(p, _)| crate::term::shown(&p).to_string()),
+        )
         .collect();
     if a.json {
         let mut v = json!({
             "format": format!("{:?}", a.format).to_lowercase(),
-            "input": a.file.display().to_string(),
+            "input": crate::term::shown(&a.file).to_string(),
             "files": files,
             "bytes": outputs.iter().map(|(_, b)| b.len() as u64).sum::<u64>()
                 + streamed.iter().map(|(_, b)| b).sum::<u64>(),
@@ -350,7 +354,7 @@ fn check_export_memory(a: &Args, file: &CSpaceFile) -> Result<()> {
     check_memory(
         &format!(
             "{}: --format {} of {n} configurations",
-            a.file.display(),
+            crate::term::shown(&a.file),
             format!("{:?}", a.format).to_lowercase()
         ),
         need,
@@ -366,7 +370,7 @@ fn check_output_dir(out: &Path, f: Format, create: bool) -> Result<()> {
     if out.exists() && !out.is_dir() {
         return Err(Error::input(format!(
             "-o {}: exists and is not a folder (--format {} writes a folder)",
-            out.display(),
+            crate::term::shown(&out),
             format!("{f:?}").to_lowercase()
         )));
     }

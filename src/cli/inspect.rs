@@ -33,7 +33,7 @@ pub fn run(a: Args) -> Result<u8> {
         let h = &f.header;
         crate::cli::outln!(
             "{}: scene `{}`, δ = {} mm, certified = {}",
-            esc(&a.file.display().to_string()),
+            crate::term::shown(&a.file).to_string(),
             esc(&h.scene),
             h.safe_distance,
             h.certified

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use serde_json::json;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 
 /// Merge shard files.
 #[derive(clap::Args, Debug)]
@@ -23,19 +23,8 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<u8> {
     let t0 = std::time::Instant::now();
-    for p in &a.parts {
-        let same = p == &a.output
-            || matches!(
-                (p.canonicalize(), a.output.canonicalize()),
-                (Ok(x), Ok(y)) if x == y
-            );
-        if same {
-            return Err(Error::input(format!(
-                "-o {}: the output is also an input shard",
-                a.output.display()
-            )));
-        }
-    }
+    let parts: Vec<&std::path::Path> = a.parts.iter().map(|p| p.as_path()).collect();
+    crate::output::check_output(&a.output, &parts)?;
     let pb = crate::cli::progress(a.parts.len() as u64, "merge");
     let mut f = crate::engine::merge::merge(&a.parts, &pb)?;
     pb.finish_and_clear();
@@ -45,7 +34,7 @@ pub fn run(a: Args) -> Result<u8> {
         a.json,
         "merge: {} shards → {} ({} configurations, {} colliding), {:.3} s",
         a.parts.len(),
-        a.output.display(),
+        crate::term::shown(&a.output),
         f.configs(),
         colliding,
         t0.elapsed().as_secs_f64()
@@ -55,7 +44,7 @@ pub fn run(a: Args) -> Result<u8> {
             "shards": a.parts.len(),
             "configs": f.configs(),
             "colliding": colliding,
-            "output": a.output.display().to_string(),
+            "output": crate::term::shown(&a.output).to_string(),
             "seconds": t0.elapsed().as_secs_f64(),
         }));
     }

@@ -15,6 +15,7 @@ pub mod drive;
 pub mod export;
 pub mod inspect;
 pub mod merge;
+pub mod numbers;
 pub mod plan;
 pub mod query;
 pub mod scene;
@@ -108,6 +109,8 @@ pub enum Command {
 pub fn main() -> ExitCode {
     // The command line shows progress bars; the library alone stays silent.
     crate::progress::set_enabled(true);
+    // No output may replace a file the command read (issue 25), whatever its spelling.
+    crate::input::track_reads(true);
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -117,9 +120,9 @@ pub fn main() -> ExitCode {
         }
     };
     crate::output::install_signal_cleanup();
-    // A malformed budget is refused before any command runs (issue 21).
-    if let Err(e) = crate::resources::limit_from_env() {
-        eprintln!("error: {e}");
+    // A malformed environment variable is refused before any command runs (issue 25).
+    if let Err(e) = crate::env::check() {
+        eprintln!("error: {}", crate::term::message(&e.to_string()));
         return ExitCode::from(e.exit_code());
     }
     match dispatch(
@@ -132,7 +135,7 @@ pub fn main() -> ExitCode {
         }
         Err(e) => {
             // Messages quote names from files: no raw control characters reach the terminal.
-            eprintln!("error: {}", crate::term::esc_text(&e.to_string()));
+            eprintln!("error: {}", crate::term::message(&e.to_string()));
             ExitCode::from(e.exit_code())
         }
     }

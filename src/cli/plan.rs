@@ -43,7 +43,7 @@ pub struct Args {
     #[arg(long)]
     pub torus_order: Option<String>,
     /// Axis speed for CSV times [deg/s] (thesis §3.2.2: 5 °/s).
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, value_parser = crate::cli::numbers::speed)]
     pub speed: f64,
     /// Write the path as CSV (`t_s,<axis names>`).
     #[arg(short = 'o', long = "output")]
@@ -378,7 +378,7 @@ pub fn run(a: Args) -> Result<u8> {
             "axes": o.grid.axes.iter().map(|x| x.name.clone()).collect::<Vec<_>>(),
             "path": o.path.as_ref().map_or(vec![], |p| p.angles(&o.grid).into_iter()
                 .map(|r| r.into_iter().map(output::tidy).collect::<Vec<_>>()).collect()),
-            "output": a.output.as_ref().filter(|_| found).map(|p| p.display().to_string()),
+            "output": a.output.as_ref().filter(|_| found).map(|p| crate::term::shown(&p).to_string()),
         });
         for (k, x) in o.extra {
             v[k] = x;
@@ -417,7 +417,11 @@ pub fn run(a: Args) -> Result<u8> {
         );
         // With -o the CSV is the result; without, the path's rows are (one per line).
         if let Some(out) = &a.output {
-            crate::cli::outln!("wrote {} ({} rows)", out.display(), p.steps() + 1);
+            crate::cli::outln!(
+                "wrote {} ({} rows)",
+                crate::term::shown(&out),
+                p.steps() + 1
+            );
         } else {
             for r in p.angles(&o.grid) {
                 crate::cli::outln!(

@@ -28,7 +28,7 @@ pub fn run(a: Args) -> Result<u8> {
         return Err(Error::input(format!(
             "--at: {} angles given, {} has {} axes ({})",
             angles.len(),
-            a.file.display(),
+            crate::term::shown(&a.file),
             grid.dims(),
             grid.axes
                 .iter()

@@ -44,7 +44,7 @@ pub fn describe(s: &Scene) -> Value {
         .iter()
         .map(|b| {
             json!({"name": b.name, "joint": joint_name(b.joint), "points": b.points.len(),
-                   "source": b.source.display().to_string()})
+                   "source": crate::term::shown(&b.source).to_string()})
         })
         .collect();
     let pairs: Vec<Value> = s
@@ -65,7 +65,7 @@ pub fn run(a: Args) -> Result<u8> {
     // Values that print as ±0.000000 (rounding residue of base rotations) print as 0.
     let c = |x: f64| if x.abs() < 5e-7 { 0.0 } else { x };
     let v = |x: crate::math::DVec3| format!("[{:.6}, {:.6}, {:.6}]", c(x.x), c(x.y), c(x.z));
-    crate::cli::outln!("{}: scene `{}`", a.scene.display(), s.name);
+    crate::cli::outln!("{}: scene `{}`", crate::term::shown(&a.scene), s.name);
     crate::cli::outln!("joints ({}):", s.joints.len());
     for j in &s.joints {
         let parent = j.parent.map_or("world", |p| s.joints[p].name.as_str());

@@ -10,7 +10,6 @@ use std::path::{Path, PathBuf};
 use serde_json::json;
 
 use crate::error::{Error, Result};
-use crate::term::esc;
 
 mod bundle {
     include!(concat!(env!("OUT_DIR"), "/bundle.rs"));
@@ -89,7 +88,7 @@ pub fn resolve(p: &Path) -> Result<Resolved> {
     }
     eprintln!(
         "note: {} is not in this folder; using the copy bundled in the binary (`confmap scenes`)",
-        esc(&p.display().to_string())
+        crate::term::shown(&p)
     );
     Ok(Resolved {
         path: dir.path().join(name),
@@ -113,14 +112,14 @@ pub fn run(a: Args) -> Result<u8> {
         if a.json {
             crate::cli::emit_json(&json!({
                 "extracted": n,
-                "folder": dir.join("meshes").display().to_string(),
-                "default": dir.join(default).display().to_string(),
+                "folder": dir.join("meshes").to_string_lossy(),
+                "default": dir.join(default).to_string_lossy(),
             }));
         } else {
             crate::cli::outln!(
                 "wrote {n} files into {}; the default scene is {}",
-                esc(&dir.join("meshes").display().to_string()),
-                esc(&dir.join(default).display().to_string())
+                crate::term::shown(&dir.join("meshes")).to_string(),
+                crate::term::shown(&dir.join(default)).to_string()
             );
         }
         return Ok(0);

@@ -14,7 +14,7 @@ pub struct Args {
     /// The `.cspace` file (1 to 4 axes; with --chain, the joint C-space of all turrets).
     pub file: PathBuf,
     /// Number of random free start/target pairs, at least 1 (default 1000; 20 with --chain).
-    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    #[arg(long, value_parser = crate::cli::numbers::count(1, crate::plan::budget::MAX_RUNS))]
     pub runs: Option<usize>,
     /// Compare FILE, the joint C-space of all turrets, with the aligned chain of these pair
     /// files (contract §4) on the same random pairs free in FILE: moves and time of `full` on
@@ -52,7 +52,7 @@ pub fn run(a: Args) -> Result<u8> {
     crate::resources::check_work("stats --runs", runs as u64, crate::plan::budget::MAX_RUNS)?;
     let f = CSpaceFile::read(&a.file)?;
     let grid = f.grid();
-    crate::plan::budget::check_stats(&a.file.display().to_string(), &grid, runs as u64)?;
+    crate::plan::budget::check_stats(&crate::term::shown(&a.file).to_string(), &grid, runs as u64)?;
     let pa = crate::cli::plan::Args {
         file: String::new(),
         start: String::new(),
@@ -71,7 +71,7 @@ pub fn run(a: Args) -> Result<u8> {
     let orders = crate::cli::plan::rct_options(&pa, grid.dims(), Converge::Optimum)?;
     let r = random_runs(&grid, &f.occupancy, runs, a.seed, Some(&orders))?;
     let mut v = r.json;
-    v["file"] = serde_json::json!(a.file.display().to_string());
+    v["file"] = serde_json::json!(crate::term::shown(&a.file).to_string());
     if a.json {
         crate::cli::emit_json(&v);
     } else {
@@ -138,7 +138,7 @@ fn run_chain(a: &Args, chain: &str) -> Result<u8> {
     use crate::plan::compare::{compare_chain, METHODS};
     let runs = a.runs.unwrap_or(20);
     crate::resources::check_work("stats --runs", runs as u64, MAX_CHAIN_RUNS)?;
-    let what = a.file.display().to_string();
+    let what = crate::term::shown(&a.file).to_string();
     let f = CSpaceFile::read(&a.file)?;
     let grid = f.grid();
     check_plan(&what, &grid, true)?;

@@ -1,7 +1,7 @@
 //! `confmap verify SCENE FILE.cspace [--samples N|all] [--seed S] [--json]` and
 //! `confmap verify SCENE --path PATH.csv [--plot PROFILE.png] [--json]` (contract §8).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use crate::cspace::CSpaceFile;
 use crate::error::{Error, Result};
@@ -24,7 +24,7 @@ pub struct Args {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Random points checked inside each free cell of a `certified` file.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = crate::cli::numbers::count(0, 1000))]
     pub cell_points: usize,
     /// A path CSV (`t_s,<axis names…>`, absolute angles, as `plan -o` writes) to follow
     /// (second form).
@@ -43,17 +43,12 @@ fn parse_samples(s: &str) -> Result<sample::Count> {
         return Ok(sample::Count::All);
     }
     match s.parse::<u64>() {
-        Ok(n) if n > 0 => Ok(sample::Count::N(n)),
+        Ok(n) if (1..=crate::cli::numbers::MAX_COUNT).contains(&n) => Ok(sample::Count::N(n)),
         _ => Err(Error::input(format!(
-            "--samples: `{s}` is not a positive whole number or `all`"
+            "--samples: `{}` is not a whole number from 1 to {} or `all`",
+            crate::term::esc(&s.chars().take(40).collect::<String>()),
+            crate::cli::numbers::MAX_COUNT
         ))),
-    }
-}
-
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
     }
 }
 
@@ -88,9 +83,9 @@ pub fn run(a: Args) -> Result<u8> {
             } else {
                 crate::cli::outln!(
                     "{}: {} configurations against the surfaces of {}: {} agree, {} band, {} false collisions, {} missed collisions{} ({:.2} s, {:.0} configs/s)",
-                    file.display(),
+                    crate::term::shown(&file),
                     r.samples,
-                    a.scene.display(),
+                    crate::term::shown(&a.scene),
                     r.agree,
                     r.band,
                     r.false_collision,
@@ -119,25 +114,15 @@ pub fn run(a: Args) -> Result<u8> {
         }
         (None, Some(csv)) => {
             if let Some(p) = &a.plot {
-                if same_file(p, csv) || same_file(p, &a.scene) {
-                    return Err(Error::input(format!(
-                        "--plot {}: is an input file",
-                        p.display()
-                    )));
-                }
-                if p.is_dir() {
-                    return Err(Error::input(format!(
-                        "--plot {}: is a directory",
-                        p.display()
-                    )));
-                }
+                crate::output::check_output(p, &[csv, &a.scene])
+                    .map_err(|e| e.context("--plot"))?;
             }
             let bundled = crate::cli::scenes::resolve(&a.scene)?;
             let scene = Scene::load(&bundled.path)?;
             let names = path::csv_axes(csv)?;
             let names: Vec<&str> = names.iter().map(String::as_str).collect();
-            let sub =
-                Model::scene_for_axes(&scene, &names).map_err(|e| e.context(csv.display()))?;
+            let sub = Model::scene_for_axes(&scene, &names)
+                .map_err(|e| e.context(crate::term::shown(&csv)))?;
             let model = Model::new(&sub)?;
             let rows = path::read_csv(&model, csv)?;
             let r = path::check(&model, &rows, progress);
@@ -147,12 +132,13 @@ pub fn run(a: Args) -> Result<u8> {
             }
             if a.json {
                 let mut v = r.to_json();
-                v["plot"] = serde_json::json!(a.plot.as_ref().map(|p| p.display().to_string()));
+                v["plot"] =
+                    serde_json::json!(a.plot.as_ref().map(|p| crate::term::shown(&p).to_string()));
                 crate::cli::emit_json(&v);
             } else {
                 crate::cli::outln!(
                     "{}: {} moves, min surface clearance {:.4} mm at t = {:.3} s{}; {} ({:.3} s)",
-                    csv.display(),
+                    crate::term::shown(&csv),
                     r.moves,
                     r.min_clearance_mm,
                     r.at_t_s,

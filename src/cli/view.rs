@@ -27,7 +27,7 @@ pub fn run(a: Args) -> Result<u8> {
     if a.output.is_dir() {
         return Err(Error::input(format!(
             "-o {}: is a folder; view writes one HTML file (e.g. -o view.html)",
-            a.output.display()
+            crate::term::shown(&a.output)
         )));
     }
     let mut inputs = vec![a.file.as_path()];
@@ -40,7 +40,11 @@ pub fn run(a: Args) -> Result<u8> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     // Refuse an oversized file before reading any path or building the page.
-    view::check_size(&a.file.display().to_string(), &file, !a.no_clearance)?;
+    view::check_size(
+        &crate::term::shown(&a.file).to_string(),
+        &file,
+        !a.no_clearance,
+    )?;
     let paths = a
         .paths
         .iter()
@@ -52,7 +56,7 @@ pub fn run(a: Args) -> Result<u8> {
     })?;
     crate::cli::outln!(
         "wrote {} ({:.1} MiB); open it in a browser",
-        a.output.display(),
+        crate::term::shown(&a.output),
         page.len() as f64 / (1u64 << 20) as f64
     );
     Ok(0)

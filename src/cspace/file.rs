@@ -226,11 +226,15 @@ impl CSpaceFile {
     /// (validated in full), then only the sections' bytes, after the memory budget allows them.
     pub fn read(path: &Path) -> Result<Self> {
         use std::io::{Seek, SeekFrom};
-        let ctx = |e: Error| e.context(esc(&path.display().to_string()));
+        let ctx = |e: Error| e.context(crate::term::shown(&path).to_string());
         let io = |e: std::io::Error| Error::read(path, e);
         let (header, lay, mut f) = open_header(path)?;
         check_memory(
-            &format!("{}: a grid of {} configurations", path.display(), lay.count),
+            &format!(
+                "{}: a grid of {} configurations",
+                crate::term::shown(&path),
+                lay.count
+            ),
             estimate(lay.end - lay.data_start, 1.0, 0),
         )?;
         // Each section is read straight into its final vector (no byte copy beside it: a
@@ -287,16 +291,9 @@ impl CSpaceFile {
 /// file is returned positioned after the header.
 fn open_header(path: &Path) -> Result<(Header, Layout, std::fs::File)> {
     use std::io::Read;
-    let ctx = |e: Error| e.context(esc(&path.display().to_string()));
+    let ctx = |e: Error| e.context(crate::term::shown(&path).to_string());
     let io = |e: std::io::Error| Error::read(path, e);
-    let meta = std::fs::metadata(path).map_err(io)?;
-    if !meta.is_file() {
-        return Err(ctx(Error::input(
-            "not a regular file (a .cspace input must be a file, not a folder, FIFO or device)",
-        )));
-    }
-    let len = meta.len();
-    let mut f = std::fs::File::open(path).map_err(io)?;
+    let (mut f, len) = crate::input::open(path, crate::input::Kind::CSpace)?;
     let mut pre = [0u8; 16];
     let got = read_up_to(&mut f, &mut pre).map_err(io)?;
     let n = prefix(&pre[..got], len).map_err(ctx)?;

@@ -59,7 +59,16 @@ fn step_seconds(guard: bool, steps: usize) -> (f64, usize, f64) {
     .collect();
     let plant = Plant::new(0.0, dt);
     // traverse at full speed, elevation sweeping ±30 °/s every 2 s
-    let cmd = |k: usize| [57.3, if (k / 2000) % 2 == 0 { 30.0 } else { -30.0 }];
+    let cmd = |k: usize| {
+        [
+            57.3,
+            if (k / 2000).is_multiple_of(2) {
+                30.0
+            } else {
+                -30.0
+            },
+        ]
+    };
     let run = |time_each: bool| {
         let mut ed: Controller<6> = Controller::new(cfg, &obstacles).expect("4 obstacles fit");
         let mut p = PlantState {

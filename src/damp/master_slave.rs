@@ -35,7 +35,7 @@ impl MasterSlave {
         if axes.len() != 4 {
             return Err(Error::input(format!(
                 "master.cspace: {} has {} axes ({}); master–slave needs a 4-D C-space",
-                spec.cspace.display(),
+                crate::term::shown(&spec.cspace),
                 axes.len(),
                 names.join(",")
             )));
@@ -49,7 +49,7 @@ impl MasterSlave {
                     Error::input(format!(
                         "master.axes[{k}]: axis `{}` is not in {} (axes: {})",
                         spec.axes[k],
-                        spec.cspace.display(),
+                        crate::term::shown(&spec.cspace),
                         names.join(",")
                     ))
                 })?;

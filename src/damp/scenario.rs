@@ -217,9 +217,9 @@ fn timed_rows(field: &str, raw: &[Vec<f64>], max: f64) -> Result<Vec<[f64; 3]>> 
 impl Scenario {
     /// Read and validate a scenario file; errors are prefixed with the path.
     pub fn load(path: &Path) -> Result<Scenario> {
-        let text = crate::scene::input::read_text(path, 16 << 20)?;
+        let text = crate::input::read_text(path, crate::input::Kind::Scenario)?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        Scenario::parse(&text, &base).map_err(|e| e.context(path.display()))
+        Scenario::parse(&text, &base).map_err(|e| e.context(crate::term::shown(&path)))
     }
 
     /// Parse and validate scenario text; relative paths resolve against `base`.

@@ -223,8 +223,8 @@ pub fn eval_pair(
             let mut hi = geo.dims.clone();
             lo[0] = lo0;
             hi[0] = (lo0 + rows).min(n0);
-            let st = task.run(lo, hi, out_c, out_d, progress);
-            st
+
+            task.run(lo, hi, out_c, out_d, progress)
         };
         stats = match clr.as_mut() {
             Some(cl) => codes

@@ -162,7 +162,7 @@ pub fn seg_seg_lower_bound(p1: Vec3A, q1: Vec3A, p2: Vec3A, q2: Vec3A) -> f32 {
     let v = r + d1 * s - d2 * t;
     let n = v.length();
     let mag = r.length() + d1.length() + d2.length();
-    if !(n > 0.0) {
+    if n.is_nan() || n <= 0.0 {
         // Touching (or NaN): no separation to certify.
         return -SEG_ABS_SLACK * mag;
     }

@@ -92,7 +92,7 @@ pub fn merge(paths: &[PathBuf], progress: &indicatif::ProgressBar) -> Result<CSp
     }
     let names = |ps: &[&Path]| {
         ps.iter()
-            .map(|p| p.display().to_string())
+            .map(|p| crate::term::shown(&p).to_string())
             .collect::<Vec<_>>()
             .join(" and ")
     };
@@ -112,13 +112,13 @@ pub fn merge(paths: &[PathBuf], progress: &indicatif::ProgressBar) -> Result<CSp
             .ok_or_else(|| {
                 Error::input(format!(
                     "{}: not a shard (no `shard` header key; build it with --shard I/N)",
-                    p.display()
+                    crate::term::shown(&p)
                 ))
             })?;
         if count == 0 || index >= count || count > n0 {
             return Err(Error::input(format!(
                 "{}: header key `shard` = {index}/{count} of an axis of {n0} values is not a valid shard",
-                p.display()
+                crate::term::shown(&p)
             )));
         }
         let id = Identity::of(h, f.clearance.is_some(), count, n0);
@@ -132,7 +132,7 @@ pub fn merge(paths: &[PathBuf], progress: &indicatif::ProgressBar) -> Result<CSp
                     .ok_or_else(|| {
                         Error::input(format!(
                             "{}: header key `{}` is missing or does not describe an axis of {n0} values",
-                            p.display(),
+                            crate::term::shown(&p),
                             shard::KEY_AXIS0
                         ))
                     })?;
@@ -177,7 +177,7 @@ pub fn merge(paths: &[PathBuf], progress: &indicatif::ProgressBar) -> Result<CSp
         if sh.sub_axis(&axis0).ok().as_ref() != Some(&h.axes[0]) {
             return Err(Error::input(format!(
                 "{}: header says shard {index}/{count}, but its first axis is not indices {lo}..{hi} of `{}`",
-                p.display(),
+                crate::term::shown(&p),
                 axis0.name
             )));
         }
@@ -232,9 +232,10 @@ fn resources_check(p: &Path, n0: usize, inner: usize, clearance: bool) -> Result
     crate::resources::check_memory(
         &format!(
             "merge: {}: a merged grid of {total} configurations",
-            p.display()
+            crate::term::shown(&p)
         ),
         est,
     )?;
-    usize::try_from(total).map_err(|_| Error::input(format!("{}: grid too large", p.display())))
+    usize::try_from(total)
+        .map_err(|_| Error::input(format!("{}: grid too large", crate::term::shown(&p))))
 }

@@ -171,7 +171,7 @@ pub fn check_memory(
     crate::resources::check_memory(
         &format!(
             "{}: building the grid of {n:.4e} configurations{}",
-            scene_path.display(),
+            crate::term::shown(&scene_path),
             if opts.clearance {
                 " with clearance"
             } else {
@@ -193,7 +193,7 @@ pub fn check_memory_slabbed(
     crate::resources::check_memory(
         &format!(
             "{}: building the grid of {n:.4e} configurations in slabs of {rows}{}",
-            scene_path.display(),
+            crate::term::shown(&scene_path),
             if opts.clearance {
                 " with clearance (2 bytes a configuration)"
             } else {
@@ -292,7 +292,7 @@ pub fn build_cpu_with(
 
 /// `CONFMAP_TRACE=1` prints per-stage timings on stderr.
 pub fn trace() -> bool {
-    std::env::var_os("CONFMAP_TRACE").is_some_and(|v| v != "0")
+    std::env::var_os("CONFMAP_TRACE").is_some_and(|v| v != "0") // any value but 0: on
 }
 
 /// Fold pair tables straight into bits ([`fold_bits`]).

@@ -88,12 +88,12 @@ impl Shard {
         let Some(j0) = scene.joints.first() else {
             return Err(Error::input(format!(
                 "{}: --shard needs a scene with joints",
-                scene.path.display()
+                crate::term::shown(&scene.path)
             )));
         };
         let sub = self
             .sub_axis(&j0.axis)
-            .map_err(|e| e.context(scene.path.display()))?;
+            .map_err(|e| e.context(crate::term::shown(&scene.path)))?;
         let mut s = scene.clone();
         s.joints[0].axis = sub;
         Ok(s)

@@ -61,7 +61,7 @@ impl SlabMode {
 
     /// `--slab` when given, else [`SLAB_ENV`], else auto.
     pub fn from_option(opt: Option<&str>) -> Result<Self> {
-        match (opt, std::env::var(SLAB_ENV).ok()) {
+        match (opt, crate::env::var(SLAB_ENV)?) {
             (Some(s), _) => Self::parse("--slab", s),
             (None, Some(e)) => Self::parse(SLAB_ENV, &e),
             (None, None) => Ok(SlabMode::Auto),
@@ -109,7 +109,7 @@ pub fn slab_scene(scene: &Scene, lo: usize, hi: usize) -> Result<Scene> {
         return Err(Error::input(format!(
             "{}: axis `{}` (min {}, step {}): the value at index {} is {} when a slab restarts the grid at index {lo}, {} unsliced; \
              this grid cannot be built in slabs bit-exactly (use a step and min exact in binary, e.g. 0.5, 1, 2, 5, or --slab off)",
-            scene.path.display(), full.name, full.min, full.step, lo + j, sub.value(j), full.value(lo + j)
+            crate::term::shown(&scene.path), full.name, full.min, full.step, lo + j, sub.value(j), full.value(lo + j)
         )));
     }
     let mut s = scene.clone();

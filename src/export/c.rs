@@ -151,7 +151,7 @@ pub fn check_size(file: &Path, configs: usize) -> Result<()> {
         return Err(Error::input(format!(
             "{}: {configs} configurations do not fit the 32-bit index of the C export (at most {MAX_C_CONFIGS} = 2^32 - 1); \
              use --format npy, which takes any grid",
-            file.display()
+            crate::term::shown(&file)
         )));
     }
     Ok(())

@@ -86,8 +86,8 @@ impl PathCsv {
 
     /// Read and parse a file.
     pub fn read(path: &Path, axes: &[Axis], need: &[usize]) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
-        Self::parse(&text, &path.display().to_string(), axes, need)
+        let text = crate::input::read_text(path, crate::input::Kind::PathCsv)?;
+        Self::parse(&text, &crate::term::shown(&path).to_string(), axes, need)
     }
 }
 

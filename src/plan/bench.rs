@@ -19,7 +19,7 @@ pub const THESIS_TABLE_3_3: [(&str, f64); 3] =
 pub fn run(file: &Path, runs: usize, seed: u64) -> Result<Value> {
     let f = CSpaceFile::read(file)?;
     run_on(&f.grid(), &f.occupancy, runs, seed).map(|mut v| {
-        v["file"] = json!(file.display().to_string());
+        v["file"] = json!(crate::term::shown(&file).to_string());
         v
     })
 }

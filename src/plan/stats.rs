@@ -43,7 +43,7 @@ pub fn thread_cpu_seconds() -> Option<f64> {
     // The kernel brings a running thread's total up to date when it schedules; yielding first
     // makes the figure exact instead of tick-granular.
     std::thread::yield_now();
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let s = crate::input::read_system("/proc/thread-self/schedstat")?;
     let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
     Some(ns * 1e-9)
 }

@@ -437,8 +437,9 @@ impl Canvas {
             Ok(self.to_svg().into_bytes())
         } else {
             let mut bytes = Vec::new();
-            self.encode_png(&mut bytes)
-                .map_err(|e| Error::runtime(format!("{}: PNG encoding: {e}", path.display())))?;
+            self.encode_png(&mut bytes).map_err(|e| {
+                Error::runtime(format!("{}: PNG encoding: {e}", crate::term::shown(&path)))
+            })?;
             Ok(bytes)
         }
     }

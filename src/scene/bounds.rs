@@ -9,6 +9,23 @@ use crate::math::Vec3;
 /// below f32::MAX (3.4·10³⁸), so no rotation, distance or sphere bound overflows.
 pub const MAX_COORD: f64 = 1e15;
 
+/// The engine keeps positions in f32 in the scene's frame: a coordinate of magnitude `m` is
+/// resolved only to `m·2⁻²³` (its unit in the last place, at most). A scene is refused when that
+/// exceeds this fraction of min(δ, d_m), since rounding would then move points by more than a
+/// small part of the distances the bits decide on — and nothing would say so (issue 25: the
+/// same arm 10¹⁰ mm from the origin gave 0 of 18 collisions, exit 0).
+pub const PRECISION_FRACTION: f64 = 0.01;
+
+/// The spacing of f32 values near magnitude `m` (an upper bound: `m·ε`).
+pub fn f32_resolution(m: f64) -> f64 {
+    m * f32::EPSILON as f64
+}
+
+/// The largest magnitude whose f32 resolution is within [`PRECISION_FRACTION`] of `scale`.
+pub fn max_resolved(scale: f64) -> f64 {
+    PRECISION_FRACTION * scale / f32::EPSILON as f64
+}
+
 /// Largest accepted |angle| [deg] of a grid (`min`, `max`): 100 turns. Beyond it f64 angles lose
 /// the precision the grid step needs, and nothing useful lies there.
 pub const MAX_ANGLE: f64 = 36_000.0;

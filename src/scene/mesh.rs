@@ -19,7 +19,7 @@ fn ext(path: &Path) -> String {
 }
 
 fn bad(path: &Path, m: impl std::fmt::Display) -> Error {
-    Error::input(format!("{}: {m}", path.display()))
+    Error::input(format!("{}: {m}", crate::term::shown(&path)))
 }
 
 fn check_finite(path: &Path, v: &[Vec3]) -> Result<()> {
@@ -35,9 +35,9 @@ fn check_finite(path: &Path, v: &[Vec3]) -> Result<()> {
 /// Largest mesh or point-cloud file accepted [bytes] (also bounded by the memory budget).
 pub const MAX_FILE_BYTES: u64 = 4 << 30;
 
-/// Read a mesh or point cloud through [`super::input::read_bounded`].
+/// Read a mesh or point cloud through the input door ([`crate::input::read`]).
 fn read_input(path: &Path) -> Result<Vec<u8>> {
-    super::input::read_bounded(path, MAX_FILE_BYTES, super::bounds::BYTES_PER_FILE_BYTE)
+    crate::input::read(path, crate::input::Kind::Mesh)
 }
 
 /// STL: binary when the header's triangle count matches the file size exactly, else ASCII

@@ -4,7 +4,6 @@
 //! the field or value that is wrong.
 
 pub mod bounds;
-pub mod input;
 pub mod kinematics;
 pub mod mesh;
 pub mod names;
@@ -70,7 +69,7 @@ pub struct Scene {
 impl Scene {
     /// Load and validate a scene file and every mesh it names.
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = input::read_text(path, MAX_SCENE_BYTES)?;
+        let text = crate::input::read_text(path, crate::input::Kind::Scene)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         Scene::parse(&text, path, dir)
     }
@@ -80,7 +79,11 @@ impl Scene {
     pub fn parse(text: &str, path: &Path, dir: &Path) -> Result<Scene> {
         let sha256 = hex(&Sha256::digest(text.as_bytes()));
         let raw: toml_types::SceneToml = toml::from_str(text).map_err(|e| {
-            Error::input(format!("{}: {}", path.display(), e.to_string().trim_end()))
+            Error::input(format!(
+                "{}: {}",
+                crate::term::shown(&path),
+                e.to_string().trim_end()
+            ))
         })?;
         build_scene(raw, path, dir, sha256)
     }
@@ -168,7 +171,7 @@ fn build_scene(
     dir: &Path,
     sha256: String,
 ) -> Result<Scene> {
-    let f = path.display().to_string();
+    let f = crate::term::shown(&path).to_string();
     let err = |m: String| Error::input(format!("{f}: {m}"));
     use names::{check_name, NameKind};
     check_name(&raw.name, NameKind::File).map_err(|m| err(format!("`name`: {m}")))?;
@@ -280,7 +283,7 @@ fn build_scene(
         let range_err = |p: &Path, (i, v): (usize, Vec3)| {
             err(format!(
                 "{at}: {} point {i} is at {v} after `translate`: coordinates must be finite and within ±{:e} mm",
-                p.display(),
+                crate::term::shown(&p),
                 bounds::MAX_COORD
             ))
         };
@@ -360,7 +363,7 @@ fn build_scene(
         if points.is_empty() {
             return Err(err(format!(
                 "[[body]] `{name}`: {} has no points",
-                source.display()
+                crate::term::shown(&source)
             )));
         }
         bodies.push(Body {
@@ -378,6 +381,38 @@ fn build_scene(
             return Err(err(format!(
                 "`safe_distance` = {} is below √3/2·point_spacing = {need:.4} mm (thesis Eq. 2.17): touching surfaces could be missed",
                 raw.safe_distance
+            )));
+        }
+    }
+    // Precision (issue 25): no position so far from the origin that f32 cannot resolve a small
+    // part of δ and d_m (see [`bounds::PRECISION_FRACTION`]).
+    {
+        let scale = raw
+            .point_spacing
+            .map_or(raw.safe_distance, |d| d.min(raw.safe_distance));
+        let limit = bounds::max_resolved(scale);
+        let far = |pts: &mut dyn Iterator<Item = f64>| pts.fold(0.0f64, f64::max);
+        let mut worst: Option<(String, f64)> = None;
+        for b in &bodies {
+            let m = far(&mut b.points.iter().map(|p| p.abs().max_element() as f64));
+            if m > limit && worst.as_ref().is_none_or(|w| m > w.1) {
+                worst = Some((format!("[[body]] `{}`", crate::term::esc(&b.name)), m));
+            }
+        }
+        for j in &joints {
+            let m = j.pivot.abs().max_element();
+            if m > limit && worst.as_ref().is_none_or(|w| m > w.1) {
+                worst = Some((format!("joint `{}`'s pivot", crate::term::esc(&j.name)), m));
+            }
+        }
+        if let Some((what, m)) = worst {
+            return Err(err(format!(
+                "{what} lies {m:.3e} mm from the scene's origin, where f32 positions resolve only \
+                 {:.3e} mm: more than {}% of min(safe_distance, point_spacing) = {scale} mm, so \
+                 bits could be silently wrong; positions must stay within {limit:.3e} mm of the \
+                 origin (move the scene with `translate` and the pivots)",
+                bounds::f32_resolution(m),
+                bounds::PRECISION_FRACTION * 100.0
             )));
         }
     }

@@ -79,7 +79,8 @@ fn valid_name(n: &str) -> bool {
 }
 
 /// Where a `<mesh filename>` lives: `package://PKG/…` through `[packages]` (folders relative
-/// to the scene file), `file://` absolute, anything else relative to the URDF.
+/// to the scene file) and confined to that folder (`package://p/../../x` is refused:
+/// [`crate::input::confined`]), `file://` absolute, anything else relative to the URDF.
 fn resolve_mesh(
     filename: &str,
     urdf: &Path,
@@ -89,7 +90,8 @@ fn resolve_mesh(
     if let Some(rest) = filename.strip_prefix("package://") {
         let (pkg, tail) = rest.split_once('/').unwrap_or((rest, ""));
         return match packages.get(pkg) {
-            Some(dir) => Ok(scene_dir.join(dir).join(tail)),
+            Some(dir) => crate::input::confined(&scene_dir.join(dir), tail, &format!("`package://{pkg}/…`"))
+                .map_err(|e| e.to_string()),
             None => Err(format!(
                 "cannot resolve `package://{pkg}`: add `{pkg} = \"FOLDER\"` to the scene's [packages]"
             )),
@@ -123,7 +125,7 @@ impl Robot {
         dir: &Path,
         spacing: Option<f64>,
     ) -> Result<Robot> {
-        let at = format!("{}: [[robot]] `{}`", scene.display(), r.name);
+        let at = format!("{}: [[robot]] `{}`", crate::term::shown(&scene), r.name);
         let err = |m: String| Error::input(format!("{at}: {m}"));
         if !valid_name(&r.name) {
             return Err(err(
@@ -133,8 +135,8 @@ impl Robot {
         }
         let urdf_path = dir.join(&r.urdf);
         let u = Urdf::load(&urdf_path)?;
-        let uf = urdf_path.display().to_string();
-        let mut bytes = std::fs::read(&urdf_path).map_err(|e| Error::read(&urdf_path, e))?;
+        let uf = crate::term::shown(&urdf_path).to_string();
+        let mut bytes = crate::input::read(&urdf_path, crate::input::Kind::Urdf)?;
         // Messages about a URDF element name the URDF file, its line and the element.
         let jerr = |j: usize, m: String| {
             let jt = &u.joints[j];
@@ -382,8 +384,8 @@ impl Robot {
                                 c.line,
                                 format!(
                                     "{}: COLLADA (.dae) meshes are not supported; convert it to STL, OBJ or PLY (e.g. `assimp export {} out.stl`, or MeshLab) and point <mesh filename> at that",
-                                    p.display(),
-                                    p.display()
+                                    crate::term::shown(&p),
+                                    crate::term::shown(&p)
                                 ),
                             ));
                         }
@@ -392,7 +394,7 @@ impl Robot {
                                 c.line,
                                 format!(
                                     "mesh `{filename}`: {} is missing or not a regular file",
-                                    p.display()
+                                    crate::term::shown(&p)
                                 ),
                             ));
                         }
@@ -412,7 +414,7 @@ impl Robot {
                                 c.line,
                                 format!(
                                     "{}: placed coordinates are not finite in f32",
-                                    p.display()
+                                    crate::term::shown(&p)
                                 ),
                             ));
                         }
@@ -465,7 +467,7 @@ impl Robot {
         let disabled = match &r.srdf {
             Some(s) => {
                 let p = dir.join(s);
-                bytes.extend(std::fs::read(&p).map_err(|e| Error::read(&p, e))?);
+                bytes.extend(crate::input::read(&p, crate::input::Kind::Srdf)?);
                 load_srdf(&p, &u).map_err(|e| e.context(&at))?
             }
             None => vec![],
@@ -521,7 +523,7 @@ impl Placement {
             if joints.iter().any(|o| o.name == j.name) {
                 return Err(Error::input(format!(
                     "{}: joint `{}` is declared twice",
-                    robot.urdf.path.display(),
+                    crate::term::shown(&robot.urdf.path),
                     j.name
                 )));
             }

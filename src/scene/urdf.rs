@@ -178,13 +178,13 @@ fn elements<'a, 'i>(
 impl Urdf {
     /// Read and check a URDF file: a tree of links joined by joints, one root.
     pub fn load(path: &Path) -> Result<Urdf> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
+        let text = crate::input::read_text(path, crate::input::Kind::Urdf)?;
         Urdf::parse(path, &text)
     }
 
     /// Parse URDF text; `path` names the file in messages.
     pub fn parse(path: &Path, text: &str) -> Result<Urdf> {
-        let file = path.display().to_string();
+        let file = crate::term::shown(&path).to_string();
         let doc = roxmltree::Document::parse(text)
             .map_err(|e| Error::input(format!("{file}: not a valid URDF (XML): {e}")))?;
         let cx = Ctx { file, doc: &doc };
@@ -452,9 +452,14 @@ impl Urdf {
 
 /// The link pairs of an SRDF's `<disable_collisions link1 link2/>`, checked against `urdf`.
 pub fn load_srdf(path: &Path, urdf: &Urdf) -> Result<Vec<(usize, usize)>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
-    let file = path.display().to_string();
-    let doc = roxmltree::Document::parse(&text)
+    let text = crate::input::read_text(path, crate::input::Kind::Srdf)?;
+    parse_srdf(path, &text, urdf)
+}
+
+/// [`load_srdf`] on text already read; `path` names it in messages (the fuzz target's entry).
+pub fn parse_srdf(path: &Path, text: &str, urdf: &Urdf) -> Result<Vec<(usize, usize)>> {
+    let file = crate::term::shown(&path).to_string();
+    let doc = roxmltree::Document::parse(text)
         .map_err(|e| Error::input(format!("{file}: not a valid SRDF (XML): {e}")))?;
     let cx = Ctx { file, doc: &doc };
     let mut out = Vec::new();
@@ -467,7 +472,10 @@ pub fn load_srdf(path: &Path, urdf: &Urdf) -> Result<Vec<(usize, usize)>> {
             urdf.link(l).ok_or_else(|| {
                 cx.err(
                     d,
-                    format!("`{a}` = `{l}` is not a link of {}", urdf.path.display()),
+                    format!(
+                        "`{a}` = `{l}` is not a link of {}",
+                        crate::term::shown(&urdf.path)
+                    ),
                 )
             })
         };

@@ -56,8 +56,8 @@ impl Model {
     /// triangles (after `translate`, exactly as the loader adds it before sampling); any other
     /// body (a point cloud, or one a scene extension made) is its own points.
     pub fn new(scene: &Scene) -> Result<Model> {
-        let f = scene.path.display().to_string();
-        let text = std::fs::read_to_string(&scene.path).map_err(|e| Error::read(&scene.path, e))?;
+        let f = crate::term::shown(&scene.path).to_string();
+        let text = crate::input::read_text(&scene.path, crate::input::Kind::Scene)?;
         let raw: SceneBodies = toml::from_str(&text)
             .map_err(|e| Error::input(format!("{f}: {}", e.to_string().trim_end())))?;
         let dir = scene.path.parent().unwrap_or(Path::new("."));
@@ -111,23 +111,24 @@ impl Model {
         if header.scene_sha256 != scene.sha256 {
             return Err(Error::input(format!(
                 "{}: scene_sha256 {} is not that of {} ({}): the file was built from another scene",
-                file.display(),
+                crate::term::shown(&file),
                 if header.scene_sha256.is_empty() {
                     "(missing)"
                 } else {
                     &header.scene_sha256
                 },
-                scene.path.display(),
+                crate::term::shown(&scene.path),
                 scene.sha256
             )));
         }
         let names: Vec<&str> = header.axes.iter().map(|a| a.name.as_str()).collect();
-        let s = Self::scene_for_axes(scene, &names).map_err(|e| e.context(file.display()))?;
+        let s = Self::scene_for_axes(scene, &names)
+            .map_err(|e| e.context(crate::term::shown(&file)))?;
         for (a, j) in header.axes.iter().zip(&s.joints) {
             if a != &j.axis {
                 return Err(Error::input(format!(
                     "{}: axis `{}` ({:?}) differs from the scene's ({:?})",
-                    file.display(),
+                    crate::term::shown(&file),
                     a.name,
                     a,
                     j.axis
@@ -151,7 +152,7 @@ impl Model {
             .ok_or_else(|| {
                 Error::input(format!(
                     "axes {names:?} are neither the joints of {} ({:?}) nor those of one of its [[cspace]] groups",
-                    scene.path.display(),
+                    crate::term::shown(&scene.path),
                     of(scene)
                 ))
             })

@@ -73,13 +73,13 @@ impl PathReport {
 
 /// Axis names of a path CSV's header (after `t_s`), to pick the scene or group it moves.
 pub fn csv_axes(path: &Path) -> Result<Vec<String>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
+    let text = crate::input::read_text(path, crate::input::Kind::PathCsv)?;
     let head = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
     let cols: Vec<String> = head.split(',').map(|c| c.trim().to_string()).collect();
     if cols.first().map(String::as_str) != Some("t_s") {
         return Err(Error::input(format!(
             "{}: line 1: header must start with `t_s`",
-            path.display()
+            crate::term::shown(&path)
         )));
     }
     Ok(cols[1..].to_vec())
@@ -115,8 +115,8 @@ pub fn rows_from(
 /// Read a path CSV (`t_s,<axis names…>`, absolute angles, as `plan -o` writes): columns are
 /// matched to `model.scene`'s joints by name (every joint must have one).
 pub fn read_csv(model: &Model, path: &Path) -> Result<Rows> {
-    let f = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
+    let f = crate::term::shown(&path).to_string();
+    let text = crate::input::read_text(path, crate::input::Kind::PathCsv)?;
     let bad = |m: String| Error::input(format!("{f}: {m}"));
     let mut lines = text
         .lines()
@@ -138,7 +138,7 @@ pub fn read_csv(model: &Model, path: &Path) -> Result<Rows> {
                 bad(format!(
                     "line 1: no column for joint `{}` of {} (columns {:?})",
                     j.name,
-                    model.scene.path.display(),
+                    crate::term::shown(&model.scene.path),
                     &cols[1..]
                 ))
             })

@@ -37,8 +37,8 @@ impl ViewPath {
     /// Read a path CSV (header `t_s,<axis names…>`) for the axes of `file`.
     pub fn read(p: &Path, file: &CSpaceFile) -> Result<Self> {
         let path = PathCsv::read(p, &file.header.axes, &[])?;
-        let text = std::fs::read_to_string(p)
-            .map_err(|e| Error::input(format!("--path {}: {e}", p.display())))?;
+        let text = crate::input::read_text(p, crate::input::Kind::PathCsv)
+            .map_err(|e| e.context("--path"))?;
         let mut lines = text.lines().filter(|l| !l.trim().is_empty());
         let header: Vec<&str> = lines
             .next()
@@ -141,13 +141,32 @@ pub fn html(
         base64::encode(&bytes)
     });
     let mut out = String::with_capacity(TEMPLATE.len() + meta.len() + occ.len() + clr.len());
-    let (a, rest) = TEMPLATE.split_once("/*@META@*/").expect("template: META");
+    let (head, rest) = TEMPLATE.split_once("/*@CSP@*/").expect("template: CSP");
+    out.push_str(head);
+    out.push_str(&csp());
+    let (a, rest) = rest.split_once("/*@META@*/").expect("template: META");
     let (b, rest) = rest.split_once("@OCC@").expect("template: OCC");
     let (c, d) = rest.split_once("@CLR@").expect("template: CLR");
     for part in [a, &meta, b, &occ, c, &clr, d] {
         out.push_str(part);
     }
     Ok(out)
+}
+
+/// The page's Content-Security-Policy: nothing may load or run but the page's own script,
+/// named by its SHA-256 (so a script that a forged file's text smuggled in would not run even
+/// if it reached the DOM), inline styles and `data:` images; no network at all.
+fn csp() -> String {
+    use sha2::Digest;
+    let (_, tail) = TEMPLATE
+        .rsplit_once("<script>")
+        .expect("template: main script");
+    let (script, _) = tail.split_once("</script>").expect("template: script end");
+    let hash = base64::encode(&sha2::Sha256::digest(script.as_bytes()));
+    format!(
+        "default-src 'none'; script-src 'sha256-{hash}'; style-src 'unsafe-inline'; \
+         img-src data:; base-uri 'none'; form-action 'none'"
+    )
 }
 
 #[cfg(test)]
@@ -201,5 +220,8 @@ mod tests {
         // Bit 1 set: first word 0x02 → base64 of [2, 0, 0, 0, 0, 0, 0, 0].
         assert!(page.contains(&base64::encode(&[2, 0, 0, 0, 0, 0, 0, 0])));
         assert!(!page.contains("@OCC@") && !page.contains("/*@META@*/"));
+        assert!(page.contains("script-src 'sha256-") && !page.contains("/*@CSP@*/"));
+        // Names from the file never go through the HTML parser.
+        assert!(!TEMPLATE.contains("innerHTML") && !TEMPLATE.contains("insertAdjacentHTML"));
     }
 }

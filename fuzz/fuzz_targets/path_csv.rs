@@ -1,0 +1,5 @@
+//! confmap::fuzzing::path_csv on arbitrary bytes (issue 25: every input door is fuzzed).
+#![no_main]
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    let _ = confmap::fuzzing::path_csv(data);
+});
