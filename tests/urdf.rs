@@ -604,6 +604,18 @@ fn refuse(name: &str, patch: impl Fn(&mut String, &mut String), want: &[&str]) {
     for w in want {
         assert!(err.contains(w), "{name}: `{w}` not in: {err}");
     }
+    // docs/urdf.md: every error about a robot starts with the scene and the robot.
+    if name != "unknown robot field" {
+        assert!(
+            err.starts_with("error: scene.toml: [[robot]] `c`: "),
+            "{name}: no scene/robot prefix: {err}"
+        );
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "{name}: not one line: {err}"
+        );
+    }
     assert!(!tmp.path().join("out").exists(), "{name}: wrote output");
 }
 
@@ -853,4 +865,180 @@ fn dual_arm_cell_is_as_documented() {
         out.occupancy.len()
     );
     assert!(n > 0 && n < out.occupancy.len() / 2);
+}
+
+#[test]
+fn unexpanded_xacro_is_refused_as_xacro() {
+    let u = "chain.urdf";
+    // The Husky's IMU origin, as people paste it from a .urdf.xacro.
+    refuse(
+        "xacro substitution",
+        |_, u| {
+            *u = u.replace(
+                "<origin xyz=\"0.2 0 0\"/>",
+                "<origin xyz=\"$(optenv HUSKY_IMU_XYZ 0.19 0 0.149)\"/>",
+            )
+        },
+        &[
+            u,
+            "<origin>",
+            "`xyz` = \"$(optenv HUSKY_IMU_XYZ 0.19 0 0.149)\"",
+            "xacro, not URDF",
+            "xacro urdf/chain.urdf > urdf/chain.urdf.urdf",
+        ],
+    );
+    refuse(
+        "xacro property",
+        |_, u| {
+            *u = u.replace(
+                "<box size=\"0.01 0.01 0.01\"/>",
+                "<box size=\"${s} 0.01 0.01\"/>",
+            )
+        },
+        &[u, "<box>", "`size`", "xacro, not URDF"],
+    );
+    refuse(
+        "xacro element",
+        |_, u| {
+            *u = u.replace(
+                "<robot name=\"chain\">",
+                "<robot name=\"chain\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\"><xacro:property name=\"s\" value=\"1\"/>",
+            )
+        },
+        &[
+            u,
+            "<xacro:property>",
+            "xacro, not URDF",
+            "xacro urdf/chain.urdf",
+        ],
+    );
+    refuse(
+        "xacro prefix undeclared",
+        |_, u| {
+            *u = u.replace(
+                "<link name=\"bare\"/>",
+                "<xacro:include filename=\"x.xacro\"/><link name=\"bare\"/>",
+            )
+        },
+        &[
+            u,
+            "not a valid URDF",
+            "xacro, not URDF",
+            "xacro urdf/chain.urdf",
+        ],
+    );
+}
+
+#[test]
+fn malformed_mesh_scale_stays_refused() {
+    let u = "chain.urdf";
+    refuse(
+        "four-number scale",
+        |_, u| {
+            *u = u.replace(
+                "package://parts/plate.stl\"/>",
+                "package://parts/plate.stl\" scale=\"1 1 1 1\"/>",
+            )
+        },
+        &[u, "<mesh>", "`scale` = \"1 1 1 1\"", "three finite numbers"],
+    );
+    refuse(
+        "zero scale",
+        |_, u| {
+            *u = u.replace(
+                "package://parts/plate.stl\"/>",
+                "package://parts/plate.stl\" scale=\"1 0 1\"/>",
+            )
+        },
+        &[u, "<mesh>", "link `l3`", "`scale` = \"1 0 1\"", "zero"],
+    );
+}
+
+/// Mean of a body's points.
+fn centre(s: &Scene, body: &str) -> DVec3 {
+    let b = s.bodies.iter().find(|b| b.name == body).unwrap();
+    b.points.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / b.points.len() as f64
+}
+
+#[test]
+fn urdfs_as_published_load() {
+    // A negative scale mirrors (example-robot-data's Talos, Tiago): the plate at x, y ∈ [0, 20]
+    // mm lands at x ∈ [-20, 0].
+    let plain = Scene::load(&chain_dir(|_, _| {}).path().join("scene.toml")).unwrap();
+    let tmp = chain_dir(|_, u| {
+        *u = u.replace(
+            "package://parts/plate.stl\"/>",
+            "package://parts/plate.stl\" scale=\"-1 1 1\"/>",
+        )
+    });
+    let mirrored = Scene::load(&tmp.path().join("scene.toml")).unwrap();
+    let (a, b) = (centre(&plain, "c/l3"), centre(&mirrored, "c/l3"));
+    assert!(a.x > 5.0 && (a.x + b.x).abs() < 1e-3, "{a} vs {b}");
+    // `package:///pkg/…` (Talos) resolves as `package://pkg/…`.
+    let tmp = chain_dir(|_, u| *u = u.replace("package://parts/", "package:///parts/"));
+    let s = Scene::load(&tmp.path().join("scene.toml")).unwrap();
+    assert_eq!(centre(&s, "c/l3"), a);
+    // A mimic of a joint the URDF lacks is an ordinary joint (alex_psyonic_hands): held.
+    let tmp = chain_dir(|_, u| {
+        *u = u.replace(
+            "<limit lower=\"-0.1\" upper=\"0.1\"/>",
+            "<limit lower=\"-0.1\" upper=\"0.1\"/><mimic joint=\"index_q1\" multiplier=\"2\"/>",
+        )
+    });
+    let s = Scene::load(&tmp.path().join("scene.toml")).unwrap();
+    assert!((centre(&s, "c/slide").z - 50.0).abs() < 0.5);
+    // Floating, planar and spherical joints stay at their zero pose when they are no axis,
+    // held at 0 too; the slide then sits at its <origin>, z = 0.
+    for kind in ["floating", "planar", "spherical"] {
+        for hold in ["", "p1 = 0.0\n"] {
+            let tmp = chain_dir(|s, u| {
+                *u = u.replace("type=\"prismatic\"", &format!("type=\"{kind}\""));
+                *s = s.replace("p1 = 50.0\n", hold);
+            });
+            let (code, out, err) = confmap(tmp.path(), &["scene", "scene.toml", "--json"]);
+            assert_eq!(code, 0, "{kind} {hold:?}: {err}");
+            let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+            assert_eq!(v["bodies"][4]["name"], "c/slide");
+            let s = Scene::load(&tmp.path().join("scene.toml")).unwrap();
+            assert!(centre(&s, "c/slide").z.abs() < 0.5, "{kind}");
+        }
+    }
+}
+
+#[test]
+fn multi_dof_joints_are_refused_as_axes_or_held_off_zero() {
+    let u = "chain.urdf";
+    for kind in ["floating", "planar", "spherical"] {
+        let ty = format!("<joint name=\"p1\" type=\"{kind}\">");
+        refuse(
+            &format!("axis on a {kind} joint"),
+            |s, u| {
+                *u = u.replace("type=\"prismatic\"", &format!("type=\"{kind}\""));
+                *s = s
+                    .replace("joint = \"j3\"", "joint = \"p1\"")
+                    .replace("p1 = 50.0", "");
+            },
+            &[
+                u,
+                &ty,
+                "cannot be a C-space axis",
+                "more than one degree of freedom",
+            ],
+        );
+        refuse(
+            &format!("{kind} held off zero"),
+            |_, u| *u = u.replace("type=\"prismatic\"", &format!("type=\"{kind}\"")),
+            &[u, &ty, "held at 50", "only be held at 0"],
+        );
+    }
+    refuse(
+        "unknown joint type",
+        |_, u| *u = u.replace("type=\"prismatic\"", "type=\"ball\""),
+        &[
+            u,
+            "<joint name=\"p1\">",
+            "unknown joint type `ball`",
+            "spherical",
+        ],
+    );
 }

@@ -13,7 +13,7 @@ use serde::Deserialize;
 
 use super::kinematics::Joint;
 use super::toml_types::JointToml;
-use super::urdf::{load_srdf, Geometry, JointKind, Urdf};
+use super::urdf::{parse_srdf, Geometry, JointKind, Urdf, MAX_URDF_BYTES};
 use super::{mesh, sample};
 use crate::cspace::axis::ANGLE_EPS;
 use crate::error::{Error, Result};
@@ -87,6 +87,9 @@ fn resolve_mesh(
     scene_dir: &Path,
 ) -> std::result::Result<PathBuf, String> {
     if let Some(rest) = filename.strip_prefix("package://") {
+        // `package:///pkg/…` (an empty host) means `package://pkg/…` to pinocchio, which
+        // loads it; example-robot-data's Talos has 90 such collision meshes.
+        let rest = rest.trim_start_matches('/');
         let (pkg, tail) = rest.split_once('/').unwrap_or((rest, ""));
         return match packages.get(pkg) {
             Some(dir) => Ok(scene_dir.join(dir).join(tail)),
@@ -116,6 +119,9 @@ fn to_f32(t: &DIso, pts: impl Iterator<Item = DVec3>, out: &mut Vec<Vec3>) -> bo
 impl Robot {
     /// Read the URDF (and SRDF) of `r` and reduce it. `scene` and `dir` are the scene file and
     /// its folder; `spacing` is `point_spacing` (required when a link has collision geometry).
+    ///
+    /// Every error, whatever reported it (the URDF parser, a mesh reader, the memory check),
+    /// comes out here with the `SCENE: [[robot]] `NAME`:` prefix (docs/urdf.md), and only here.
     pub fn load(
         r: &RobotToml,
         packages: &BTreeMap<String, String>,
@@ -123,23 +129,36 @@ impl Robot {
         dir: &Path,
         spacing: Option<f64>,
     ) -> Result<Robot> {
-        let at = format!("{}: [[robot]] `{}`", scene.display(), r.name);
-        let err = |m: String| Error::input(format!("{at}: {m}"));
+        Robot::load_in(r, packages, dir, spacing).map_err(|e| {
+            e.context(format_args!(
+                "{}: [[robot]] `{}`",
+                scene.display(),
+                crate::term::esc(&r.name)
+            ))
+        })
+    }
+
+    /// [`Robot::load`] without the prefix.
+    fn load_in(
+        r: &RobotToml,
+        packages: &BTreeMap<String, String>,
+        dir: &Path,
+        spacing: Option<f64>,
+    ) -> Result<Robot> {
         if !valid_name(&r.name) {
-            return Err(err(
-                "`name` must match [A-Za-z0-9][A-Za-z0-9._-]* (it prefixes joint and body names)"
-                    .into(),
+            return Err(Error::input(
+                "`name` must match [A-Za-z0-9][A-Za-z0-9._-]* (it prefixes joint and body names)",
             ));
         }
         let urdf_path = dir.join(&r.urdf);
-        let u = Urdf::load(&urdf_path)?;
+        let (u, text) = Urdf::load(&urdf_path)?;
         let uf = urdf_path.display().to_string();
-        let mut bytes = std::fs::read(&urdf_path).map_err(|e| Error::read(&urdf_path, e))?;
+        let mut bytes = text.into_bytes();
         // Messages about a URDF element name the URDF file, its line and the element.
         let jerr = |j: usize, m: String| {
             let jt = &u.joints[j];
             Error::input(format!(
-                "{at}: {uf}:{}: <joint name=\"{}\" type=\"{}\">: {m}",
+                "{uf}:{}: <joint name=\"{}\" type=\"{}\">: {m}",
                 jt.line,
                 jt.name,
                 jt.kind.name()
@@ -149,8 +168,8 @@ impl Robot {
         let bt = r.base_translate.unwrap_or([0.0; 3]);
         let br = r.base_rpy.unwrap_or([0.0; 3]);
         if bt.iter().chain(&br).any(|v| !v.is_finite()) {
-            return Err(err(
-                "`base_translate` or `base_rpy` has a NaN or infinite value".into(),
+            return Err(Error::input(
+                "`base_translate` or `base_rpy` has a NaN or infinite value",
             ));
         }
         let rpy = DVec3::from_array(br.map(f64::to_radians));
@@ -159,7 +178,7 @@ impl Robot {
         let mut axis_of = vec![None; u.joints.len()];
         for (k, a) in r.axis.iter().enumerate() {
             let j = u.joint(&a.joint).ok_or_else(|| {
-                err(format!(
+                Error::input(format!(
                     "[[robot.axis]] #{}: `{}` is not a joint of {uf}",
                     k + 1,
                     a.joint
@@ -171,6 +190,15 @@ impl Robot {
             }
             match jt.kind {
                 JointKind::Revolute | JointKind::Continuous => {}
+                k if k.multi_dof() => {
+                    return Err(jerr(
+                        j,
+                        format!(
+                            "a {} joint cannot be a C-space axis: it has more than one degree of freedom, and an axis is one revolute or continuous joint (leave it out of [[robot.axis]] and it stays at its zero pose)",
+                            k.name()
+                        ),
+                    ))
+                }
                 k => {
                     return Err(jerr(
                         j,
@@ -208,15 +236,26 @@ impl Robot {
         }
         // Held joints.
         for (name, &v) in &r.hold {
-            let j = u
-                .joint(name)
-                .ok_or_else(|| err(format!("[robot.hold]: `{name}` is not a joint of {uf}")))?;
+            let j = u.joint(name).ok_or_else(|| {
+                Error::input(format!("[robot.hold]: `{name}` is not a joint of {uf}"))
+            })?;
             let jt = &u.joints[j];
             if !v.is_finite() {
                 return Err(jerr(j, format!("[robot.hold] value {v} is not finite")));
             }
             match jt.kind {
                 JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic => {}
+                // Its zero pose, which is where it is anyway.
+                k if k.multi_dof() && v == 0.0 => {}
+                k if k.multi_dof() => {
+                    return Err(jerr(
+                        j,
+                        format!(
+                            "held at {v}: a {} joint has no single value, so it can only be held at 0 (its zero pose, where it stays when not listed)",
+                            k.name()
+                        ),
+                    ))
+                }
                 k => {
                     return Err(jerr(
                         j,
@@ -250,16 +289,25 @@ impl Robot {
             let Some((m, mult, off)) = &jt.mimic else {
                 continue;
             };
+            // A mimic of a joint the URDF lacks is an ordinary joint, as pinocchio and MoveIt
+            // load it (example-robot-data's alex_psyonic_hands mimics `index_q1`, which it
+            // names `Left_index_q1`): held at 0 unless listed, or an axis.
+            let Some(mj) = u.joint(m) else {
+                continue;
+            };
             if r.hold.contains_key(&jt.name) || axis_of[j].is_some() {
                 return Err(jerr(
                     j,
                     format!("mimics `{m}`, so it can be neither an axis nor held"),
                 ));
             }
-            let mj = u
-                .joint(m)
-                .ok_or_else(|| jerr(j, format!("<mimic joint=\"{m}\">: no such joint")))?;
-            if axis_of[mj].is_some() || u.joints[mj].mimic.is_some() {
+            let mimics = |k: usize| {
+                u.joints[k]
+                    .mimic
+                    .as_ref()
+                    .is_some_and(|(m, ..)| u.joint(m).is_some())
+            };
+            if axis_of[mj].is_some() || mimics(mj) {
                 return Err(jerr(
                     j,
                     format!(
@@ -335,10 +383,9 @@ impl Robot {
                 step: a.step,
                 wrap: a.wrap,
             };
-            joints.push(
-                Joint::from_toml(&jt, axis_parent[k])
-                    .map_err(|m| err(format!("[[robot.axis]] #{} `{}`: {m}", k + 1, a.joint)))?,
-            );
+            joints.push(Joint::from_toml(&jt, axis_parent[k]).map_err(|m| {
+                Error::input(format!("[[robot.axis]] #{} `{}`: {m}", k + 1, a.joint))
+            })?);
         }
         // Bodies: every link with collision geometry, all its elements in one cloud.
         let mut bodies = Vec::new();
@@ -347,12 +394,14 @@ impl Robot {
                 continue;
             }
             let lerr = |line: u32, m: String| {
-                Error::input(format!("{at}: {uf}:{line}: link `{}`: {m}", link.name))
+                Error::input(format!("{uf}:{line}: link `{}`: {m}", link.name))
             };
             let dm = match spacing {
                 Some(d) if d.is_finite() && d > 0.0 => d,
                 Some(d) => {
-                    return Err(err(format!("`point_spacing` = {d} must be finite and > 0")))
+                    return Err(Error::input(format!(
+                        "`point_spacing` = {d} must be finite and > 0"
+                    )))
                 }
                 None => {
                     return Err(lerr(
@@ -397,7 +446,7 @@ impl Robot {
                             ));
                         }
                         let m = mesh::load_mesh(&p).map_err(|e| {
-                            e.context(format!("{at}: {uf}:{}: link `{}`", c.line, link.name))
+                            e.context(format!("{uf}:{}: link `{}`", c.line, link.name))
                         })?;
                         let before = tris.len();
                         let mut flat = Vec::with_capacity(3 * m.len());
@@ -424,7 +473,7 @@ impl Robot {
                             lerr(c.line, format!("{s:?} is too large for point_spacing {dm}"))
                         })?;
                         crate::resources::check_memory(
-                            &format!("{at}: {uf}:{}: link `{}` {s:?}", c.line, link.name),
+                            &format!("{uf}:{}: link `{}` {s:?}", c.line, link.name),
                             crate::resources::estimate(n as u64, 24.0, 0),
                         )?;
                         if !to_f32(&t, s.sample(radius as f64).into_iter(), &mut points) {
@@ -443,7 +492,7 @@ impl Robot {
                     .sum();
                 let r2 = (radius as f64).powi(2);
                 crate::resources::check_memory(
-                    &format!("{at}: {uf}:{}: sampling link `{}`", link.line, link.name),
+                    &format!("{uf}:{}: sampling link `{}`", link.line, link.name),
                     crate::resources::estimate(
                         (2.0 * area / r2) as u64 + 3 * tris.len() as u64,
                         40.0,
@@ -465,8 +514,10 @@ impl Robot {
         let disabled = match &r.srdf {
             Some(s) => {
                 let p = dir.join(s);
-                bytes.extend(std::fs::read(&p).map_err(|e| Error::read(&p, e))?);
-                load_srdf(&p, &u).map_err(|e| e.context(&at))?
+                let text = super::input::read_text(&p, MAX_URDF_BYTES)?;
+                let pairs = parse_srdf(&p, &text, &u)?;
+                bytes.extend(text.into_bytes());
+                pairs
             }
             None => vec![],
         };

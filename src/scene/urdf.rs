@@ -2,8 +2,10 @@
 //!
 //! XML is parsed by `roxmltree`; this module only interprets the URDF elements confmap needs
 //! (`<link>`/`<collision>`, `<joint>`) and the SRDF's `<disable_collisions>`. Errors name the
-//! file, the line and the element: `arm.urdf:12: <joint name="j2">: unknown parent link `l9``.
+//! file, the line and the element: `arm.urdf:12: <joint name="j2">: unknown parent link `l9``;
+//! [`super::robot::Robot::load`] puts the scene and `[[robot]]` in front of every one.
 //! `<visual>`, `<inertial>`, `<transmission>`, `<gazebo>` and the like are not used.
+//! Files are read through [`super::input::read_text`], like every other input.
 
 use std::path::{Path, PathBuf};
 
@@ -13,6 +15,9 @@ use crate::math::{DIso, DMat3, DVec3};
 
 /// URDF length unit → scene unit: metres → millimetres.
 pub const MM_PER_M: f64 = 1000.0;
+
+/// Largest URDF or SRDF file accepted [bytes] (the largest robots published are a few MB).
+pub const MAX_URDF_BYTES: u64 = 64 << 20;
 
 /// A parsed URDF robot: links and joints in document order, lengths in mm.
 #[derive(Clone, Debug)]
@@ -55,6 +60,8 @@ pub enum JointKind {
     Fixed,
     Floating,
     Planar,
+    /// Not in the URDF spec, but written by some exporters (a ball joint, 3 degrees of freedom).
+    Spherical,
 }
 
 impl JointKind {
@@ -66,7 +73,17 @@ impl JointKind {
             JointKind::Fixed => "fixed",
             JointKind::Floating => "floating",
             JointKind::Planar => "planar",
+            JointKind::Spherical => "spherical",
         }
+    }
+
+    /// Floating, planar and spherical joints: more than one degree of freedom, so no single
+    /// value; confmap keeps them at their zero pose (the child frame at `<origin>`).
+    pub fn multi_dof(self) -> bool {
+        matches!(
+            self,
+            JointKind::Floating | JointKind::Planar | JointKind::Spherical
+        )
     }
 }
 
@@ -176,22 +193,31 @@ fn elements<'a, 'i>(
 }
 
 impl Urdf {
-    /// Read and check a URDF file: a tree of links joined by joints, one root.
-    pub fn load(path: &Path) -> Result<Urdf> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
-        Urdf::parse(path, &text)
+    /// Read (through [`super::input::read_text`]) and check a URDF file; also returns its
+    /// text, which the scene hashes.
+    pub fn load(path: &Path) -> Result<(Urdf, String)> {
+        let text = super::input::read_text(path, MAX_URDF_BYTES)?;
+        Ok((Urdf::parse(path, &text)?, text))
     }
 
     /// Parse URDF text; `path` names the file in messages.
     pub fn parse(path: &Path, text: &str) -> Result<Urdf> {
         let file = path.display().to_string();
-        let doc = roxmltree::Document::parse(text)
-            .map_err(|e| Error::input(format!("{file}: not a valid URDF (XML): {e}")))?;
+        let doc = roxmltree::Document::parse(text).map_err(|e| {
+            // An undeclared `xacro:` prefix is the usual way a xacro file fails as XML.
+            let hint = if text.contains("xacro") {
+                format!("; it looks like xacro, not URDF: {}", xacro_advice(path))
+            } else {
+                String::new()
+            };
+            Error::input(format!("{file}: not a valid URDF (XML): {e}{hint}"))
+        })?;
         let cx = Ctx { file, doc: &doc };
         let root = doc.root_element();
         if !root.has_tag_name("robot") {
             return Err(cx.err(root, "the root element must be <robot>"));
         }
+        reject_xacro(&cx, path)?;
         let mut links: Vec<Link> = Vec::new();
         for l in elements(root, "link") {
             let name = cx.attr(l, "name")?.to_string();
@@ -221,11 +247,17 @@ impl Urdf {
                 };
                 let geometry = match s.tag_name().name() {
                     "mesh" => {
+                        // A negative component mirrors the mesh (ROS and pinocchio accept it:
+                        // example-robot-data's Talos and Tiago mirror left arms to right ones);
+                        // a zero one would flatten it.
                         let scale = cx.vec3(*s, "scale", DVec3::ONE)?;
-                        if scale.min_element() <= 0.0 {
+                        if scale.abs().min_element() == 0.0 {
                             return Err(cx.err(
                                 *s,
-                                format!("link `{name}`: `scale` components must be > 0"),
+                                format!(
+                                    "link `{name}`: `scale` = \"{}\" has a zero component",
+                                    s.attribute("scale").unwrap_or_default()
+                                ),
                             ));
                         }
                         Geometry::Mesh {
@@ -300,7 +332,8 @@ impl Urdf {
                 "fixed" => JointKind::Fixed,
                 "floating" => JointKind::Floating,
                 "planar" => JointKind::Planar,
-                t => return Err(cx.err(j, format!("unknown joint type `{t}`"))),
+                "spherical" => JointKind::Spherical,
+                t => return Err(cx.err(j, format!("unknown joint type `{t}` (revolute, continuous, prismatic, fixed, floating, planar, spherical)"))),
             };
             let (parent, child_link) = (link_index(j, "parent")?, link_index(j, "child")?);
             if parent == child_link {
@@ -450,11 +483,54 @@ impl Urdf {
     }
 }
 
-/// The link pairs of an SRDF's `<disable_collisions link1 link2/>`, checked against `urdf`.
-pub fn load_srdf(path: &Path, urdf: &Urdf) -> Result<Vec<(usize, usize)>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
+/// `xacro FILE > FILE.urdf`, for messages about unexpanded xacro.
+fn xacro_advice(path: &Path) -> String {
+    let f = path.display();
+    format!(
+        "expand it first with `xacro {f} > {f}.urdf` (ROS's xacro) and name that file in `urdf`"
+    )
+}
+
+/// Refuse unexpanded xacro: a `$(…)` or `${…}` in any attribute, or an element of the xacro
+/// namespace. Without this, `xyz="$(optenv IMU_XYZ 0.19 0 0.149)"` would read as a malformed
+/// vector, and the message would not say what to do.
+fn reject_xacro(cx: &Ctx, path: &Path) -> Result<()> {
+    for n in cx.doc.descendants().filter(|n| n.is_element()) {
+        if n.tag_name()
+            .namespace()
+            .is_some_and(|ns| ns.contains("xacro"))
+        {
+            return Err(cx.err(
+                n,
+                format!(
+                    "a xacro element (<xacro:{}>): this file is xacro, not URDF; {}",
+                    n.tag_name().name(),
+                    xacro_advice(path)
+                ),
+            ));
+        }
+        for a in n.attributes() {
+            if a.value().contains("$(") || a.value().contains("${") {
+                return Err(cx.err(
+                    n,
+                    format!(
+                        "`{}` = \"{}\" is a xacro expression: this file is xacro, not URDF; {}",
+                        a.name(),
+                        a.value(),
+                        xacro_advice(path)
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The link pairs of an SRDF's `<disable_collisions link1 link2/>` in `text`, checked
+/// against `urdf`; `path` names the file in messages.
+pub fn parse_srdf(path: &Path, text: &str, urdf: &Urdf) -> Result<Vec<(usize, usize)>> {
     let file = path.display().to_string();
-    let doc = roxmltree::Document::parse(&text)
+    let doc = roxmltree::Document::parse(text)
         .map_err(|e| Error::input(format!("{file}: not a valid SRDF (XML): {e}")))?;
     let cx = Ctx { file, doc: &doc };
     let mut out = Vec::new();
