@@ -64,6 +64,7 @@ fn random_tables_on_random_grids() {
                         })
                         .collect(),
                     clearance: cap.map(|c| (0..n).map(|_| rng.random_range(0.0..c)).collect()),
+                    pair: None,
                 }
             })
             .collect();

@@ -1042,3 +1042,71 @@ fn multi_dof_joints_are_refused_as_axes_or_held_off_zero() {
         ],
     );
 }
+
+#[test]
+fn build_names_the_pair_that_collides_everywhere() {
+    // A speck where j1's axis (y) leaves l1's cylinder (along z, radius 10 mm about y = 60
+    // mm): a point on the axis stays put as j1 turns, so c/l1 – speck collides at every
+    // configuration.
+    let tmp = chain_dir(|s, _| {
+        s.push_str("\n[[body]]\nname = \"speck\"\njoint = \"world\"\nmesh = \"meshes/plate.stl\"\ntranslate = [0.0, 70.0, 0.0]\n");
+    });
+    for extra in [
+        &["--backend", "cpu"][..],
+        &["--backend", "cpu", "--slab", "3"],
+    ] {
+        let mut args = vec!["build", "scene.toml", "-o", "x.cspace", "--json"];
+        args.extend(extra);
+        let (code, out, err) = confmap(tmp.path(), &args);
+        assert_eq!(code, 0, "{extra:?}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(
+            v["always_colliding"],
+            serde_json::json!([{"a": "c/l1", "b": "speck"}]),
+            "{extra:?}"
+        );
+        assert_eq!(v["colliding"], v["configs"], "{extra:?}");
+        for w in [
+            "pair `c/l1` – `speck` collides at every configuration",
+            "[[ignore]] entry in the scene (a = \"c/l1\", b = \"speck\")",
+            "<disable_collisions",
+            "confmap collision-matrix scene.toml",
+        ] {
+            assert!(err.contains(w), "{extra:?}: `{w}` not in {err}");
+        }
+    }
+    // The reference backend has no pair tables: it cannot tell (null).
+    let (code, out, _) = confmap(
+        tmp.path(),
+        &[
+            "build",
+            "scene.toml",
+            "-o",
+            "x.cspace",
+            "--json",
+            "--backend",
+            "reference",
+        ],
+    );
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["always_colliding"].is_null());
+    // The chain as it is: no such pair, nothing said.
+    let tmp = chain_dir(|_, _| {});
+    let (code, out, err) = confmap(
+        tmp.path(),
+        &[
+            "build",
+            "scene.toml",
+            "-o",
+            "x.cspace",
+            "--json",
+            "--backend",
+            "cpu",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["always_colliding"], serde_json::json!([]));
+    assert!(!err.contains("every configuration"), "{err}");
+}

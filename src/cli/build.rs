@@ -197,6 +197,8 @@ pub fn run(a: Args) -> Result<u8> {
         if let Some(c) = &check {
             c.verdict(res.backend)?;
         }
+        let always = res.always_colliding.clone();
+        say_always_colliding(sc, &scene_path, always.as_deref().unwrap_or_default());
         let disp = engine::certify::displacement_per_step(sc);
         if makes_dir {
             crate::output::output_dir(out.parent().unwrap_or(Path::new(".")))?;
@@ -225,6 +227,7 @@ pub fn run(a: Args) -> Result<u8> {
             "displacement_per_step_mm": disp_json(&disp),
             "shard": shard_of.as_ref().map_or(Value::Null, |s| s.header_value()),
             "cross_check": check.as_ref().map_or(Value::Null, |c| json!(c)),
+            "always_colliding": always.as_ref().map_or(Value::Null, |v| always_json(sc, v)),
         }));
     }
     if a.json {
@@ -245,11 +248,49 @@ pub fn run(a: Args) -> Result<u8> {
                 .iter()
                 .map(|r| r["output"].clone())
                 .collect::<Vec<_>>());
+            // Every group's always-colliding pairs (null when no group's backend knows).
+            let mut always: Vec<Value> = Vec::new();
+            for r in &reports {
+                for p in r["always_colliding"].as_array().into_iter().flatten() {
+                    if !always.contains(p) {
+                        always.push(p.clone());
+                    }
+                }
+            }
+            if reports.iter().any(|r| r["always_colliding"].is_array()) {
+                v["always_colliding"] = Value::Array(always);
+            }
             v["groups"] = Value::Array(reports);
         }
         crate::cli::emit_json(&v);
     }
     Ok(0)
+}
+
+/// `[{"a": NAME, "b": NAME}, …]` for `build --json`'s `always_colliding`.
+fn always_json(scene: &Scene, pairs: &[(usize, usize)]) -> Value {
+    Value::Array(
+        pairs
+            .iter()
+            .map(|&(a, b)| json!({"a": scene.bodies[a].name, "b": scene.bodies[b].name}))
+            .collect(),
+    )
+}
+
+/// On stderr: each checked pair that collides at every configuration of its pair table (so
+/// the whole C-space collides), named, and how to stop checking it if that is by design.
+fn say_always_colliding(scene: &Scene, scene_path: &Path, pairs: &[(usize, usize)]) {
+    use crate::term::esc;
+    for &(a, b) in pairs {
+        let (na, nb) = (esc(&scene.bodies[a].name), esc(&scene.bodies[b].name));
+        eprintln!(
+            "build: warning: pair `{na}` – `{nb}` collides at every configuration of its pair table, so every configuration of the C-space collides"
+        );
+        eprintln!(
+            "build:   if they overlap by design (links that touch at every pose, a gripper inside a head), stop checking the pair: an [[ignore]] entry in the scene (a = \"{na}\", b = \"{nb}\"), or <disable_collisions link1=… link2=…/> in the robot's SRDF; `confmap collision-matrix {}` lists every such pair",
+            scene_path.display()
+        );
+    }
 }
 
 fn disp_json(d: &[(String, f64)]) -> Value {

@@ -251,6 +251,7 @@ pub fn eval_pair(
             joints: job.joints.clone(),
             codes,
             clearance: clr,
+            pair: Some((job.a, job.b)),
         },
         stats,
     )

@@ -100,6 +100,7 @@ pub fn fold(scene: &Scene, tables: Vec<PairTable>, all: &[usize], cap: Option<f3
                 joints: all.to_vec(),
                 codes: vec![0; n],
                 clearance: cap.map(|c| vec![c; n]),
+                pair: None,
             }
         }
     };
@@ -117,6 +118,7 @@ pub fn reduce(scene: &Scene, mut tables: Vec<PairTable>) -> Vec<PairTable> {
     for t in tables {
         match merged.last_mut() {
             Some(m) if m.joints == t.joints => {
+                m.pair = None;
                 m.codes
                     .par_iter_mut()
                     .zip(&t.codes)
@@ -144,6 +146,7 @@ pub fn reduce(scene: &Scene, mut tables: Vec<PairTable>) -> Vec<PairTable> {
             Some(k) => {
                 let src = merged.remove(i);
                 let k = k - 1;
+                merged[k].pair = None;
                 broadcast_into(scene, &src, &mut merged[k]);
             }
             _ => i += 1,

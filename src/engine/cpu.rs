@@ -489,5 +489,6 @@ pub fn eval_pair_progress(
         joints: job.joints.clone(),
         codes,
         clearance: clr,
+        pair: Some((job.a, job.b)),
     }
 }

@@ -41,6 +41,9 @@ pub struct PairTable {
     pub joints: Vec<usize>,
     pub codes: Vec<u8>,
     pub clearance: Option<Vec<f32>>,
+    /// The checked body pair `(a, b)` whose table this is; `None` once tables are folded
+    /// together (and for the reference backend's one table of every pair).
+    pub pair: Option<(usize, usize)>,
 }
 
 /// Which backend computes the bits.
@@ -88,6 +91,24 @@ pub struct BuildOutput {
     pub seconds: f64,
     pub backend: &'static str,
     pub adapter: Option<serde_json::Value>,
+    /// Checked pairs that collide at every configuration of their pair table, so the whole
+    /// C-space collides ([`always_colliding`]); `None` when the backend has no pair tables
+    /// (`reference`).
+    pub always_colliding: Option<Vec<(usize, usize)>>,
+}
+
+/// The pairs of `tables` that collide at every configuration of their table, body indices in
+/// table order; `None` when some table is not one pair's (the reference backend's). Called by
+/// [`finish`], which every backend's pair tables pass through (cpu, gpu, each slab).
+pub fn always_colliding(tables: &[PairTable]) -> Option<Vec<(usize, usize)>> {
+    let mut out = Vec::new();
+    for t in tables {
+        let p = t.pair?;
+        if !t.codes.is_empty() && t.codes.iter().all(|c| c & CODE_COLLIDE != 0) {
+            out.push(p);
+        }
+    }
+    Some(out)
 }
 
 /// Longest gpu tile (`gpu::context::DEFAULT_TILE`), for [`memory_needed`].
@@ -305,6 +326,7 @@ pub fn finish(
     adapter: Option<serde_json::Value>,
 ) -> BuildOutput {
     let t1 = Instant::now();
+    let always = always_colliding(&tables);
     let n: u64 = scene.axes().iter().map(|a| a.count as u64).product();
     // A bar only where the fold takes long (the 6-D grid), not on every bench run.
     let pb = if n >= FOLD_BAR_MIN {
@@ -324,6 +346,7 @@ pub fn finish(
         seconds: t0.elapsed().as_secs_f64(),
         backend,
         adapter,
+        always_colliding: always,
     }
 }
 

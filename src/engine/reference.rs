@@ -199,6 +199,8 @@ pub fn build_reference(scene: &Scene, opts: &BuildOptions) -> BuildOutput {
         joints: all,
         codes,
         clearance,
+        // Every pair at once: the reference knows no single pair's table.
+        pair: None,
     };
     super::finish(
         scene,

@@ -161,6 +161,8 @@ pub fn build_slabbed(
     };
     let slabs = n0.div_ceil(rows);
     let (mut band, mut backend, mut adapter) = (0, "cpu", None);
+    // A pair collides everywhere when it does in every slab.
+    let mut always: Option<Vec<(usize, usize)>> = None;
     for (k, lo) in (0..n0).step_by(rows).enumerate() {
         let hi = (lo + rows).min(n0);
         pb.set_message(format!("slab {}/{slabs}", k + 1));
@@ -187,6 +189,11 @@ pub fn build_slabbed(
             );
         }
         band += r.band;
+        always = match (k, always, r.always_colliding) {
+            (0, _, a) => a,
+            (_, Some(acc), Some(a)) => Some(acc.into_iter().filter(|p| a.contains(p)).collect()),
+            _ => None,
+        };
         backend = r.backend;
         adapter = r.adapter;
         pb.inc(((hi - lo) * stride0) as u64);
@@ -199,6 +206,7 @@ pub fn build_slabbed(
         seconds: t0.elapsed().as_secs_f64(),
         backend,
         adapter,
+        always_colliding: always,
     })
 }
 

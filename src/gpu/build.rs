@@ -83,6 +83,7 @@ pub fn pair_tables_stats(
             joints: plan.joints.clone(),
             codes: vec![0u8; n],
             clearance: cap.map(|c| vec![c; n]),
+            pair: Some((plan.a, plan.b)),
         };
         let mut stats = pair_query::Stats::default();
         for (start, len) in pair_query::tiles(n, max_tile) {
