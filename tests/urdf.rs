@@ -1051,13 +1051,19 @@ fn build_names_the_pair_that_collides_everywhere() {
     let tmp = chain_dir(|s, _| {
         s.push_str("\n[[body]]\nname = \"speck\"\njoint = \"world\"\nmesh = \"meshes/plate.stl\"\ntranslate = [0.0, 70.0, 0.0]\n");
     });
+    let gpu_required = std::env::var("CONFMAP_REQUIRE_GPU").is_ok_and(|v| v == "1");
     for extra in [
         &["--backend", "cpu"][..],
         &["--backend", "cpu", "--slab", "3"],
+        &["--backend", "gpu"],
     ] {
         let mut args = vec!["build", "scene.toml", "-o", "x.cspace", "--json"];
         args.extend(extra);
         let (code, out, err) = confmap(tmp.path(), &args);
+        if extra[1] == "gpu" && code != 0 && !gpu_required {
+            eprintln!("!!! skipping the gpu backend (no adapter here): {err}");
+            continue;
+        }
         assert_eq!(code, 0, "{extra:?}: {err}");
         let v: serde_json::Value = serde_json::from_str(&out).unwrap();
         assert_eq!(
