@@ -134,16 +134,21 @@ pub struct BlockGeometry {
 impl BlockGeometry {
     pub fn new(scene: &Scene, prep: &Prepared, job: &PairJob) -> Self {
         let g = job.grid(scene);
-        let w = weights(scene, prep, job);
         BlockGeometry {
-            dims: g.axes.iter().map(|a| a.count).collect(),
             strides: (0..g.dims()).map(|k| g.stride(k)).collect(),
-            per_step: g
-                .axes
-                .iter()
-                .zip(&w)
-                .map(|(a, w)| w * a.step.to_radians())
-                .collect(),
+            ..Self::bounds_only(scene, prep, job)
+        }
+    }
+
+    /// The bound's geometry without the table layout (`strides` empty): for boxes over a
+    /// sub-grid too large to index as one table (the collision matrix's whole joint ranges).
+    pub fn bounds_only(scene: &Scene, prep: &Prepared, job: &PairJob) -> Self {
+        let w = weights(scene, prep, job);
+        let axes = job.joints.iter().map(|&j| &scene.joints[j].axis);
+        BlockGeometry {
+            dims: axes.clone().map(|a| a.count).collect(),
+            strides: Vec::new(),
+            per_step: axes.zip(&w).map(|(a, w)| w * a.step.to_radians()).collect(),
         }
     }
 

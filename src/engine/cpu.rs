@@ -190,7 +190,8 @@ pub enum Chains {
         stride_a: Vec<usize>,
         stride_b: Vec<usize>,
     },
-    /// Chains share joints: both poses composed in f64 per configuration, rounded once.
+    /// Chains share joints (or [`PairEval::composed`] asked for it): both poses composed in
+    /// f64 per configuration, rounded once; nothing is held per chain configuration.
     Shared {
         tables_a: Vec<Vec<DIso>>,
         tables_b: Vec<Vec<DIso>>,
@@ -202,12 +203,30 @@ pub enum Chains {
 
 impl<'a> PairEval<'a> {
     pub fn new(scene: &Scene, prep: &'a Prepared, job: &PairJob, cap: Option<f32>) -> Self {
+        Self::with_poses(scene, prep, job, cap, true)
+    }
+
+    /// Like [`PairEval::new`], but always composing each configuration's poses on the fly
+    /// ([`Chains::Shared`]), never tabulating a chain's poses over its whole sub-grid: for
+    /// sub-grids far too large to hold (the collision matrix's full joint ranges, where only
+    /// a few configurations are ever queried).
+    pub fn composed(scene: &Scene, prep: &'a Prepared, job: &PairJob, cap: Option<f32>) -> Self {
+        Self::with_poses(scene, prep, job, cap, false)
+    }
+
+    fn with_poses(
+        scene: &Scene,
+        prep: &'a Prepared,
+        job: &PairJob,
+        cap: Option<f32>,
+        tabulate: bool,
+    ) -> Self {
         let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
         let (ta, tb) = (&prep.trees[job.a], &prep.trees[job.b]);
         let thr = job.thr;
         let reach = cap.map_or(thr + BAND_MM, |c| c.max(thr + 2.0 * BAND_MM));
         let disjoint = ca.iter().all(|j| !cb.contains(j));
-        let chains = if disjoint {
+        let chains = if disjoint && tabulate {
             let pa = prep.chain_poses(scene, &ca);
             let pb = prep.chain_poses(scene, &cb);
             let pb_inv: Vec<Iso> = pb.iter().map(|t| t.inverse()).collect();
