@@ -16,6 +16,7 @@ pub mod fuzzing;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 pub mod math;
+pub mod matrix;
 pub mod output;
 pub mod plan;
 pub mod progress;

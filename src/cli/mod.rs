@@ -10,6 +10,7 @@ use crate::error::Result;
 
 pub mod bench;
 pub mod build;
+pub mod collision_matrix;
 pub mod completions;
 pub mod drive;
 pub mod export;
@@ -96,6 +97,8 @@ pub enum Command {
     Bench(bench::Args),
     /// Check a `.cspace` file or a path's whole motion against the true surfaces (§8).
     Verify(verify::Args),
+    /// Classify a robot's link pairs over the whole joint ranges; write MoveIt's SRDF.
+    CollisionMatrix(collision_matrix::Args),
     /// Write a self-contained HTML page to explore a `.cspace` file in a browser.
     View(view::Args),
     /// List the scenes bundled in the binary, or write them out (`--extract DIR`).
@@ -153,6 +156,7 @@ pub fn dispatch(cmd: Command) -> Result<u8> {
         Command::View(a) => view::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Verify(a) => verify::run(a),
+        Command::CollisionMatrix(a) => collision_matrix::run(a),
         Command::Scenes(a) => scenes::run(a),
         Command::Completions(a) => completions::run(a),
     }
