@@ -288,3 +288,24 @@ fn dual_arm_never_pairs_hold_at_random_configurations() {
         }
     }
 }
+
+/// A budget no machine holds is refused before any work (exit 2, with the estimate).
+#[test]
+fn huge_budget_is_refused_before_work() {
+    let dir = tempfile::tempdir().unwrap();
+    known_robot(dir.path());
+    let (c, _, err) = confmap(
+        dir.path(),
+        &[
+            "collision-matrix",
+            "scene.toml",
+            "--max-boxes",
+            "100000000000000",
+        ],
+    );
+    assert_eq!(c, 2, "{err}");
+    assert!(
+        err.contains("--max-boxes") && err.contains("memory"),
+        "{err}"
+    );
+}

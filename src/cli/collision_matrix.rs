@@ -190,13 +190,7 @@ fn table(m: &Matrix) {
             .filter(|_| e.class != Class::Always)
             .map_or(String::new(), |ex| {
                 ex.iter()
-                    .map(|&(j, d)| {
-                        format!(
-                            "{}={}",
-                            esc(&joint_name(m, j)),
-                            crate::plan::output::tidy(d)
-                        )
-                    })
+                    .map(|&(j, d)| format!("{}={d:.2}", esc(&joint_name(m, j))))
                     .collect::<Vec<_>>()
                     .join(" ")
             });
@@ -205,7 +199,7 @@ fn table(m: &Matrix) {
         } else {
             e.class.name().to_string()
         };
-        crate::cli::outln!(
+        let line = format!(
             "{:<w$}  {:<w$}  {:<10} {:>9} {:>8}  {}",
             esc(&body_name(m, e.a)),
             esc(&body_name(m, e.b)),
@@ -214,6 +208,7 @@ fn table(m: &Matrix) {
             boxes,
             example
         );
+        crate::cli::outln!("{}", line.trim_end());
     }
     let c: Vec<String> = counts(m)
         .into_iter()

@@ -180,6 +180,16 @@ pub fn load(path: &Path, robot: Option<&str>, fine_step: f64) -> Result<FullRang
             scene.joints[j].axis = fine_axis(&a.name.clone(), a.min, hi, fine_step);
         }
     }
+    // Each joint's rotation table (one f64 pose per fine value) is held by the engine.
+    let values: u64 = scene.joints.iter().map(|j| j.axis.count as u64).sum();
+    crate::resources::check_memory(
+        &format!("{f}: joint tables of the collision matrix at {fine_step}° ({values} values)"),
+        crate::resources::estimate(
+            values,
+            2.0 * std::mem::size_of::<crate::math::DIso>() as f64,
+            0,
+        ),
+    )?;
     let prefix = format!("{rname}/");
     let link_of = scene
         .bodies

@@ -36,7 +36,7 @@ pub const DEFAULT_STEP: f64 = 1.0;
 pub const STEP_RANGE: (f64, f64) = (0.01, 45.0);
 
 /// Default budget of box queries per pair.
-pub const DEFAULT_MAX_BOXES: u64 = 20_000;
+pub const DEFAULT_MAX_BOXES: u64 = 100_000;
 
 /// A pair's class.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
@@ -150,6 +150,23 @@ pub fn compute(fr: FullRange, opts: &Options, progress: &indicatif::ProgressBar)
     let cover = scene
         .point_spacing
         .map_or(0.0, |d| covering_radius(d) as f64);
+    // Per pair in flight, a heap of at most `max_boxes + 1` boxes (two index vectors each).
+    let per_box = 64.0 + 16.0 * scene.joints.len() as f64;
+    crate::resources::check_memory(
+        &format!(
+            "{}: --max-boxes {} on {} threads",
+            scene.path.display(),
+            opts.max_boxes,
+            rayon::current_num_threads()
+        ),
+        crate::resources::estimate(
+            opts.max_boxes
+                .saturating_add(1)
+                .saturating_mul(rayon::current_num_threads() as u64),
+            per_box,
+            0,
+        ),
+    )?;
     let prep = Prepared::new(scene);
     let list = pairs(&fr);
     progress.set_length(list.len() as u64);
