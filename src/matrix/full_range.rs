@@ -118,7 +118,7 @@ pub fn load(path: &Path, robot: Option<&str>, fine_step: f64) -> Result<FullRang
             // A full turn: −180° and 180° are the same pose, so the closed range covers it.
             _ => (-180.0, 180.0),
         };
-        if !(hi > lo) {
+        if hi <= lo {
             continue;
         }
         hold.remove(&jt.name);
