@@ -103,24 +103,9 @@ pub fn path_csv(bytes: &[u8]) -> Result<usize> {
         .map(|p| p.rows.len())
 }
 
-/// A command line from bytes (arguments split at NUL, or at whitespace when there is none):
-/// parsed by clap, the numbers door included, and never run.
-pub fn cli_args(bytes: &[u8]) -> Result<usize> {
-    use clap::Parser;
-    let t = String::from_utf8_lossy(bytes);
-    let words: Vec<&str> = if t.contains('\0') {
-        t.split('\0').collect()
-    } else {
-        t.split_whitespace().collect()
-    };
-    let argv = std::iter::once("confmap").chain(words.iter().copied());
-    crate::cli::Cli::try_parse_from(argv)
-        .map(|_| words.len())
-        .map_err(|e| Error::input(e.kind().to_string()))
-}
-
 /// Replay one corpus file through the reader its folder names (`scene_toml`, `mesh_stl`,
-/// `mesh_obj`, `mesh_ply`, `points_xyz`, `cspace_file`, `scenario_toml`).
+/// `mesh_obj`, `mesh_ply`, `points_xyz`, `cspace_file`, `scenario_toml`, `urdf`, `srdf`,
+/// `path_csv`; `cli_args` belongs to the command line's `fuzz_args`, a layer above this one).
 pub fn replay(target: &str, bytes: &[u8]) -> Option<Result<u64>> {
     let n = |r: Result<usize>| r.map(|x| x as u64);
     Some(match target {
@@ -137,7 +122,6 @@ pub fn replay(target: &str, bytes: &[u8]) -> Option<Result<u64>> {
         "urdf" => n(urdf(bytes)),
         "srdf" => n(srdf(bytes)),
         "path_csv" => n(path_csv(bytes)),
-        "cli_args" => n(cli_args(bytes)),
         _ => return None,
     })
 }

@@ -18,6 +18,7 @@ pub mod fuzzing;
 pub mod gpu;
 pub mod input;
 pub mod math;
+pub mod matrix;
 pub mod output;
 pub mod plan;
 pub mod progress;

@@ -60,6 +60,17 @@ pub fn esc_text(s: &str) -> String {
     s.split('\n').map(|l| esc(l)).collect::<Vec<_>>().join("\n")
 }
 
+/// A number from input as messages show it: plain where that is short, exponent form for very
+/// large or very small magnitudes (`1e308`, `5e-324` instead of hundreds of digits).
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && a.is_finite() && !(1e-6..1e9).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Longest line of a message the command line prints [characters]; the rest is cut and
 /// counted, so a 10 MB key in a TOML error cannot flood the terminal or a log.
 pub const MAX_LINE: usize = 300;
@@ -93,6 +104,9 @@ mod tests {
         assert_eq!(esc("ab\u{202e}c"), "ab\\u{202e}c");
         assert_eq!(esc_text("l1\nl2\u{7}"), "l1\nl2\\u{7}");
         assert!(matches!(esc("ünïcode °"), Cow::Borrowed(_)));
+        assert_eq!(num(5e-324), "5e-324");
+        assert_eq!(num(1e308), "1e308");
+        assert_eq!(num(0.25), "0.25");
         let m = message(&format!("a\n{}", "k".repeat(10_000_000)));
         assert!(
             m.len() < 400 && m.ends_with("(9999700 more characters)"),

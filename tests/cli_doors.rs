@@ -162,6 +162,18 @@ fn bases() -> BTreeMap<&'static str, Vec<&'static str>> {
         ("view", vec!["CSPACE", "-o", "OUT:v.html"]),
         ("scenes", vec!["--extract", "OUT:extracted"]),
         ("completions", vec!["bash"]),
+        (
+            "collision-matrix",
+            vec![
+                "ARMSCENE",
+                "--robot",
+                "left",
+                "--max-boxes",
+                "300",
+                "-o",
+                "OUT:m.srdf",
+            ],
+        ),
     ])
 }
 
@@ -178,6 +190,10 @@ fn expand(f: &Fixture, words: &[&str]) -> Vec<String> {
             "SHARD2" => f.p("s2.cspace"),
             "SCENARIO" => f.p("scenario.toml"),
             "PATH" => f.p("path.csv"),
+            "ARMSCENE" => Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("meshes/dual_arm_cell/scene.toml")
+                .to_string_lossy()
+                .into_owned(),
             w if w.starts_with("OUT:") => {
                 let p = f.p(&format!("out-{}", &w[4..]));
                 let _ = std::fs::remove_file(&p);

@@ -21,8 +21,13 @@ fn fuzz_seeds_and_regressions_replay_without_panic() {
                 }
                 let bytes = std::fs::read(&f).unwrap();
                 let t0 = std::time::Instant::now();
-                let r = confmap::fuzzing::replay(&name, &bytes)
-                    .unwrap_or_else(|| panic!("{}: unknown fuzz target `{name}`", f.display()));
+                let r = if name == "cli_args" {
+                    Some(confmap::cli::fuzz_args(&bytes).map(|n| n as u64))
+                } else {
+                    confmap::fuzzing::replay(&name, &bytes)
+                };
+                let r =
+                    r.unwrap_or_else(|| panic!("{}: unknown fuzz target `{name}`", f.display()));
                 if kind == "seeds" && name != "scene_toml" {
                     // Seeds are valid inputs (scene seeds may name meshes the fuzz folder lacks).
                     assert!(r.is_ok(), "{}: {:?}", f.display(), r.err());

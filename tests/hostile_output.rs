@@ -325,8 +325,9 @@ fn huge_runs_are_refused_up_front() {
     let s = Sandbox::new();
     s.cspace("f.cspace", small_axes(), "arm");
     for runs in ["18446744073709551615", "1000000000"] {
+        // Refused by the flag's own parser (the numbers door), before the file is read.
         let err = refused(&s, &["stats", "f.cspace", "--runs", runs], "--runs");
-        assert!(err.contains("more than the 10000000"), "{err}");
+        assert!(err.contains("is not in 1..=10000000"), "{err}");
     }
     // A grid too large for stats' many queries.
     s.cspace(

@@ -10,6 +10,7 @@ use crate::error::Result;
 
 pub mod bench;
 pub mod build;
+pub mod collision_matrix;
 pub mod completions;
 pub mod drive;
 pub mod export;
@@ -97,6 +98,8 @@ pub enum Command {
     Bench(bench::Args),
     /// Check a `.cspace` file or a path's whole motion against the true surfaces (§8).
     Verify(verify::Args),
+    /// Classify a robot's link pairs over the whole joint ranges; write MoveIt's SRDF.
+    CollisionMatrix(collision_matrix::Args),
     /// Write a self-contained HTML page to explore a `.cspace` file in a browser.
     View(view::Args),
     /// List the scenes bundled in the binary, or write them out (`--extract DIR`).
@@ -141,6 +144,22 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// A command line from bytes (arguments split at NUL, or at whitespace when there is none),
+/// parsed by clap with every flag's parser (the numbers door) and never run: the entry point of
+/// the `cli_args` fuzz target.
+pub fn fuzz_args(bytes: &[u8]) -> Result<usize> {
+    let t = String::from_utf8_lossy(bytes);
+    let words: Vec<&str> = if t.contains('\0') {
+        t.split('\0').collect()
+    } else {
+        t.split_whitespace().collect()
+    };
+    let argv = std::iter::once("confmap").chain(words.iter().copied());
+    Cli::try_parse_from(argv)
+        .map(|_| words.len())
+        .map_err(|e| crate::error::Error::input(e.kind().to_string()))
+}
+
 /// Run one command; returns the exit code for outcomes that are not errors (e.g. no path: 1).
 pub fn dispatch(cmd: Command) -> Result<u8> {
     match cmd {
@@ -156,6 +175,7 @@ pub fn dispatch(cmd: Command) -> Result<u8> {
         Command::View(a) => view::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Verify(a) => verify::run(a),
+        Command::CollisionMatrix(a) => collision_matrix::run(a),
         Command::Scenes(a) => scenes::run(a),
         Command::Completions(a) => completions::run(a),
     }

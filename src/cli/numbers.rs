@@ -23,6 +23,12 @@ pub fn big(min: u64, max: u64) -> RangedU64ValueParser<u64> {
     RangedU64ValueParser::<u64>::new().range(min..=max)
 }
 
+/// `collision-matrix --step` [deg]: [`crate::matrix::STEP_RANGE`].
+pub fn matrix_step(s: &str) -> Result<f64, String> {
+    let (lo, hi) = crate::matrix::STEP_RANGE;
+    real_in(s, lo, hi)
+}
+
 /// `--max-obstacles` n_o (thesis Eq. 4.7): 3 to 65 535; the two elevation limits count.
 pub fn obstacles(s: &str) -> Result<usize, String> {
     match s.trim().parse::<u64>() {

@@ -125,7 +125,10 @@ fn finite(field: &str, v: f64) -> Result<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(bad(field, format!("must be a finite number, got {v}")))
+        Err(bad(
+            field,
+            format!("must be a finite number, got {}", crate::term::num(v)),
+        ))
     }
 }
 
@@ -133,7 +136,10 @@ fn positive(field: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(bad(field, format!("must be a positive number, got {v}")))
+        Err(bad(
+            field,
+            format!("must be a positive number, got {}", crate::term::num(v)),
+        ))
     }
 }
 
@@ -165,7 +171,14 @@ fn fixed<const N: usize>(field: &str, v: &[f64]) -> Result<[f64; N]> {
 fn bounded(field: &str, v: f64, max: f64) -> Result<f64> {
     finite(field, v)?;
     if v.abs() > max {
-        return Err(bad(field, format!("{v} is beyond the accepted ±{max}")));
+        return Err(bad(
+            field,
+            format!(
+                "{} is beyond the accepted ±{}",
+                crate::term::num(v),
+                crate::term::num(max)
+            ),
+        ));
     }
     Ok(v)
 }
@@ -176,7 +189,10 @@ fn within(field: &str, v: f64, (lo, hi): (f64, f64)) -> Result<f64> {
     if !(lo..=hi).contains(&v) {
         return Err(bad(
             field,
-            format!("{v} is outside the accepted range [{lo:e}, {hi:e}]"),
+            format!(
+                "{} is outside the accepted range [{lo:e}, {hi:e}]",
+                crate::term::num(v)
+            ),
         ));
     }
     Ok(v)

@@ -69,7 +69,10 @@ pub fn direction3(field: &str, v: &[f64]) -> Result<[f64; 3], String> {
 /// A length [mm] that must be finite, > 0 and ≤ [`MAX_COORD`].
 pub fn length(field: &str, v: f64) -> Result<f64, String> {
     if !(v.is_finite() && v > 0.0) {
-        return Err(format!("`{field}` = {v} must be finite and > 0"));
+        return Err(format!(
+            "`{field}` = {} must be finite and > 0",
+            crate::term::num(v)
+        ));
     }
     if v > MAX_COORD {
         return Err(format!("`{field}` = {v:e} is beyond {MAX_COORD:e} mm"));

@@ -26,10 +26,16 @@ impl Joint {
         let pivot = vec3("pivot", &j.pivot)?;
         for (f, v) in [("min", j.min), ("max", j.max), ("step", j.step)] {
             if !v.is_finite() {
-                return Err(format!("`{f}` = {v} must be a finite number"));
+                return Err(format!(
+                    "`{f}` = {} must be a finite number",
+                    crate::term::num(v)
+                ));
             }
             if v.abs() > MAX_ANGLE {
-                return Err(format!("`{f}` = {v} deg is beyond ±{MAX_ANGLE} deg"));
+                return Err(format!(
+                    "`{f}` = {} deg is beyond ±{MAX_ANGLE} deg",
+                    crate::term::num(v)
+                ));
             }
         }
         let dir = unit_direction(axis).ok_or("`axis` is the zero vector")?;
