@@ -73,7 +73,7 @@ pub fn num(v: f64) -> String {
 
 /// Longest line of a message the command line prints [characters]; the rest is cut and
 /// counted, so a 10 MB key in a TOML error cannot flood the terminal or a log.
-pub const MAX_LINE: usize = 300;
+pub const MAX_LINE: usize = 1000;
 
 /// An error message as printed: [`esc_text`], each line capped at [`MAX_LINE`] characters.
 pub fn message(s: &str) -> String {
@@ -109,7 +109,7 @@ mod tests {
         assert_eq!(num(0.25), "0.25");
         let m = message(&format!("a\n{}", "k".repeat(10_000_000)));
         assert!(
-            m.len() < 400 && m.ends_with("(9999700 more characters)"),
+            m.len() < 1100 && m.ends_with("(9999000 more characters)"),
             "{}",
             m.len()
         );

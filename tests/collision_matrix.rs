@@ -294,6 +294,7 @@ fn dual_arm_never_pairs_hold_at_random_configurations() {
 fn huge_budget_is_refused_before_work() {
     let dir = tempfile::tempdir().unwrap();
     known_robot(dir.path());
+    // Beyond the flag's range (the numbers door, issue 25): refused by its parser.
     let (c, _, err) = confmap(
         dir.path(),
         &[
@@ -301,6 +302,21 @@ fn huge_budget_is_refused_before_work() {
             "scene.toml",
             "--max-boxes",
             "100000000000000",
+        ],
+    );
+    assert_eq!(c, 2, "{err}");
+    assert!(
+        err.contains("--max-boxes") && err.contains("is not in 1..="),
+        "{err}"
+    );
+    // In range but beyond memory (≥ 64 B a box, 10⁹ boxes a thread): refused with the estimate.
+    let (c, _, err) = confmap(
+        dir.path(),
+        &[
+            "collision-matrix",
+            "scene.toml",
+            "--max-boxes",
+            "1000000000",
         ],
     );
     assert_eq!(c, 2, "{err}");

@@ -266,7 +266,7 @@ fn merge_refuses_mismatched_missing_duplicate() {
     // Output equal to an input.
     let (code, err) = merge(&parts, &parts[0]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("also an input"), "{err}");
+    assert!(err.contains("same file as the input"), "{err}");
     // And the good set still merges.
     let (code, err) = merge(&parts, &out);
     assert_eq!(code, 0, "{err}");
