@@ -57,7 +57,11 @@ pub fn compile(sources: &[PathBuf], name: &str) -> PathBuf {
     static LOCK: Mutex<()> = Mutex::new(());
     let lib = library();
     let _g = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    // Another test may be running the executable of the same name right now: write a new
+    // file and rename it into place, so a spawn never meets a half-written (not yet
+    // executable) file — that race was a flaky "Permission denied".
     let exe = work().join(name);
+    let tmp = work().join(format!("{name}.{}.tmp", std::process::id()));
     let out = Command::new("cc")
         .args([
             "-std=c99",
@@ -72,7 +76,7 @@ pub fn compile(sources: &[PathBuf], name: &str) -> PathBuf {
         .args(sources)
         .arg(&lib)
         .args(["-lm", "-o"])
-        .arg(&exe)
+        .arg(&tmp)
         .output()
         .expect("run cc (a C compiler is required)");
     assert!(
@@ -81,6 +85,7 @@ pub fn compile(sources: &[PathBuf], name: &str) -> PathBuf {
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr)
     );
+    std::fs::rename(&tmp, &exe).expect("rename the executable into place");
     exe
 }
 
