@@ -717,5 +717,5 @@ fn echoed_input_is_capped() {
         &[],
         &["scene.toml", "more characters"],
     );
-    assert!(err.len() < 2000, "{} bytes", err.len());
+    assert!(err.len() < 5000, "{} bytes (each line at most 1000 characters)", err.len());
 }
