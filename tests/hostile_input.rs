@@ -717,5 +717,9 @@ fn echoed_input_is_capped() {
         &[],
         &["scene.toml", "more characters"],
     );
-    assert!(err.len() < 5000, "{} bytes (each line at most 1000 characters)", err.len());
+    assert!(
+        err.len() < 5000,
+        "{} bytes (each line at most 1000 characters)",
+        err.len()
+    );
 }
