@@ -17,10 +17,7 @@ pub const THESIS_W1_HOURS: f64 = 179.0;
 
 /// Peak resident set size of this process [MiB] since the last [`reset_peak_rss`].
 pub fn peak_rss_mib() -> Option<f64> {
-    let s = crate::input::read_system("/proc/self/status")?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb / 1024.0)
+    crate::resources::peak_rss_bytes().map(|b| b as f64 / (1u64 << 20) as f64)
 }
 
 /// Reset the kernel's peak-RSS counter (Linux `clear_refs` 5); false where unsupported.

@@ -67,16 +67,6 @@ pub fn budget() -> Option<Budget> {
             });
         }
     };
-    let kib = |text: &str, key: &str| -> Option<u64> {
-        let l = text.lines().find(|l| l.starts_with(key))?;
-        Some(
-            l.split_whitespace()
-                .nth(1)?
-                .parse::<u64>()
-                .ok()?
-                .saturating_mul(1024),
-        )
-    };
     if let Some(m) =
         crate::input::read_system("/proc/meminfo").and_then(|s| kib(&s, "MemAvailable:"))
     {
@@ -159,6 +149,25 @@ pub fn parse_size(v: &str) -> Option<u64> {
     num.parse::<u64>().ok()?.checked_mul(mul)
 }
 
+/// This process's peak resident set size [bytes] (`VmHWM` of `/proc/self/status`), `None` where
+/// the kernel does not say. What [`crate::engine::memory_needed`] is calibrated against.
+pub fn peak_rss_bytes() -> Option<u64> {
+    let s = crate::input::read_system("/proc/self/status")?;
+    kib(&s, "VmHWM:")
+}
+
+/// The `KEY: N kB` line of a `/proc` file, in bytes.
+fn kib(text: &str, key: &str) -> Option<u64> {
+    let l = text.lines().find(|l| l.starts_with(key))?;
+    Some(
+        l.split_whitespace()
+            .nth(1)?
+            .parse::<u64>()
+            .ok()?
+            .saturating_mul(1024),
+    )
+}
+
 /// Human size: `1.5 GiB`, `12.0 MiB`, `512 B`.
 pub fn human(bytes: u64) -> String {
     let b = bytes as f64;
@@ -176,14 +185,21 @@ pub fn human(bytes: u64) -> String {
 /// Refuse (exit 2) when `estimate` bytes for `what` exceed the available memory.
 /// `what` names the input and the work: "scene.toml: a grid of 4.0e9 configurations".
 pub fn check_memory(what: &str, estimate: u64) -> Result<()> {
+    check_memory_or(what, estimate, |_| String::new())
+}
+
+/// [`check_memory`], the refusal followed by `hint(budget)` (how to need less: "; to lower
+/// it: …"), computed only on a refusal.
+pub fn check_memory_or(what: &str, estimate: u64, hint: impl FnOnce(u64) -> String) -> Result<()> {
     limit_from_env()?;
     match budget() {
         Some(b) if estimate > b.bytes => Err(Error::input(format!(
             "{what} needs about {} of memory, {} are available ({}; refused before \
-             allocating; set {LIMIT_ENV} to change the budget)",
+             allocating; set {LIMIT_ENV} to change the budget){}",
             human(estimate),
             human(b.bytes),
-            b.what
+            b.what,
+            hint(b.bytes)
         ))),
         _ => Ok(()),
     }

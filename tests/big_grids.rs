@@ -187,7 +187,7 @@ fn w6_scene_loads_past_2_pow_32_and_a_clearance_build_is_refused_by_the_budget()
     let opts = BuildOptions::default();
     // Past 2³²: slabs of 18 t1 values (256 MiB of gun–gun codes each), 40 slabs.
     assert_eq!(slab::SlabMode::Auto.rows(&sc, &opts), Some(18));
-    let need = slab::memory_needed(&sc, &opts, 18);
+    let need = slab::memory_needed(&sc, &opts, 18, engine::MemoryFor::Cpu);
     assert!(need < 3 << 30, "{need}");
     // The same scene at 2° stays unsliced.
     let w1 = Scene::load(&root().join("meshes/double_turret/scene.toml")).unwrap();
@@ -211,6 +211,13 @@ fn w6_scene_loads_past_2_pow_32_and_a_clearance_build_is_refused_by_the_budget()
     assert!(!out.exists());
     assert!(
         err.contains("scene_0p5deg.toml") && err.contains("clearance") && err.contains("GiB"),
+        "{err}"
+    );
+    // The refusal says how to need less: here only shards fit, and it says merging them does not.
+    assert!(
+        err.contains("to lower it: ")
+            && err.contains("shards (`--shard 1/")
+            && err.contains("more than this budget"),
         "{err}"
     );
 }

@@ -4,6 +4,7 @@
 
 #[path = "common/arm.rs"]
 mod arm;
+mod common;
 
 use std::path::Path;
 use std::process::Command;
@@ -373,5 +374,145 @@ fn unknown_suite_is_bad_usage() {
     assert!(
         out.is_empty() && err.contains("unknown suite `nope`"),
         "{err}"
+    );
+}
+
+/// One build through the real binary with `--json`: (its estimate, its peak RSS [bytes], the
+/// report). The peak is the child's own `VmHWM` (`memory.peak_rss_bytes`, read after the file
+/// is written): `wait4`'s `ru_maxrss` would not do, as Linux carries the forking test
+/// process's resident size (about 80 MiB) into the child's figure across `exec`.
+fn build_peak(dir: &Path, args: &[&str], env: &[(&str, &str)]) -> (u64, u64, serde_json::Value) {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_confmap"));
+    cmd.arg("build")
+        .args(args)
+        .args(["--json", "-o"])
+        .arg(dir.join("x.cspace"))
+        .current_dir(dir)
+        // A budget the build cannot miss when other tests run beside it (this test checks
+        // the estimate, not the refusal).
+        .env("CONFMAP_MEMORY_LIMIT", "64GiB");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let out = cmd.output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "build {args:?} failed: {stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let est = v["memory"]["estimate_bytes"]
+        .as_u64()
+        .expect("memory.estimate_bytes");
+    let peak = v["memory"]["peak_rss_bytes"]
+        .as_u64()
+        .expect("memory.peak_rss_bytes (Linux /proc/self/status)");
+    (est, peak, v)
+}
+
+/// Issue 21 item 4: the memory estimate a build is checked against is an upper bound of its
+/// peak RSS and within 2× of it, `peak ≤ estimate ≤ 2·peak + 64 MiB`, on every bundled scene
+/// (the 0.5° W6 grid is in `memory_estimates_hold_on_w6`, ignored: 95 s), with clearance,
+/// slab and shard variants, on the cpu backend and on both software GPU adapters.
+#[test]
+fn memory_estimates_hold_on_bundled_scenes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err) = confmap(dir.path(), &["scenes", "--extract", "."]);
+    assert_eq!(code, 0, "{err}");
+    let m = |s: &str| format!("meshes/{s}");
+    let w1 = m("double_turret/scene.toml");
+    let mut cases: Vec<(Vec<String>, Vec<(&str, &str)>)> = Vec::new();
+    let cpu = |s: &str, extra: &[&str]| -> Vec<String> {
+        let mut a = vec![s.to_string(), "--backend".into(), "cpu".into()];
+        a.extend(extra.iter().map(|x| x.to_string()));
+        a
+    };
+    // Every bundled scene; with clearance all but the URDF twins of the double turret (the
+    // same geometry as their TOML scenes) and the SCARA cell (the same shape of tables as the
+    // dual-arm cell), to keep CI's time.
+    for (s, clearance) in [
+        ("double_turret/scene.toml", true),
+        ("double_turret/scene_5deg.toml", true),
+        ("double_turret/scene_urdf.toml", false),
+        ("double_turret/scene_urdf_5deg.toml", false),
+        ("dual_arm_cell/scene.toml", true),
+        ("dual_arm_scara/scene.toml", false),
+        ("triple_turret/scene.toml", true),
+        ("triple_turret/scene_6d.toml", true),
+    ] {
+        cases.push((cpu(&m(s), &[]), vec![]));
+        if clearance {
+            cases.push((cpu(&m(s), &["--clearance"]), vec![]));
+        }
+    }
+    for extra in [
+        &["--slab", "45"][..],
+        &["--slab", "45", "--clearance"],
+        &["--shard", "1/4"],
+        &["--shard", "2/4", "--clearance"],
+    ] {
+        cases.push((cpu(&w1, extra), vec![]));
+    }
+    common::ensure_runtime_dir();
+    for (name, backends) in common::BACKENDS {
+        if common::context(name, *backends).is_none() {
+            continue; // said loudly by common::context; a failure under CONFMAP_REQUIRE_GPU=1
+        }
+        let gpu = |s: &str, extra: &[&str]| -> Vec<String> {
+            let mut a = vec![s.to_string(), "--backend".into(), "gpu".into()];
+            a.extend(extra.iter().map(|x| x.to_string()));
+            a
+        };
+        let env = vec![("WGPU_BACKEND", *name)];
+        cases.push((gpu(&w1, &[]), env.clone()));
+        cases.push((gpu(&w1, &["--slab", "90"]), env.clone()));
+        cases.push((
+            gpu(&m("double_turret/scene_5deg.toml"), &["--clearance"]),
+            env.clone(),
+        ));
+        cases.push((gpu(&m("dual_arm_cell/scene.toml"), &[]), env.clone()));
+        cases.push((gpu(&m("triple_turret/scene_6d.toml"), &[]), env));
+    }
+    let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
+    let mut bad = Vec::new();
+    // One at a time: the peaks are the builds' own, and the 6-D clearance build holds 2.6 GB.
+    for (args, env) in &cases {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (est, peak, v) = build_peak(dir.path(), &a, env);
+        let ok = peak <= est && est <= 2 * peak + (64 << 20);
+        eprintln!(
+            "memory: {:<60} {} estimate {:>7.1} MiB, peak {:>7.1} MiB (ratio {:.2}){}",
+            format!("{} {}", a.join(" "), env.first().map_or("", |e| e.1)),
+            v["backend"],
+            mib(est),
+            mib(peak),
+            est as f64 / peak as f64,
+            if ok {
+                ""
+            } else {
+                "  <-- outside peak ≤ estimate ≤ 2·peak + 64 MiB"
+            }
+        );
+        if !ok {
+            bad.push(a.join(" "));
+        }
+    }
+    assert!(bad.is_empty(), "estimates outside their bounds: {bad:?}");
+}
+
+/// W6 (0.5°, 10.3 G configurations) in its automatic slabs: the estimate holds too
+/// (`cargo test -- --ignored memory_estimates_hold_on_w6`; about 100 s quiet).
+#[test]
+#[ignore]
+fn memory_estimates_hold_on_w6() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err) = confmap(dir.path(), &["scenes", "--extract", "."]);
+    assert_eq!(code, 0, "{err}");
+    let (est, peak, _) = build_peak(
+        dir.path(),
+        &["meshes/double_turret/scene_0p5deg.toml", "--backend", "cpu"],
+        &[],
+    );
+    eprintln!("memory: W6 estimate {est} B, peak {peak} B");
+    assert!(
+        peak <= est && est <= 2 * peak + (64 << 20),
+        "{est} vs {peak}"
     );
 }

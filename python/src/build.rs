@@ -198,11 +198,15 @@ fn run(
     };
     let res = match slab_mode.rows(sc, opts) {
         None => {
-            engine::check_memory(scene_path, sc, opts).map_err(plain)?;
+            confmap::cli::build::check_memory(scene_path, sc, backend, opts, None)
+                .map_err(plain)?;
             confmap::cli::build::run_backend(sc, backend, opts).map_err(|e| (backend_kind, e))?
         }
         Some(rows) => {
-            engine::check_memory_slabbed(scene_path, sc, opts, rows).map_err(plain)?;
+            confmap::cli::build::check_memory(scene_path, sc, backend, opts, Some(rows))
+                .map_err(plain)?;
+            let held = slab::held_bytes(sc, opts);
+            let mut first = true;
             // As `confmap build`: once the cpu runs, its pairs without the first joint are
             // computed once for all slabs.
             let mut cpu = (backend == Backend::Cpu).then(|| slab::cpu_eval(sc, opts));
@@ -213,7 +217,8 @@ fn run(
                 if let Some(eval) = cpu.as_mut() {
                     return eval(s, o);
                 }
-                let r = confmap::cli::build::run_backend(s, backend, o)?;
+                let r = confmap::cli::build::run_backend_held(s, backend, o, held, first)?;
+                first = false;
                 if backend == Backend::Auto && r.backend == "cpu" {
                     cpu = Some(slab::cpu_eval(sc, opts));
                 }

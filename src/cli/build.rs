@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use serde_json::{json, Value};
 
 use crate::cspace::{Bitmap, CSpaceFile};
-use crate::engine::{self, Backend, BuildOptions, BuildOutput};
+use crate::engine::{self, Backend, BuildOptions, BuildOutput, MemoryFor};
 use crate::error::{Error, Result};
 use crate::scene::Scene;
 
@@ -151,7 +151,7 @@ pub fn run(a: Args) -> Result<u8> {
         let slab_rows = slab_mode.rows(sc, &opts);
         let mut res = match slab_rows {
             None => {
-                engine::check_memory(&scene_path, sc, &opts)?;
+                check_memory(&scene_path, sc, backend, &opts, None)?;
                 run_backend(sc, backend, &opts)?
             }
             Some(rows) => {
@@ -160,7 +160,8 @@ pub fn run(a: Args) -> Result<u8> {
                     "build: {slabs} slabs of {rows} `{}` values (--slab; the bits are folded slab by slab)",
                     crate::term::esc(&sc.joints[0].axis.name)
                 );
-                engine::check_memory_slabbed(&scene_path, sc, &opts, rows)?;
+                check_memory(&scene_path, sc, backend, &opts, Some(rows))?;
+                let held = engine::slab::held_bytes(sc, &opts);
                 // The backend's choice is said once, for the first slab; once the cpu runs
                 // (asked for, or auto without a GPU), its pairs without the first joint are
                 // computed once for all slabs.
@@ -170,7 +171,7 @@ pub fn run(a: Args) -> Result<u8> {
                     if let Some(eval) = cpu.as_mut() {
                         return eval(s, o);
                     }
-                    let r = run_backend_saying(s, backend, o, first)?;
+                    let r = run_backend_held(s, backend, o, held, first)?;
                     if first && backend == Backend::Auto && r.backend == "cpu" {
                         cpu = Some(engine::slab::cpu_eval(sc, &opts));
                     }
@@ -197,6 +198,16 @@ pub fn run(a: Args) -> Result<u8> {
         if let Some(c) = &check {
             c.verdict(res.backend)?;
         }
+        // The estimate of the backend that ran, beside the peak it is an upper bound of.
+        let ran = if res.backend == "gpu" {
+            MemoryFor::Gpu
+        } else {
+            MemoryFor::Cpu
+        };
+        let estimate = match slab_rows {
+            None => engine::memory_needed_for(sc, &opts, ran),
+            Some(r) => engine::slab::memory_needed(sc, &opts, r, ran),
+        };
         let always = res.always_colliding.clone();
         say_always_colliding(sc, &scene_path, always.as_deref().unwrap_or_default());
         let disp = engine::certify::displacement_per_step(sc);
@@ -228,6 +239,10 @@ pub fn run(a: Args) -> Result<u8> {
             "shard": shard_of.as_ref().map_or(Value::Null, |s| s.header_value()),
             "cross_check": check.as_ref().map_or(Value::Null, |c| json!(c)),
             "always_colliding": always.as_ref().map_or(Value::Null, |v| always_json(sc, v)),
+            "memory": {
+                "estimate_bytes": estimate,
+                "peak_rss_bytes": crate::resources::peak_rss_bytes(),
+            },
         }));
     }
     if a.json {
@@ -319,14 +334,35 @@ fn group_output(out: Option<&Path>, scene: &str, group: &str) -> PathBuf {
 
 /// Run the chosen backend (auto: a hardware GPU if there is one, else the CPU, saying which).
 pub fn run_backend(scene: &Scene, backend: Backend, opts: &BuildOptions) -> Result<BuildOutput> {
-    run_backend_saying(scene, backend, opts, true)
+    run_backend_held(scene, backend, opts, 0, true)
 }
 
-/// [`run_backend`]; `say`: print which backend runs (off for every slab but the first).
-fn run_backend_saying(
+/// The memory check of one build target before any work (the estimate of `backend`'s peak,
+/// [`engine::check_memory`]; `auto` is checked as the cpu backend here, and its GPU once the
+/// adapter is known, in [`run_backend_held`]). Returns the estimate.
+pub fn check_memory(
+    scene_path: &Path,
     scene: &Scene,
     backend: Backend,
     opts: &BuildOptions,
+    slab_rows: Option<usize>,
+) -> Result<u64> {
+    let on = if backend == Backend::Gpu {
+        MemoryFor::Gpu
+    } else {
+        MemoryFor::Cpu
+    };
+    engine::check_memory(scene_path, scene, opts, on, slab_rows)
+}
+
+/// [`run_backend`] for one slab: `held` bytes are held beside it (the full grid's bits,
+/// [`engine::slab::held_bytes`]), which `auto` counts before choosing the GPU; `say`: print
+/// which backend runs (off for every slab but the first).
+pub fn run_backend_held(
+    scene: &Scene,
+    backend: Backend,
+    opts: &BuildOptions,
+    held: u64,
     say: bool,
 ) -> Result<BuildOutput> {
     match backend {
@@ -337,13 +373,19 @@ fn run_backend_saying(
             }
             Ok(engine::reference::build_reference(scene, opts))
         }
-        Backend::Gpu => gpu_backend(scene, opts, false, say),
-        Backend::Auto => gpu_backend(scene, opts, true, say),
+        Backend::Gpu => gpu_backend(scene, opts, false, say, held),
+        Backend::Auto => gpu_backend(scene, opts, true, say, held),
     }
 }
 
 #[cfg(not(feature = "gpu"))]
-fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool, say: bool) -> Result<BuildOutput> {
+fn gpu_backend(
+    scene: &Scene,
+    opts: &BuildOptions,
+    auto: bool,
+    say: bool,
+    _held: u64,
+) -> Result<BuildOutput> {
     if auto {
         if say {
             eprintln!(
@@ -359,7 +401,13 @@ fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool, say: bool) -> Res
 }
 
 #[cfg(feature = "gpu")]
-fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool, say: bool) -> Result<BuildOutput> {
+fn gpu_backend(
+    scene: &Scene,
+    opts: &BuildOptions,
+    auto: bool,
+    say: bool,
+    held: u64,
+) -> Result<BuildOutput> {
     use crate::gpu::{GpuContext, Require};
     use std::sync::{Mutex, OnceLock};
     // Built once per process: groups of a multi-turret scene reuse the device and pipelines.
@@ -384,6 +432,22 @@ fn gpu_backend(scene: &Scene, opts: &BuildOptions, auto: bool, say: bool) -> Res
         }
         Err(msg) => return Err(Error::runtime(format!("--backend gpu: {msg}"))),
     };
+    // The gpu backend holds every pair plan at once: auto checked the cpu's estimate, and
+    // takes the GPU only where the gpu's fits too.
+    if auto {
+        let need = engine::memory_needed_for(scene, opts, MemoryFor::Gpu).saturating_add(held);
+        if let Some(b) = crate::resources::budget().filter(|b| need > b.bytes) {
+            if say {
+                eprintln!(
+                    "build: backend auto → cpu (the gpu backend needs about {} of memory, {} are available: {})",
+                    crate::resources::human(need),
+                    crate::resources::human(b.bytes),
+                    b.what
+                );
+            }
+            return Ok(engine::build_cpu(scene, opts));
+        }
+    }
     if say {
         let how = if auto { "auto → gpu" } else { "gpu" };
         eprintln!("build: backend {how} on {}", ctx.describe());

@@ -223,12 +223,17 @@ pub fn merge(paths: &[PathBuf], progress: &indicatif::ProgressBar) -> Result<CSp
     Ok(o)
 }
 
+/// Bytes `merge` holds for a merged grid of `total` configurations: bits twice (bitmap and
+/// serialized bytes), clearance twice, plus one shard being read.
+pub fn memory_needed(total: u64, clearance: bool) -> u64 {
+    let per = if clearance { 2.0 * 0.125 + 4.0 } else { 0.25 };
+    crate::resources::estimate(total, per * 1.5, 64 << 20)
+}
+
 /// Refuse (exit 2) a merged grid that does not fit in memory; returns its configuration count.
 fn resources_check(p: &Path, n0: usize, inner: usize, clearance: bool) -> Result<usize> {
     let total = (n0 as u64).saturating_mul(inner as u64);
-    // Bits twice (bitmap and serialized bytes), clearance twice, plus one shard being read.
-    let per = if clearance { 2.0 * 0.125 + 4.0 } else { 0.25 };
-    let est = crate::resources::estimate(total, per * 1.5, 64 << 20);
+    let est = memory_needed(total, clearance);
     crate::resources::check_memory(
         &format!(
             "merge: {}: a merged grid of {total} configurations",

@@ -114,24 +114,44 @@ pub fn always_colliding(tables: &[PairTable]) -> Option<Vec<(usize, usize)>> {
 /// Longest gpu tile (`gpu::context::DEFAULT_TILE`), for [`memory_needed`].
 const GPU_TILE: f64 = (1u64 << 23) as f64;
 
-/// Bytes a build holds at its peak: an upper bound for the `cpu` and `gpu` backends (the larger
-/// of the two), walking the stages in order:
+/// The gpu backend's own fixed memory: device, driver and shader compiler. Measured peak RSS of
+/// the smallest bundled scene (dual-arm cell, `--backend gpu`): 231 MiB on Vulkan/lavapipe,
+/// 248 MiB on GL/llvmpipe, where the cpu backend peaks at 22 MiB.
+const GPU_FIXED: f64 = (256u64 << 20) as f64;
+
+/// Which backend a memory estimate is for: their peaks differ (the gpu backend builds every
+/// pair plan before its first tile, the cpu backend one pair's poses at a time).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MemoryFor {
+    /// The `cpu` backend (and `reference`, which holds less).
+    Cpu,
+    /// The `gpu` backend.
+    Gpu,
+}
+
+/// [`memory_needed_for`] the `cpu` backend: what a build needs where no GPU is used.
+pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
+    memory_needed_for(scene, opts, MemoryFor::Cpu)
+}
+
+/// Bytes a build on backend `on` holds at its peak, an upper bound, walking the stages in order:
 /// - pair tables (1 code byte per configuration, + 4 B clearance) are all held until the fold;
 ///   while one `cpu` job runs it also holds its chains' poses, centres, capsules and offsets
-///   (120 B per chain-A configuration, 184 B per chain-B one) and row copies (5 B), or for
-///   chains sharing joints a result list (8 B); the
-///   `gpu` backend builds every pair plan (192 / 327 B per chain configuration) up front and
-///   holds its tile buffers (16 B per configuration of the longest tile, 24 B with clearance);
-/// - the fold adds a full-grid table when no pair lives on the full grid;
-/// - packing adds the word list (16 B per 64) and the bits (1/8 B), with clearance the f16
-///   copy (2 B) beside the f32 table;
-/// - writing holds the result, its copy in the file object and the serialized bytes (4 × the
-///   packed size);
+///   (120 B per chain-A configuration, 184 B per chain-B one) and, on the per-configuration
+///   path, row copies (5 B) or for chains sharing joints a result list (8 B); the `gpu`
+///   backend builds every pair plan (192 / 327 B per chain configuration) up front and holds
+///   its tile buffers (16 B per configuration of the longest tile, 24 B with clearance);
+/// - the fold ([`fold_bits`]) writes the bits (1/8 B per configuration) and the f16 clearance
+///   (2 B) while the tables are still held, its code bytes only in per-thread chunks;
+/// - writing streams the file from them (nothing more).
 ///
-/// plus the sample points and sphere trees ([`crate::scene::bounds::BYTES_PER_SAMPLE`] per
-/// point) and 64 MiB of fixed overhead. Calibrated against peak RSS (`/usr/bin/time -v`, README
-/// *Limits and refusals*). Saturates instead of overflowing.
-pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
+/// Plus the sample points and sphere trees ([`crate::scene::bounds::BYTES_PER_SAMPLE`] per
+/// point), 64 MiB of fixed overhead (the binary, its libraries, the allocator) and on the gpu
+/// backend [`GPU_FIXED`]. Checked
+/// against peak RSS on every bundled scene and its slab, shard and clearance variants by
+/// `tests/memory_estimates.rs`: `peak ≤ estimate ≤ 2·peak + 64 MiB`. Saturates instead of
+/// overflowing.
+pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u64 {
     let n: f64 = scene.axes().iter().map(|a| a.count as f64).product();
     let c = if opts.clearance { 1.0 } else { 0.0 };
     let table = 1.0 + 4.0 * c;
@@ -145,7 +165,7 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
     // cpu: tables held until the fold, one job's transients at a time.
     let (mut held, mut peak) = (0.0f64, 0.0f64);
     // gpu: every pair plan (poses, GPU copies, offsets) is built before the first tile runs.
-    let (mut held_gpu, mut plans_gpu, mut tile_gpu) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut plans_gpu, mut tile_gpu) = (0.0f64, 0.0f64);
     for job in jobs_for(scene, opts) {
         let m = job.grid(scene).len() as f64;
         let (na, nb) = (chain_len(job.a), chain_len(job.b));
@@ -161,68 +181,140 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
         } else {
             8.0 * m
         };
-        peak = peak.max(held + table * m + cpu_transient);
+        if on == MemoryFor::Cpu {
+            peak = peak.max(held + table * m + cpu_transient);
+        }
         held += table * m;
         // f32 poses and GPU poses for A, B and B's inverse (128 B each), offsets 16 B, and
-        // stage cull's world points (48 B per pose, 27 · 16 B per B-block of 64).
-        plans_gpu += 192.0 * na + 327.0 * nb;
-        held_gpu += table * m;
+        // stage cull's world points (48 B per pose, 27 · 16 B per B-block of 64), over each
+        // chain less the joints both share (`gpu::pack::PairPlan`).
+        let own = |c: &[usize], other: &[usize]| -> f64 {
+            c.iter()
+                .filter(|j| !other.contains(j))
+                .map(|&j| scene.joints[j].axis.count as f64)
+                .product()
+        };
+        plans_gpu += 192.0 * own(&ca, &cb) + 327.0 * own(&cb, &ca);
         tile_gpu = tile_gpu.max(m.min(GPU_TILE));
     }
-    // The gpu tile buffers and their staging copies (host memory on software adapters):
-    // `work` holds 3 u32 per configuration of the longest tile (its staging copy 1),
-    // `clearance` an f32 (and its copy).
-    peak = peak.max(plans_gpu + held_gpu + tile_gpu * (16.0 + 8.0 * c));
-    peak = peak.max(held + table * n);
-    let packed = n / 8.0 + 2.0 * c * n;
-    peak = peak.max(table * n + n * (16.0 / 64.0 + 1.0 / 8.0) + 2.0 * c * n);
-    peak = peak.max(4.0 * packed);
+    if on == MemoryFor::Gpu {
+        // The tile buffers and their staging copies (host memory on software adapters): `work`
+        // holds 3 u32 per configuration of the longest tile (its staging copy 1), `clearance`
+        // an f32 (and its copy).
+        peak = plans_gpu + held + tile_gpu * (16.0 + 8.0 * c) + GPU_FIXED;
+    }
+    // The fold: the result beside the tables (the GPU device still open).
+    let device = if on == MemoryFor::Gpu { GPU_FIXED } else { 0.0 };
+    peak = peak.max(held + n / 8.0 + 2.0 * c * n + device);
     let points = scene.point_count() as f64 * crate::scene::bounds::BYTES_PER_SAMPLE;
     crate::resources::estimate(1, peak + points, 64 << 20)
 }
 
-/// Refuse (exit 2, through [`crate::resources::check_memory`]) a build whose
-/// [`memory_needed`] exceeds the available memory; `scene_path` names the input.
+/// Refuse (exit 2, through [`crate::resources::check_memory`]) a build on `on` whose estimate
+/// ([`memory_needed_for`], or [`slab::memory_needed`] in slabs of `rows`) exceeds the budget;
+/// `scene_path` names the input, and the refusal says how to lower the estimate
+/// ([`lowering_hints`]). Returns the estimate.
 pub fn check_memory(
     scene_path: &std::path::Path,
     scene: &Scene,
     opts: &BuildOptions,
-) -> Result<()> {
+    on: MemoryFor,
+    rows: Option<usize>,
+) -> Result<u64> {
     let n: f64 = scene.axes().iter().map(|a| a.count as f64).product();
-    crate::resources::check_memory(
+    let need = match rows {
+        None => memory_needed_for(scene, opts, on),
+        Some(r) => slab::memory_needed(scene, opts, r, on),
+    };
+    crate::resources::check_memory_or(
         &format!(
-            "{}: building the grid of {n:.4e} configurations{}",
+            "{}: building the grid of {n:.4e} configurations{}{}{}",
             crate::term::shown(&scene_path),
+            rows.map_or(String::new(), |r| format!(" in slabs of {r}")),
             if opts.clearance {
                 " with clearance"
             } else {
                 ""
-            }
-        ),
-        memory_needed(scene, opts),
-    )
-}
-
-/// [`check_memory`] for a build in slabs of `rows` first-axis values ([`slab::memory_needed`]).
-pub fn check_memory_slabbed(
-    scene_path: &std::path::Path,
-    scene: &Scene,
-    opts: &BuildOptions,
-    rows: usize,
-) -> Result<()> {
-    let n: f64 = scene.axes().iter().map(|a| a.count as f64).product();
-    crate::resources::check_memory(
-        &format!(
-            "{}: building the grid of {n:.4e} configurations in slabs of {rows}{}",
-            crate::term::shown(&scene_path),
-            if opts.clearance {
-                " with clearance (2 bytes a configuration)"
+            },
+            if on == MemoryFor::Gpu {
+                " on the gpu backend"
             } else {
                 ""
             }
         ),
-        slab::memory_needed(scene, opts, rows),
-    )
+        need,
+        |budget| lowering_hints(scene, opts, on, rows, budget),
+    )?;
+    Ok(need)
+}
+
+/// How to lower a refused build's estimate below `budget`: the ways that fit, each with its
+/// own estimate — slabs (the automatic size, or a quarter of the current one), shards (the
+/// fewest, a power of two, whose first one fits), the cpu backend, no clearance; or, when none
+/// fits alone, that none does.
+pub fn lowering_hints(
+    scene: &Scene,
+    opts: &BuildOptions,
+    on: MemoryFor,
+    rows: Option<usize>,
+    budget: u64,
+) -> String {
+    use crate::resources::human;
+    let need = |s: &Scene, o: &BuildOptions, on: MemoryFor, rows: Option<usize>| match rows {
+        None => memory_needed_for(s, o, on),
+        Some(r) => slab::memory_needed(s, o, r, on),
+    };
+    let mut ways = Vec::new();
+    let n0 = scene.joints.first().map_or(1, |j| j.axis.count.max(1));
+    let slab_rows = match rows {
+        None => slab::auto_rows(scene, opts),
+        Some(r) => (r / 4).max(1),
+    };
+    if slab_rows < n0 && rows != Some(slab_rows) && slab::slab_scene(scene, 0, slab_rows).is_ok() {
+        let e = need(scene, opts, on, Some(slab_rows));
+        if e <= budget {
+            ways.push(format!("`--slab {slab_rows}` (about {})", human(e)));
+        }
+    }
+    let shard_need = |k: usize| match slab::slab_scene(scene, 0, n0.div_ceil(k)) {
+        Ok(s) => need(&s, opts, on, rows),
+        Err(_) => u64::MAX,
+    };
+    let mut k = 2;
+    while k <= n0 && shard_need(k) > budget {
+        k *= 2;
+    }
+    if k <= n0 {
+        let total: u64 = scene.axes().iter().map(|a| a.count as u64).product();
+        let merged = merge::memory_needed(total, opts.clearance);
+        ways.push(format!(
+            "{k} shards (`--shard 1/{k}` … `--shard {k}/{k}`, about {} each; `confmap merge` then needs about {}{})",
+            human(shard_need(k)),
+            human(merged),
+            if merged > budget { ", more than this budget" } else { "" }
+        ));
+    }
+    if on == MemoryFor::Gpu {
+        let e = need(scene, opts, MemoryFor::Cpu, rows);
+        if e <= budget {
+            ways.push(format!("`--backend cpu` (about {})", human(e)));
+        }
+    }
+    if opts.clearance {
+        let occ = BuildOptions {
+            clearance: false,
+            ..*opts
+        };
+        let e = need(scene, &occ, on, rows);
+        if e <= budget {
+            ways.push(format!("no `--clearance` (about {})", human(e)));
+        }
+    }
+    if ways.is_empty() {
+        "; no slab size, shard count or option alone brings it under the budget".into()
+    } else {
+        format!("; to lower it: {}", ways.join(", or "))
+    }
 }
 
 /// Available memory [bytes] (see [`crate::resources::available_bytes`]).

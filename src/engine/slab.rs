@@ -118,16 +118,20 @@ pub fn slab_scene(scene: &Scene, lo: usize, hi: usize) -> Result<Scene> {
 }
 
 /// Bytes a build in slabs of `rows` first-axis values holds at its peak: the full bits (and
-/// f16 clearance) plus one slab's build ([`super::memory_needed`] of the largest slab).
-pub fn memory_needed(scene: &Scene, opts: &BuildOptions, rows: usize) -> u64 {
-    let n = configs(scene) as f64;
+/// f16 clearance) plus one slab's build ([`super::memory_needed_for`] `on` of the largest slab).
+pub fn memory_needed(scene: &Scene, opts: &BuildOptions, rows: usize, on: super::MemoryFor) -> u64 {
     let rows = rows.min(scene.joints[0].axis.count);
-    let full = n / 8.0 + if opts.clearance { 2.0 * n } else { 0.0 };
     let slab = match slab_scene(scene, 0, rows) {
-        Ok(s) => super::memory_needed(&s, opts),
+        Ok(s) => super::memory_needed_for(&s, opts, on),
         Err(_) => 0,
     };
-    crate::resources::estimate(1, full, slab)
+    held_bytes(scene, opts).saturating_add(slab)
+}
+
+/// Bytes a slabbed build holds beside its slab: the full grid's bits (and f16 clearance).
+pub fn held_bytes(scene: &Scene, opts: &BuildOptions) -> u64 {
+    let n = configs(scene);
+    crate::resources::estimate(n, if opts.clearance { 2.125 } else { 0.125 }, 0)
 }
 
 /// Build `scene` in slabs of `rows` first-axis values, each by `eval` (a backend), folding each
