@@ -373,9 +373,25 @@ fn arm_urdf() -> String {
     s
 }
 
-/// MoveIt-style SRDF of the arm: pairs that never meet need no checks.
+/// MoveIt-style SRDF of the arm: the pairs `confmap collision-matrix meshes/dual_arm_cell/scene.toml
+/// --robot left` proves `Never` over the whole joint ranges (parent–child pairs are skipped by
+/// the loader anyway). Until 2026-12-17 this also disabled `link_1`–`link_3` and
+/// `link_4`–`link_6`, which collide in parts of the full ranges (not at the cell's held wrists).
 fn arm_srdf() -> String {
-    "<?xml version=\"1.0\"?>\n<!-- written by examples/gen_meshes.rs -->\n<robot name=\"cell_arm\">\n  <disable_collisions link1=\"base_link\" link2=\"link_2\" reason=\"Never\"/>\n  <disable_collisions link1=\"link_1\" link2=\"link_3\" reason=\"Never\"/>\n  <disable_collisions link1=\"link_4\" link2=\"link_6\" reason=\"Adjacent\"/>\n</robot>\n".to_string()
+    let mut s = String::from("<?xml version=\"1.0\"?>\n<!-- written by examples/gen_meshes.rs: the Never pairs of `confmap collision-matrix` -->\n<robot name=\"cell_arm\">\n");
+    for (a, b) in [
+        ("base_link", "link_2"),
+        ("link_3", "link_5"),
+        ("link_3", "link_6"),
+    ] {
+        writeln!(
+            s,
+            "  <disable_collisions link1=\"{a}\" link2=\"{b}\" reason=\"Never\"/>"
+        )
+        .unwrap();
+    }
+    s += "</robot>\n";
+    s
 }
 
 /// Two arms facing each other 0.8 m apart (URDF z turned to the scene's y by `base_rpy`), the

@@ -860,10 +860,11 @@ fn dual_arm_cell_is_as_documented() {
             (x == a && y == b) || (x == b && y == a)
         })
     };
-    // SRDF-disabled, adjacent and rigid pairs are skipped; non-adjacent links on neighbouring
-    // axes are checked.
+    // SRDF-disabled (proven Never), adjacent and rigid pairs are skipped; non-adjacent links
+    // on neighbouring axes are checked (`link_1`–`link_3` collides in parts of the full
+    // ranges, so the SRDF no longer disables it).
     assert!(!has("left/base_link", "left/link_2"));
-    assert!(!has("left/link_1", "left/link_3"));
+    assert!(has("left/link_1", "left/link_3"));
     assert!(!has("left/link_1", "left/link_2"));
     assert!(!has("left/link_2", "left/link_5"));
     assert!(has("left/link_1", "left/link_4"));
