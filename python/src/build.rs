@@ -131,6 +131,10 @@ pub fn build(
         report.update(py, (done.max(total), total))?;
     }
     report.close(py);
+    // A Ctrl-C that came after the last poll (from the progress callback itself: a signal
+    // is only acted on at Python's next check, which a returning callback may not reach)
+    // wins over the result, as it would have a moment earlier.
+    py.check_signals()?;
     result.map_err(|(kind, e)| to_py_as(e, kind))
 }
 
