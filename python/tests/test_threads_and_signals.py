@@ -60,8 +60,14 @@ def test_ctrl_c_raises_keyboard_interrupt(tmp_path):
     def interrupt(done, total):
         os.kill(os.getpid(), signal.SIGINT)
 
-    with pytest.raises(KeyboardInterrupt):
-        confmap.build(SCENE_2, backend="cpu", progress=interrupt)
+    # Python's own Ctrl-C handler, whatever this process inherited: started in the background
+    # by a non-interactive shell (`bash .ci/run &`), SIGINT is ignored and Python installs none.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            confmap.build(SCENE_2, backend="cpu", progress=interrupt)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert list(tmp_path.iterdir()) == []
     # The interpreter and the module go on working.
     assert len(confmap.build(ROOT / "meshes/dual_arm_scara/scene.toml", backend="cpu")) > 0
