@@ -204,10 +204,7 @@ pub fn run(a: Args) -> Result<u8> {
         } else {
             MemoryFor::Cpu
         };
-        let estimate = match slab_rows {
-            None => engine::memory_needed_for(sc, &opts, ran),
-            Some(r) => engine::slab::memory_needed(sc, &opts, r, ran),
-        };
+        let estimate = engine::memory_needed_in(sc, &opts, ran, slab_rows);
         let always = res.always_colliding.clone();
         say_always_colliding(sc, &scene_path, always.as_deref().unwrap_or_default());
         let disp = engine::certify::displacement_per_step(sc);

@@ -147,10 +147,9 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
 ///
 /// Plus the sample points and sphere trees ([`crate::scene::bounds::BYTES_PER_SAMPLE`] per
 /// point), 64 MiB of fixed overhead (the binary, its libraries, the allocator) and on the gpu
-/// backend [`GPU_FIXED`]. Checked
-/// against peak RSS on every bundled scene and its slab, shard and clearance variants by
-/// `tests/memory_estimates.rs`: `peak ≤ estimate ≤ 2·peak + 64 MiB`. Saturates instead of
-/// overflowing.
+/// backend [`GPU_FIXED`]. Checked against peak RSS on every bundled scene and its slab, shard
+/// and clearance variants by `memory_estimates_hold_on_bundled_scenes` in `tests/cli_build.rs`
+/// (peak ≤ estimate ≤ twice the peak plus 64 MiB). Saturates instead of overflowing.
 pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u64 {
     let n: f64 = scene.axes().iter().map(|a| a.count as f64).product();
     let c = if opts.clearance { 1.0 } else { 0.0 };
@@ -210,6 +209,20 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
     crate::resources::estimate(1, peak + points, 64 << 20)
 }
 
+/// The estimate a build on `on` is checked against: whole ([`memory_needed_for`]) or in slabs
+/// of `rows` first-axis values ([`slab::memory_needed`]).
+pub fn memory_needed_in(
+    scene: &Scene,
+    opts: &BuildOptions,
+    on: MemoryFor,
+    rows: Option<usize>,
+) -> u64 {
+    match rows {
+        None => memory_needed_for(scene, opts, on),
+        Some(r) => slab::memory_needed(scene, opts, r, on),
+    }
+}
+
 /// Refuse (exit 2, through [`crate::resources::check_memory`]) a build on `on` whose estimate
 /// ([`memory_needed_for`], or [`slab::memory_needed`] in slabs of `rows`) exceeds the budget;
 /// `scene_path` names the input, and the refusal says how to lower the estimate
@@ -222,10 +235,7 @@ pub fn check_memory(
     rows: Option<usize>,
 ) -> Result<u64> {
     let n: f64 = scene.axes().iter().map(|a| a.count as f64).product();
-    let need = match rows {
-        None => memory_needed_for(scene, opts, on),
-        Some(r) => slab::memory_needed(scene, opts, r, on),
-    };
+    let need = memory_needed_in(scene, opts, on, rows);
     crate::resources::check_memory_or(
         &format!(
             "{}: building the grid of {n:.4e} configurations{}{}{}",
@@ -260,10 +270,7 @@ pub fn lowering_hints(
     budget: u64,
 ) -> String {
     use crate::resources::human;
-    let need = |s: &Scene, o: &BuildOptions, on: MemoryFor, rows: Option<usize>| match rows {
-        None => memory_needed_for(s, o, on),
-        Some(r) => slab::memory_needed(s, o, r, on),
-    };
+    let need = memory_needed_in;
     let mut ways = Vec::new();
     let n0 = scene.joints.first().map_or(1, |j| j.axis.count.max(1));
     let slab_rows = match rows {
