@@ -195,8 +195,8 @@ fn w6_scene_loads_past_2_pow_32_and_a_clearance_build_is_refused_by_the_budget()
     // Clearance is 2 bytes a configuration (20.6 GB): refused before any work.
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("x.cspace");
-    let (code, _, err) = confmap(
-        &[
+    let w6c = |extra: &[&str]| {
+        let mut args = vec![
             "build",
             "meshes/double_turret/scene_0p5deg.toml",
             "--backend",
@@ -204,20 +204,33 @@ fn w6_scene_loads_past_2_pow_32_and_a_clearance_build_is_refused_by_the_budget()
             "--clearance",
             "-o",
             out.to_str().unwrap(),
-        ],
-        &[("CONFMAP_MEMORY_LIMIT", "8G")],
-    );
+        ];
+        args.extend_from_slice(extra);
+        confmap(&args, &[("CONFMAP_MEMORY_LIMIT", "8G")])
+    };
+    let (code, _, err) = w6c(&[]);
     assert_eq!(code, 2, "{err}");
     assert!(!out.exists());
     assert!(
         err.contains("scene_0p5deg.toml") && err.contains("clearance") && err.contains("GiB"),
         "{err}"
     );
-    // The refusal says how to need less: here only shards fit, and it says merging them does not.
+    // The refusal says how to need less: shards fit, and so does merging them (merge streams
+    // the clearance: about a quarter byte a configuration).
     assert!(
         err.contains("to lower it: ")
             && err.contains("shards (`--shard 1/")
-            && err.contains("more than this budget"),
+            && err.contains("`confmap merge` then needs about 2.5 GiB)")
+            && !err.contains("more than this budget"),
+        "{err}"
+    );
+    // Under `--shard 1/4` the shard count named is of the whole grid (a multiple of 4), and
+    // merging the whole grid is what merge needs.
+    let (code, _, err) = w6c(&["--shard", "1/4"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("16 shards (`--shard 1/16` … `--shard 16/16`")
+            && err.contains("`confmap merge` then needs about 2.5 GiB)"),
         "{err}"
     );
 }

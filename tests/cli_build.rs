@@ -410,7 +410,8 @@ fn build_peak(dir: &Path, args: &[&str], env: &[(&str, &str)]) -> (u64, u64, ser
 /// Issue 21 item 4: the memory estimate a build is checked against is an upper bound of its
 /// peak RSS and within 2× of it, `peak ≤ estimate ≤ 2·peak + 64 MiB`, on every bundled scene
 /// (the 0.5° W6 grid is in `memory_estimates_hold_on_w6`, ignored: 95 s), with clearance,
-/// slab and shard variants, on the cpu backend and on both software GPU adapters.
+/// slab and shard variants, on the cpu backend, `auto` (its adapter probe) and on both
+/// software GPU adapters.
 #[test]
 fn memory_estimates_hold_on_bundled_scenes() {
     let dir = tempfile::tempdir().unwrap();
@@ -449,6 +450,17 @@ fn memory_estimates_hold_on_bundled_scenes() {
         &["--shard", "2/4", "--clearance"],
     ] {
         cases.push((cpu(&w1, extra), vec![]));
+    }
+    // `auto`: without a hardware GPU it probes the adapters (loading the drivers) and runs the
+    // cpu backend; its estimate counts the probe.
+    for (s, extra) in [
+        ("double_turret/scene_5deg.toml", &[][..]),
+        ("dual_arm_cell/scene.toml", &[]),
+        ("double_turret/scene.toml", &["--slab", "45"]),
+    ] {
+        let mut a = vec![m(s), "--backend".into(), "auto".into()];
+        a.extend(extra.iter().map(|x| x.to_string()));
+        cases.push((a, vec![]));
     }
     common::ensure_runtime_dir();
     for (name, backends) in common::BACKENDS {

@@ -211,6 +211,41 @@ fn cli_srdf_and_json() {
     assert!(out.contains("base_link") && out.contains("Always"), "{out}");
 }
 
+/// `held` in the JSON reports a mimic joint where the loader puts it: multiplier · its held
+/// joint + offset (URDF in SI units, the report in mm), not at 0.
+#[test]
+fn cli_json_reports_mimic_values_with_their_offsets() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = known_robot(dir.path());
+    let urdf = std::fs::read_to_string(dir.path().join("bot.urdf")).unwrap();
+    let slides = r#"  <link name="slide1"/>
+  <link name="slide2"/>
+  <joint name="s1" type="prismatic"><parent link="base_link"/><child link="slide1"/><axis xyz="0 0 1"/><limit lower="-0.1" upper="0.1" effort="1" velocity="1"/></joint>
+  <joint name="s2" type="prismatic"><parent link="base_link"/><child link="slide2"/><axis xyz="0 0 1"/><limit lower="-0.1" upper="0.1" effort="1" velocity="1"/><mimic joint="s1" multiplier="2" offset="0.005"/></joint>
+</robot>"#;
+    std::fs::write(
+        dir.path().join("bot.urdf"),
+        urdf.replace("</robot>", slides),
+    )
+    .unwrap();
+    let scene = std::fs::read_to_string(&p).unwrap();
+    let scene = scene.replace(
+        "[[robot.axis]]",
+        "[robot.hold]\ns1 = 10.0\n\n[[robot.axis]]",
+    );
+    std::fs::write(&p, scene).unwrap();
+    let (c, out, err) = confmap(
+        dir.path(),
+        &["collision-matrix", "scene.toml", "--step", "1", "--json"],
+    );
+    assert_eq!(c, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let held = |j: &str| v["held"][j].as_f64().unwrap_or(f64::NAN);
+    assert!((held("s1") - 10.0).abs() < 1e-9, "{}", v["held"]);
+    // 2 · 0.010 m + 0.005 m = 25 mm.
+    assert!((held("s2") - 25.0).abs() < 1e-9, "{}", v["held"]);
+}
+
 #[test]
 fn cli_refusals() {
     let dir = tempfile::tempdir().unwrap();

@@ -71,6 +71,12 @@ fn gpu_backend_on_each_software_adapter_matches_cpu() {
                 "{v}"
             );
             assert_eq!(v["adapter"]["backend"], name);
+            // What the context's setup cost, stage by stage (issue 20 item 3), also on stderr.
+            for k in ["adapter_s", "device_s", "pipelines_s"] {
+                let t = v["adapter"]["setup_s"][k].as_f64();
+                assert!(t.is_some_and(|t| (0.0..600.0).contains(&t)), "{k}: {v}");
+            }
+            assert!(err.contains("setup: adapter "), "{err}");
             let gpu = CSpaceFile::read(&out).unwrap();
             // Random scenes have no configuration in the band (checked in gpu_agreement).
             assert_eq!(v["band"], 0);

@@ -152,6 +152,68 @@ fn clearance_and_certified_shards_merge_bit_identical() {
     assert!(CSpaceFile::read(&merged).unwrap().header.certified);
 }
 
+/// `merge` streams the clearance: W1's merged clearance is 84 MB, and the merge runs under a
+/// 100 MiB budget with a peak well below that, bit-identical to the unsharded build; a shard
+/// whose clearance is corrupted is refused (exit 2, naming it) and nothing is written.
+#[test]
+fn clearance_merge_streams_and_refuses_a_corrupted_shard() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let full = build_full(d, W1, &["--clearance"]);
+    let parts = build_shards(d, W1, 4, &["--clearance"]);
+    let merged = d.join("merged.cspace");
+    let mut args = vec!["merge", "--json"];
+    args.extend(parts.iter().map(|p| s(p)));
+    args.extend(["-o", s(&merged)]);
+    let out = bin()
+        .args(&args)
+        .env("CONFMAP_MEMORY_LIMIT", "100MiB")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert_same_sections(&full, &merged);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (est, peak) = (
+        v["memory"]["estimate_bytes"].as_u64().unwrap(),
+        v["memory"]["peak_rss_bytes"].as_u64().unwrap(),
+    );
+    let clearance_bytes = 2 * 41_990_400u64;
+    eprintln!(
+        "merge of W1 with clearance: estimate {:.1} MiB, peak {:.1} MiB, merged clearance {:.1} MiB",
+        est as f64 / 1048576.0,
+        peak as f64 / 1048576.0,
+        clearance_bytes as f64 / 1048576.0
+    );
+    assert!(peak <= est, "peak {peak} over the estimate {est}");
+    assert!(
+        peak < clearance_bytes / 2,
+        "peak {peak}: the merged clearance ({clearance_bytes} B) was held"
+    );
+    // One byte of shard 2's clearance flipped (in a copy): refused before anything is written.
+    let bad = d.join("bad-2.cspace");
+    let mut bytes = std::fs::read(&parts[2]).unwrap();
+    let at = bytes.len() - 1000;
+    bytes[at] ^= 0x40;
+    std::fs::write(&bad, &bytes).unwrap();
+    let out2 = d.join("merged2.cspace");
+    let (code, err) = merge(
+        &[
+            parts[0].clone(),
+            parts[1].clone(),
+            bad.clone(),
+            parts[3].clone(),
+        ],
+        &out2,
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("bad-2.cspace") && err.contains("clearance"),
+        "{err}"
+    );
+    assert!(!out2.exists(), "nothing written under the final name");
+}
+
 /// Refusals: exit 2, the message names the files, nothing is written.
 #[test]
 fn merge_refuses_mismatched_missing_duplicate() {

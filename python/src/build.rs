@@ -202,12 +202,12 @@ fn run(
     };
     let res = match slab_mode.rows(sc, opts) {
         None => {
-            confmap::cli::build::check_memory(scene_path, sc, backend, opts, None)
+            confmap::cli::build::check_memory(scene_path, sc, backend, opts, None, shard_of)
                 .map_err(plain)?;
             confmap::cli::build::run_backend(sc, backend, opts).map_err(|e| (backend_kind, e))?
         }
         Some(rows) => {
-            confmap::cli::build::check_memory(scene_path, sc, backend, opts, Some(rows))
+            confmap::cli::build::check_memory(scene_path, sc, backend, opts, Some(rows), shard_of)
                 .map_err(plain)?;
             let held = slab::held_bytes(sc, opts);
             let mut first = true;

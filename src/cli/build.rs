@@ -151,7 +151,7 @@ pub fn run(a: Args) -> Result<u8> {
         let slab_rows = slab_mode.rows(sc, &opts);
         let mut res = match slab_rows {
             None => {
-                check_memory(&scene_path, sc, backend, &opts, None)?;
+                check_memory(&scene_path, sc, backend, &opts, None, shard_of.as_ref())?;
                 run_backend(sc, backend, &opts)?
             }
             Some(rows) => {
@@ -160,7 +160,14 @@ pub fn run(a: Args) -> Result<u8> {
                     "build: {slabs} slabs of {rows} `{}` values (--slab; the bits are folded slab by slab)",
                     crate::term::esc(&sc.joints[0].axis.name)
                 );
-                check_memory(&scene_path, sc, backend, &opts, Some(rows))?;
+                check_memory(
+                    &scene_path,
+                    sc,
+                    backend,
+                    &opts,
+                    Some(rows),
+                    shard_of.as_ref(),
+                )?;
                 let held = engine::slab::held_bytes(sc, &opts);
                 // The backend's choice is said once, for the first slab; once the cpu runs
                 // (asked for, or auto without a GPU), its pairs without the first joint are
@@ -201,6 +208,8 @@ pub fn run(a: Args) -> Result<u8> {
         // The estimate of the backend that ran, beside the peak it is an upper bound of.
         let ran = if res.backend == "gpu" {
             MemoryFor::Gpu
+        } else if backend == Backend::Auto {
+            MemoryFor::Auto
         } else {
             MemoryFor::Cpu
         };
@@ -335,21 +344,22 @@ pub fn run_backend(scene: &Scene, backend: Backend, opts: &BuildOptions) -> Resu
 }
 
 /// The memory check of one build target before any work (the estimate of `backend`'s peak,
-/// [`engine::check_memory`]; `auto` is checked as the cpu backend here, and its GPU once the
-/// adapter is known, in [`run_backend_held`]). Returns the estimate.
+/// [`engine::check_memory`]; `auto` is checked as the cpu backend with its adapter probe
+/// here, and its GPU once the adapter is known, in [`run_backend_held`]). Returns the estimate.
 pub fn check_memory(
     scene_path: &Path,
     scene: &Scene,
     backend: Backend,
     opts: &BuildOptions,
     slab_rows: Option<usize>,
+    shard: Option<&engine::shard::ShardOf>,
 ) -> Result<u64> {
-    let on = if backend == Backend::Gpu {
-        MemoryFor::Gpu
-    } else {
-        MemoryFor::Cpu
+    let on = match backend {
+        Backend::Gpu => MemoryFor::Gpu,
+        Backend::Auto => MemoryFor::Auto,
+        Backend::Cpu | Backend::Reference => MemoryFor::Cpu,
     };
-    engine::check_memory(scene_path, scene, opts, on, slab_rows)
+    engine::check_memory(scene_path, scene, opts, on, slab_rows, shard)
 }
 
 /// [`run_backend`] for one slab: `held` bytes are held beside it (the full grid's bits,
@@ -447,7 +457,11 @@ fn gpu_backend(
     }
     if say {
         let how = if auto { "auto → gpu" } else { "gpu" };
-        eprintln!("build: backend {how} on {}", ctx.describe());
+        eprintln!(
+            "build: backend {how} on {} ({})",
+            ctx.describe(),
+            ctx.describe_setup()
+        );
     }
     match crate::gpu::build_gpu(scene, opts, ctx) {
         Ok(r) => Ok(r),

@@ -132,6 +132,16 @@ impl CSpaceFile {
     /// Fill `header.sections` (CRCs computed over the sections in place, no copy) and return
     /// the header JSON, the occupancy bytes and the clearance offset.
     fn layout(&mut self) -> (Vec<u8>, u64, u64) {
+        let clr = self
+            .clearance
+            .as_ref()
+            .map(|c| (c.len() as u64, crc32_f16(c)));
+        self.layout_with(clr)
+    }
+
+    /// [`Self::layout`] with the clearance section's length (values) and CRC-32 given: for a
+    /// clearance streamed from elsewhere ([`Self::write_streaming_clearance`]).
+    fn layout_with(&mut self, clr: Option<(u64, u32)>) -> (Vec<u8>, u64, u64) {
         let occ_bytes = 8 * self.occupancy.words().len() as u64;
         let mut sections = Map::new();
         sections.insert(
@@ -145,14 +155,14 @@ impl CSpaceFile {
             .unwrap(),
         );
         let clr_off = align64(occ_bytes);
-        if let Some(c) = &self.clearance {
+        if let Some((len, crc32)) = clr {
             sections.insert(
                 "clearance".into(),
                 serde_json::to_value(SectionInfo {
                     offset: clr_off,
-                    bytes: 2 * c.len() as u64,
+                    bytes: 2 * len,
                     dtype: "f16le".into(),
-                    crc32: crc32_f16(c),
+                    crc32,
                 })
                 .unwrap(),
             );
@@ -192,15 +202,10 @@ impl CSpaceFile {
         })?;
         if let Some(c) = &self.clearance {
             w.write_all(&vec![0u8; (clr_off - occ_bytes) as usize])?;
-            for part in c.chunks(IO_CHUNK / 2) {
-                progress.inc(2 * part.len() as u64);
-                if cfg!(target_endian = "little") {
-                    w.write_all(bytemuck::cast_slice(part))?;
-                } else {
-                    let b: Vec<u8> = part.iter().flat_map(|v| v.to_le_bytes()).collect();
-                    w.write_all(&b)?;
-                }
-            }
+            for_le_f16_chunks(c, |b| {
+                progress.inc(b.len() as u64);
+                w.write_all(b)
+            })?;
         }
         Ok(())
     }
@@ -218,6 +223,48 @@ impl CSpaceFile {
         let r = write_atomic_with(path, |w| self.write_laid_out(w, &pb, lay));
         pb.finish_and_clear();
         r
+    }
+
+    /// Write atomically a file whose clearance section is not held (`self.clearance` is
+    /// `None`): header and occupancy from `self`, then `fill` writes exactly `count` clearance
+    /// values whose little-endian bytes have CRC-32 `crc` (known beforehand: the header comes
+    /// first). `merge` streams the shards' clearances this way. An error from `fill` (or
+    /// fewer or more bytes than `count` values) leaves nothing under `path`.
+    pub fn write_streaming_clearance(
+        &mut self,
+        path: &Path,
+        count: u64,
+        crc: u32,
+        progress: &indicatif::ProgressBar,
+        fill: impl FnOnce(&mut dyn std::io::Write) -> Result<()>,
+    ) -> Result<()> {
+        use std::io::Write;
+        assert!(self.clearance.is_none(), "the clearance is streamed");
+        let (json, occ_bytes, clr_off) = self.layout_with(Some((count, crc)));
+        let mut failed: Option<Error> = None;
+        let r = write_atomic_with(path, |w| {
+            self.write_laid_out(w, progress, (json, occ_bytes, clr_off))?;
+            w.write_all(&vec![0u8; (clr_off - occ_bytes) as usize])?;
+            let mut counted = CountingWriter { w, bytes: 0 };
+            if let Err(e) = fill(&mut counted) {
+                failed = Some(e);
+                return Err(std::io::Error::other("the clearance could not be streamed"));
+            }
+            if counted.bytes != 2 * count {
+                failed = Some(Error::runtime(format!(
+                    "{}: {} clearance bytes streamed, the header says {}",
+                    crate::term::shown(&path),
+                    counted.bytes,
+                    2 * count
+                )));
+                return Err(std::io::Error::other("clearance length"));
+            }
+            Ok(())
+        });
+        match failed {
+            Some(e) => Err(e),
+            None => r,
+        }
     }
 
     /// Read and verify a file; errors name the file. Reads no more than it has validated: the
@@ -311,6 +358,115 @@ pub const MAX_HEADER: u64 = 64 << 20;
 
 /// Section names this reader knows; others are refused (contract §2).
 pub const SECTIONS: [&str; 2] = ["occupancy", "clearance"];
+
+/// A writer that counts the bytes through it.
+struct CountingWriter<'a, W: std::io::Write> {
+    w: &'a mut W,
+    bytes: u64,
+}
+
+impl<W: std::io::Write> std::io::Write for CountingWriter<'_, W> {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        let n = self.w.write(b)?;
+        self.bytes += n as u64;
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.w.flush()
+    }
+}
+
+/// A `.cspace` file opened for its sections one at a time (`merge` holds one shard's
+/// occupancy and a piece of its clearance, never its whole clearance): the prefix and header
+/// validated as [`CSpaceFile::read`] validates them, then each section checked as it does —
+/// CRC-32, trailing bits, clearances finite and ≥ 0 — with errors naming the file.
+pub struct SectionReader {
+    path: std::path::PathBuf,
+    pub header: Header,
+    pub layout: Layout,
+    f: std::fs::File,
+}
+
+impl SectionReader {
+    pub fn open(path: &Path) -> Result<Self> {
+        let (header, layout, f) = open_header(path)?;
+        Ok(SectionReader {
+            path: path.to_path_buf(),
+            header,
+            layout,
+            f,
+        })
+    }
+
+    /// The occupancy section, checked (its bytes within the memory budget first).
+    pub fn occupancy(&mut self) -> Result<Bitmap> {
+        use std::io::{Seek, SeekFrom};
+        let path = self.path.as_path();
+        let lay = &self.layout;
+        let io = |e: std::io::Error| Error::read(path, e);
+        let ctx = |e: Error| e.context(crate::term::shown(&path).to_string());
+        check_memory(
+            &format!(
+                "{}: the occupancy of {} configurations",
+                crate::term::shown(&path),
+                lay.count
+            ),
+            estimate(lay.occ.bytes, 1.0, 0),
+        )?;
+        self.f
+            .seek(SeekFrom::Start(lay.data_start + lay.occ.offset))
+            .map_err(io)?;
+        let mut words = vec![0u64; (lay.occ.bytes / 8) as usize];
+        read_le_words(&mut self.f, &mut words).map_err(io)?;
+        check_crc("occupancy", &lay.occ, crc32_words(&words)).map_err(ctx)?;
+        Bitmap::from_words(words, lay.count as usize)
+            .map_err(|e| ctx(Error::input(format!("section `occupancy`: {e}"))))
+    }
+
+    /// The clearance section (none: `Ok(false)`) in pieces of at most 4 Mi values, each
+    /// checked before `each` sees it; the CRC-32 is checked after the last piece, so `each`
+    /// may have seen the pieces of a corrupted file: write them only to a temporary file.
+    pub fn clearance_pieces(&mut self, mut each: impl FnMut(&[f16]) -> Result<()>) -> Result<bool> {
+        use std::io::{Seek, SeekFrom};
+        let Some(s) = self.layout.clr.clone() else {
+            return Ok(false);
+        };
+        let path = self.path.as_path();
+        let io = |e: std::io::Error| Error::read(path, e);
+        let ctx = |e: Error| e.context(crate::term::shown(&path).to_string());
+        self.f
+            .seek(SeekFrom::Start(self.layout.data_start + s.offset))
+            .map_err(io)?;
+        let total = (s.bytes / 2) as usize;
+        let mut buf = vec![f16::ZERO; total.min(IO_CHUNK / 2)];
+        let (mut done, mut h) = (0usize, crc32fast::Hasher::new());
+        while done < total {
+            let part = &mut buf[..(total - done).min(IO_CHUNK / 2)];
+            read_le_f16(&mut self.f, part).map_err(io)?;
+            check_clearances(&self.header.axes, done, part).map_err(ctx)?;
+            hash_f16(&mut h, part);
+            each(part)?;
+            done += part.len();
+        }
+        check_crc("clearance", &s, h.finalize()).map_err(ctx)?;
+        Ok(true)
+    }
+}
+
+/// A writer stores distances saturated at the cap: never NaN, inf or negative. `c` holds the
+/// clearances of configurations `first ..` of the grid of `axes`.
+fn check_clearances(axes: &[Axis], first: usize, c: &[f16]) -> Result<()> {
+    if let Some(i) = c.iter().position(|v| !(v.is_finite() && v.to_f32() >= 0.0)) {
+        let g = Grid::new(axes.to_vec());
+        return Err(Error::input(format!(
+            "section `clearance`: configuration {} (grid {:?}) holds {}; clearances are finite and >= 0 mm: file is corrupted",
+            first + i,
+            g.unindex(first + i),
+            c[i]
+        )));
+    }
+    Ok(())
+}
 
 /// The header's JSON bytes ending in `"header_crc32":"XXXXXXXX"}`, XXXXXXXX being the CRC-32
 /// of these bytes with the digits written as `00000000`.
@@ -596,15 +752,7 @@ fn assemble(
     let occupancy = Bitmap::from_words(words, lay.count as usize)
         .map_err(|e| bad(format!("section `occupancy`: {e}")))?;
     if let Some(c) = &clearance {
-        // A writer stores distances saturated at the cap: never NaN, inf or negative.
-        if let Some(i) = c.iter().position(|v| !(v.is_finite() && v.to_f32() >= 0.0)) {
-            let g = Grid::new(header.axes.clone());
-            return Err(bad(format!(
-                "section `clearance`: configuration {i} (grid {:?}) holds {}; clearances are finite and >= 0 mm: file is corrupted",
-                g.unindex(i),
-                c[i]
-            )));
-        }
+        check_clearances(&header.axes, 0, c)?;
     }
     Ok(CSpaceFile {
         header,
@@ -646,17 +794,36 @@ pub fn crc32_words(words: &[u64]) -> u32 {
     h.finalize()
 }
 
+/// Call `f` on the little-endian bytes of clearance values, [`IO_CHUNK`] bytes at a time (on
+/// a little-endian machine the values' own memory, no copy).
+pub fn for_le_f16_chunks<E>(
+    c: &[f16],
+    mut f: impl FnMut(&[u8]) -> std::result::Result<(), E>,
+) -> std::result::Result<(), E> {
+    for part in c.chunks(IO_CHUNK / 2) {
+        if cfg!(target_endian = "little") {
+            f(bytemuck::cast_slice(part))?;
+        } else {
+            let b: Vec<u8> = part.iter().flat_map(|v| v.to_le_bytes()).collect();
+            f(&b)?;
+        }
+    }
+    Ok(())
+}
+
+/// Feed the little-endian bytes of clearance values to a CRC-32 (a section's, or one made of
+/// several files' pieces in order, as `merge` does).
+pub fn hash_f16(h: &mut crc32fast::Hasher, c: &[f16]) {
+    let _ = for_le_f16_chunks::<()>(c, |b| {
+        h.update(b);
+        Ok(())
+    });
+}
+
 /// CRC-32 of the little-endian bytes of a clearance array.
 fn crc32_f16(c: &[f16]) -> u32 {
     let mut h = crc32fast::Hasher::new();
-    for part in c.chunks(IO_CHUNK / 2) {
-        if cfg!(target_endian = "little") {
-            h.update(bytemuck::cast_slice(part));
-        } else {
-            let b: Vec<u8> = part.iter().flat_map(|v| v.to_le_bytes()).collect();
-            h.update(&b);
-        }
-    }
+    hash_f16(&mut h, c);
     h.finalize()
 }
 

@@ -4,14 +4,18 @@
 //! clearances are copied to that offset; the CRCs follow from identical section bytes.
 //!
 //! Refused (exit 2, naming the files): a file that is not a shard, shards of different scenes,
-//! grids or options, a duplicate shard and a missing one. Shards are read one at a time, so the
-//! peak is the merged file plus one shard.
+//! grids or options, a duplicate shard and a missing one — all from the headers, before any
+//! section is read. `confmap merge` ([`merge_to`]) holds the merged occupancy and one shard's
+//! sections at a time and streams the clearance into the file, so its peak is about a quarter
+//! byte a configuration whatever the clearance (the 0.5° double turret with clearance: 22 GB of
+//! file, about 2.5 GB of memory).
 
 use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 
 use super::shard::{self, Shard};
+use crate::cspace::file::{self, SectionReader};
 use crate::cspace::{Axis, Bitmap, CSpaceFile, Header};
 use crate::error::{Error, Result};
 
@@ -85,8 +89,21 @@ impl Identity {
     }
 }
 
-/// Merge shard files into one [`CSpaceFile`]; `progress` advances once per shard read.
-pub fn merge(paths: &[PathBuf], progress: &indicatif::ProgressBar) -> Result<CSpaceFile> {
+/// The shards of one build, checked from their headers: in index order, with their rows of
+/// the first axis, and the merged file's header (sections not yet filled in).
+struct Plan {
+    header: Header,
+    /// `(path, lo, hi)`: the shard holds first-axis values `lo..hi`, in index order.
+    shards: Vec<(PathBuf, usize, usize)>,
+    /// Configurations of the merged grid and per first-axis value.
+    total: usize,
+    inner: usize,
+    clearance: bool,
+}
+
+/// Read every shard's header and check that they are one build's shards, each exactly once
+/// (the refusals of the module comment, in the order given); no section is read yet.
+fn plan(paths: &[PathBuf]) -> Result<Plan> {
     if paths.is_empty() {
         return Err(Error::input("merge: no shard files given"));
     }
@@ -97,14 +114,13 @@ pub fn merge(paths: &[PathBuf], progress: &indicatif::ProgressBar) -> Result<CSp
             .join(" and ")
     };
     let mut first: Option<(PathBuf, Identity)> = None;
-    let mut seen: Vec<Option<PathBuf>> = Vec::new();
-    let mut out: Option<CSpaceFile> = None;
-    let mut inner = 0usize;
+    let mut seen: Vec<Option<(PathBuf, usize, usize)>> = Vec::new();
+    let mut merged: Option<(Header, usize, usize, bool)> = None;
     let mut band = 0u64;
     let mut backends: Vec<String> = Vec::new();
     for p in paths {
-        let f = CSpaceFile::read(p)?;
-        let h = &f.header;
+        let (h, lay) = CSpaceFile::read_header(p)?;
+        let has_clearance = lay.clr.is_some();
         let (index, count, n0) = h
             .extra
             .get(shard::KEY)
@@ -121,7 +137,7 @@ pub fn merge(paths: &[PathBuf], progress: &indicatif::ProgressBar) -> Result<CSp
                 crate::term::shown(&p)
             )));
         }
-        let id = Identity::of(h, f.clearance.is_some(), count, n0);
+        let id = Identity::of(&h, has_clearance, count, n0);
         match &first {
             None => {
                 let axis0: Axis = h
@@ -138,8 +154,8 @@ pub fn merge(paths: &[PathBuf], progress: &indicatif::ProgressBar) -> Result<CSp
                     })?;
                 let mut axes = h.axes.clone();
                 axes[0] = axis0;
-                inner = axes[1..].iter().map(|a| a.count).product();
-                let total = resources_check(p, n0, inner, f.clearance.is_some())?;
+                let inner: usize = axes[1..].iter().map(|a| a.count).product();
+                let total = resources_check(p, n0, inner)?;
                 let mut header = h.clone();
                 header.axes = axes;
                 for k in [
@@ -151,11 +167,7 @@ pub fn merge(paths: &[PathBuf], progress: &indicatif::ProgressBar) -> Result<CSp
                 ] {
                     header.extra.remove(k);
                 }
-                out = Some(CSpaceFile {
-                    header,
-                    occupancy: Bitmap::new(total),
-                    clearance: f.clearance.as_ref().map(|_| vec![half::f16::ZERO; total]),
-                });
+                merged = Some((header, total, inner, has_clearance));
                 seen = vec![None; count];
                 first = Some((p.clone(), id));
             }
@@ -181,25 +193,19 @@ pub fn merge(paths: &[PathBuf], progress: &indicatif::ProgressBar) -> Result<CSp
                 axis0.name
             )));
         }
-        if let Some(prev) = &seen[index] {
+        if let Some((prev, _, _)) = &seen[index] {
             return Err(Error::input(format!(
                 "merge: {}: both are shard {index}/{count} (duplicate)",
                 names(&[prev, p])
             )));
         }
-        seen[index] = Some(p.clone());
-        let o = out.as_mut().expect("set with the first shard");
-        o.occupancy.or_bits_at(lo * inner, &f.occupancy);
-        if let (Some(dst), Some(src)) = (o.clearance.as_mut(), f.clearance.as_ref()) {
-            dst[lo * inner..hi * inner].copy_from_slice(src);
-        }
+        seen[index] = Some((p.clone(), lo, hi));
         band += h.extra.get("band").and_then(Value::as_u64).unwrap_or(0);
         if let Some(b) = h.extra.get("backend").and_then(Value::as_str) {
             if !backends.iter().any(|x| x == b) {
                 backends.push(b.to_string());
             }
         }
-        progress.inc(1);
     }
     let missing: Vec<String> = seen
         .iter()
@@ -215,25 +221,125 @@ pub fn merge(paths: &[PathBuf], progress: &indicatif::ProgressBar) -> Result<CSp
             names(&paths.iter().map(|p| p.as_path()).collect::<Vec<_>>())
         )));
     }
-    let mut o = out.expect("at least one shard");
-    o.header
+    let (mut header, total, inner, clearance) = merged.expect("at least one shard");
+    header
         .extra
         .insert("backend".into(), json!(backends.join("+")));
-    o.header.extra.insert("band".into(), json!(band));
-    Ok(o)
+    header.extra.insert("band".into(), json!(band));
+    Ok(Plan {
+        header,
+        shards: seen.into_iter().map(|s| s.expect("none missing")).collect(),
+        total,
+        inner,
+        clearance,
+    })
 }
 
-/// Bytes `merge` holds for a merged grid of `total` configurations: bits twice (bitmap and
-/// serialized bytes), clearance twice, plus one shard being read.
-pub fn memory_needed(total: u64, clearance: bool) -> u64 {
-    let per = if clearance { 2.0 * 0.125 + 4.0 } else { 0.25 };
-    crate::resources::estimate(total, per * 1.5, 64 << 20)
+/// A shard's sections, opened again after [`plan`]: its header must still be the one planned
+/// (a file replaced meanwhile is refused, never merged).
+fn reopen(path: &Path, lo: usize, hi: usize, plan: &Plan) -> Result<SectionReader> {
+    let r = SectionReader::open(path)?;
+    let expect = (hi - lo) as u64 * plan.inner as u64;
+    if r.layout.count != expect || r.layout.clr.is_some() != plan.clearance {
+        return Err(Error::input(format!(
+            "merge: {}: changed while being merged",
+            crate::term::shown(&path)
+        )));
+    }
+    Ok(r)
+}
+
+/// What [`merge_to`] wrote.
+#[derive(Clone, Copy, Debug)]
+pub struct Merged {
+    pub configs: usize,
+    pub colliding: usize,
+}
+
+/// Merge shard files straight into the `.cspace` file `out` (atomic), holding the merged
+/// occupancy and one shard's sections at a time, never the merged clearance: the shards'
+/// clearances are read twice, once for the section's CRC-32 (the header comes first) and once
+/// to stream them out in index order. `progress` advances once per shard and pass
+/// ([`passes`]).
+pub fn merge_to(
+    paths: &[PathBuf],
+    out: &Path,
+    progress: &indicatif::ProgressBar,
+) -> Result<Merged> {
+    let plan = plan(paths)?;
+    let mut occupancy = Bitmap::new(plan.total);
+    let mut crc = crc32fast::Hasher::new();
+    let mut crcs = Vec::new();
+    for (p, lo, hi) in &plan.shards {
+        let mut r = reopen(p, *lo, *hi, &plan)?;
+        occupancy.or_bits_at(lo * plan.inner, &r.occupancy()?);
+        r.clearance_pieces(|part| {
+            file::hash_f16(&mut crc, part);
+            Ok(())
+        })?;
+        crcs.push(r.layout.clr.as_ref().map(|s| s.crc32));
+        progress.inc(1);
+    }
+    let colliding = occupancy.count_ones();
+    let mut file = CSpaceFile {
+        header: plan.header.clone(),
+        occupancy,
+        clearance: None,
+    };
+    if !plan.clearance {
+        file.write(out)?;
+    } else {
+        let (total, shards) = (plan.total as u64, &plan.shards);
+        file.write_streaming_clearance(
+            out,
+            total,
+            crc.finalize(),
+            &indicatif::ProgressBar::hidden(),
+            |w| {
+                for ((p, lo, hi), want) in shards.iter().zip(&crcs) {
+                    let mut r = reopen(p, *lo, *hi, &plan)?;
+                    if r.layout.clr.as_ref().map(|s| s.crc32) != *want {
+                        return Err(Error::input(format!(
+                            "merge: {}: changed while being merged",
+                            crate::term::shown(&p)
+                        )));
+                    }
+                    r.clearance_pieces(|part| {
+                        file::for_le_f16_chunks(part, |b| w.write_all(b))
+                            .map_err(|e| Error::write(out, e))
+                    })?;
+                    progress.inc(1);
+                }
+                Ok(())
+            },
+        )?;
+    }
+    Ok(Merged {
+        configs: plan.total,
+        colliding,
+    })
+}
+
+/// Shard reads per shard in [`merge_to`]: 2 when the shards hold clearance, else 1.
+pub fn passes(paths: &[PathBuf]) -> u64 {
+    let clr = paths
+        .first()
+        .and_then(|p| CSpaceFile::read_header(p).ok())
+        .is_some_and(|(_, lay)| lay.clr.is_some());
+    1 + clr as u64
+}
+
+/// Bytes `confmap merge` ([`merge_to`]) holds for a merged grid of `total` configurations:
+/// the merged bits, one shard's bits (at most as many) and a piece of a clearance, whatever
+/// the clearance's size (it is streamed).
+pub fn memory_needed(total: u64) -> u64 {
+    crate::resources::estimate(total, 0.25, (64 << 20) + (8 << 20))
 }
 
 /// Refuse (exit 2) a merged grid that does not fit in memory; returns its configuration count.
-fn resources_check(p: &Path, n0: usize, inner: usize, clearance: bool) -> Result<usize> {
+fn resources_check(p: &Path, n0: usize, inner: usize) -> Result<usize> {
     let total = (n0 as u64).saturating_mul(inner as u64);
-    let est = memory_needed(total, clearance);
+    let est = memory_needed(total);
     crate::resources::check_memory(
         &format!(
             "merge: {}: a merged grid of {total} configurations",

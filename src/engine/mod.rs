@@ -119,12 +119,22 @@ const GPU_TILE: f64 = (1u64 << 23) as f64;
 /// 248 MiB on GL/llvmpipe, where the cpu backend peaks at 22 MiB.
 const GPU_FIXED: f64 = (256u64 << 20) as f64;
 
+/// What `--backend auto` costs on top of the cpu backend when it finds no hardware GPU:
+/// enumerating adapters loads the drivers (Mesa's EGL and Vulkan ones where installed) into the
+/// process. Measured with `build --backend auto --json` against `--backend cpu` on this
+/// machine (Mesa llvmpipe and lavapipe present): +54 MiB (W1), +57 MiB (dual-arm cell),
+/// +65 MiB (5° double turret).
+const GPU_PROBE: f64 = (96u64 << 20) as f64;
+
 /// Which backend a memory estimate is for: their peaks differ (the gpu backend builds every
 /// pair plan before its first tile, the cpu backend one pair's poses at a time).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MemoryFor {
     /// The `cpu` backend (and `reference`, which holds less).
     Cpu,
+    /// `auto` before it takes a GPU, and after it fell back to the cpu: the cpu backend plus
+    /// the adapter probe ([`GPU_PROBE`], in binaries built with the `gpu` feature).
+    Auto,
     /// The `gpu` backend.
     Gpu,
 }
@@ -146,8 +156,8 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
 /// - writing streams the file from them (nothing more).
 ///
 /// Plus the sample points and sphere trees ([`crate::scene::bounds::BYTES_PER_SAMPLE`] per
-/// point), 64 MiB of fixed overhead (the binary, its libraries, the allocator) and on the gpu
-/// backend [`GPU_FIXED`]. Checked against peak RSS on every bundled scene and its slab, shard
+/// point), 64 MiB of fixed overhead (the binary, its libraries, the allocator), on the gpu
+/// backend [`GPU_FIXED`] and for `auto` [`GPU_PROBE`]. Checked against peak RSS on every bundled scene and its slab, shard
 /// and clearance variants by `memory_estimates_hold_on_bundled_scenes` in `tests/cli_build.rs`
 /// (peak ≤ estimate ≤ twice the peak plus 64 MiB). Saturates instead of overflowing.
 pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u64 {
@@ -160,6 +170,12 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
             .iter()
             .map(|&j| scene.joints[j].axis.count as f64)
             .product()
+    };
+    // The device (gpu), or the drivers that `auto`'s adapter probe loaded: held throughout.
+    let device = match on {
+        MemoryFor::Gpu => GPU_FIXED,
+        MemoryFor::Auto if cfg!(feature = "gpu") => GPU_PROBE,
+        _ => 0.0,
     };
     // cpu: tables held until the fold, one job's transients at a time.
     let (mut held, mut peak) = (0.0f64, 0.0f64);
@@ -180,8 +196,8 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
         } else {
             8.0 * m
         };
-        if on == MemoryFor::Cpu {
-            peak = peak.max(held + table * m + cpu_transient);
+        if on != MemoryFor::Gpu {
+            peak = peak.max(held + table * m + cpu_transient + device);
         }
         held += table * m;
         // f32 poses and GPU poses for A, B and B's inverse (128 B each), offsets 16 B, and
@@ -202,8 +218,7 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
         // an f32 (and its copy).
         peak = plans_gpu + held + tile_gpu * (16.0 + 8.0 * c) + GPU_FIXED;
     }
-    // The fold: the result beside the tables (the GPU device still open).
-    let device = if on == MemoryFor::Gpu { GPU_FIXED } else { 0.0 };
+    // The fold: the result beside the tables (the device still open).
     peak = peak.max(held + n / 8.0 + 2.0 * c * n + device);
     let points = scene.point_count() as f64 * crate::scene::bounds::BYTES_PER_SAMPLE;
     crate::resources::estimate(1, peak + points, 64 << 20)
@@ -233,6 +248,7 @@ pub fn check_memory(
     opts: &BuildOptions,
     on: MemoryFor,
     rows: Option<usize>,
+    shard: Option<&shard::ShardOf>,
 ) -> Result<u64> {
     let n: f64 = scene.axes().iter().map(|a| a.count as f64).product();
     let need = memory_needed_in(scene, opts, on, rows);
@@ -253,7 +269,7 @@ pub fn check_memory(
             }
         ),
         need,
-        |budget| lowering_hints(scene, opts, on, rows, budget),
+        |budget| lowering_hints(scene, opts, on, rows, shard, budget),
     )?;
     Ok(need)
 }
@@ -261,12 +277,15 @@ pub fn check_memory(
 /// How to lower a refused build's estimate below `budget`: the ways that fit, each with its
 /// own estimate — slabs (the automatic size, or a quarter of the current one), shards (the
 /// fewest, a power of two, whose first one fits), the cpu backend, no clearance; or, when none
-/// fits alone, that none does.
+/// fits alone, that none does. `scene` is what is built; under `--shard I/N` (`shard`) it is
+/// shard I, and the shard count named is of the whole grid (a multiple of N: 2N, 4N, …),
+/// with what merging the whole grid needs.
 pub fn lowering_hints(
     scene: &Scene,
     opts: &BuildOptions,
     on: MemoryFor,
     rows: Option<usize>,
+    shard: Option<&shard::ShardOf>,
     budget: u64,
 ) -> String {
     use crate::resources::human;
@@ -283,17 +302,20 @@ pub fn lowering_hints(
             ways.push(format!("`--slab {slab_rows}` (about {})", human(e)));
         }
     }
-    let shard_need = |k: usize| match slab::slab_scene(scene, 0, n0.div_ceil(k)) {
+    // Shards of the whole grid: its first axis has `whole0` values, this scene's `n0` of them.
+    let (whole0, first_k) = shard.map_or((n0, 2), |s| (s.axis0.count.max(1), 2 * s.shard.count));
+    let shard_need = |k: usize| match slab::slab_scene(scene, 0, whole0.div_ceil(k).min(n0)) {
         Ok(s) => need(&s, opts, on, rows),
         Err(_) => u64::MAX,
     };
-    let mut k = 2;
-    while k <= n0 && shard_need(k) > budget {
+    let mut k = first_k;
+    while k <= whole0 && shard_need(k) > budget {
         k *= 2;
     }
-    if k <= n0 {
-        let total: u64 = scene.axes().iter().map(|a| a.count as u64).product();
-        let merged = merge::memory_needed(total, opts.clearance);
+    if k <= whole0 {
+        let here: u64 = scene.axes().iter().map(|a| a.count as u64).product();
+        let total = here / n0 as u64 * whole0 as u64;
+        let merged = merge::memory_needed(total);
         ways.push(format!(
             "{k} shards (`--shard 1/{k}` … `--shard {k}/{k}`, about {} each; `confmap merge` then needs about {}{})",
             human(shard_need(k)),
@@ -301,7 +323,7 @@ pub fn lowering_hints(
             if merged > budget { ", more than this budget" } else { "" }
         ));
     }
-    if on == MemoryFor::Gpu {
+    if on != MemoryFor::Cpu {
         let e = need(scene, opts, MemoryFor::Cpu, rows);
         if e <= budget {
             ways.push(format!("`--backend cpu` (about {})", human(e)));

@@ -108,7 +108,21 @@ pub struct GpuContext {
     /// path runs for real.
     pub lane_budget: u32,
     pub lanes: Option<usize>,
+    /// What making this context cost, before any build: a build's own `seconds` leave it out.
+    pub setup: Setup,
     fault: Arc<Mutex<Option<String>>>,
+}
+
+/// Wall-clock seconds of a context's setup stages (issue 20 item 3: what a GPU build costs
+/// a user besides its kernels).
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct Setup {
+    /// Instance and adapter enumeration (loading the drivers).
+    pub adapter_s: f64,
+    /// `request_device`.
+    pub device_s: f64,
+    /// Shader modules and compute pipelines (the driver's shader compiler).
+    pub pipelines_s: f64,
 }
 
 /// Default cap on a tile: keeps one dispatch on a software adapter to seconds and gives the
@@ -131,6 +145,7 @@ impl GpuContext {
 
     fn with_instance(desc: wgpu::InstanceDescriptor, req: Require) -> Result<GpuContext> {
         let backends = desc.backends;
+        let t0 = std::time::Instant::now();
         // Instance: the entry point to wgpu, for the chosen backends.
         let instance = wgpu::Instance::new(desc);
         // Adapters: every one those backends expose; pick the most capable acceptable one.
@@ -172,6 +187,7 @@ impl GpuContext {
                 info.name, limits.max_storage_buffers_per_shader_stage
             )));
         }
+        let t_adapter = t0.elapsed().as_secs_f64();
         // Device and queue: ask for everything the adapter offers (its real binding limits).
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("confmap"),
@@ -193,6 +209,7 @@ impl GpuContext {
                 g.get_or_insert_with(|| format!("GPU device lost ({reason:?}): {msg}"));
             });
         }
+        let t_device = t0.elapsed().as_secs_f64();
         let rejected = |e: String| Error::runtime(format!("GPU adapter {}: {e}", info.name));
         let src = shader_source("pair_query").expect("stage exists");
         let (threshold_pipeline, min_distance_pipeline) =
@@ -201,6 +218,11 @@ impl GpuContext {
         let cull_pipeline = compile(&device, "cull", &src, &["cull_main"])
             .map_err(rejected)?
             .remove(0);
+        let setup = Setup {
+            adapter_s: t_adapter,
+            device_s: t_device - t_adapter,
+            pipelines_s: t0.elapsed().as_secs_f64() - t_device,
+        };
         let max_binding =
             (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
         Ok(GpuContext {
@@ -217,6 +239,7 @@ impl GpuContext {
             tile_configs: DEFAULT_TILE,
             lane_budget: super::pair_query::BUDGET,
             lanes: None,
+            setup,
             fault,
         })
     }
@@ -236,7 +259,8 @@ impl GpuContext {
         self.info.device_type == wgpu::DeviceType::Cpu
     }
 
-    /// The adapter for `build --json` (`adapter`): name, backend, device type, driver.
+    /// The adapter for `build --json` (`adapter`): name, backend, device type, driver, and the
+    /// context's setup (`setup_s`: adapter, device, pipelines; paid once per process).
     pub fn adapter_json(&self) -> Value {
         json!({
             "name": self.info.name,
@@ -244,6 +268,7 @@ impl GpuContext {
             "device_type": format!("{:?}", self.info.device_type),
             "driver": self.info.driver,
             "driver_info": self.info.driver_info,
+            "setup_s": self.setup,
         })
     }
 
@@ -252,6 +277,14 @@ impl GpuContext {
         format!(
             "{} ({:?}, {:?})",
             self.info.name, self.info.backend, self.info.device_type
+        )
+    }
+
+    /// What the setup cost, for stderr.
+    pub fn describe_setup(&self) -> String {
+        format!(
+            "setup: adapter {:.2} s, device {:.2} s, shaders {:.2} s",
+            self.setup.adapter_s, self.setup.device_s, self.setup.pipelines_s
         )
     }
 

@@ -137,16 +137,29 @@ pub fn load(path: &Path, robot: Option<&str>, fine_step: f64) -> Result<FullRang
             crate::term::shown(&urdf_path)
         )));
     }
+    // Held where the scene holds them; a mimic where its held joint puts it (as the loader).
+    let held_value = |name: &str| {
+        hold.get(name)
+            .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
+            .unwrap_or(0.0)
+    };
     let held: Vec<(String, f64)> = urdf
         .joints
         .iter()
-        .filter(|j| !matches!(j.kind, JointKind::Fixed))
-        .filter(|j| !ranges.iter().any(|r| r.0 == format!("{rname}/{}", j.name)))
-        .map(|j| {
-            let v = hold
-                .get(&j.name)
-                .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)));
-            (j.name.clone(), v.unwrap_or(0.0))
+        .enumerate()
+        .filter(|(_, j)| !matches!(j.kind, JointKind::Fixed))
+        .filter(|(_, j)| !ranges.iter().any(|r| r.0 == format!("{rname}/{}", j.name)))
+        .map(|(k, j)| {
+            let v = match &j.mimic {
+                Some((m, mult, off)) => match urdf.joint(m) {
+                    Some(mj) => {
+                        crate::scene::robot::mimic_value(&urdf, k, mj, *mult, *off, held_value(m))
+                    }
+                    None => held_value(&j.name),
+                },
+                None => held_value(&j.name),
+            };
+            (j.name.clone(), v)
         })
         .collect();
     chosen.insert("axis".into(), toml::Value::Array(axes));

@@ -317,16 +317,14 @@ impl Robot {
                     ),
                 ));
             }
-            // URDF relates the values in SI (rad, m), the scene holds deg and mm.
-            let si = |k: JointKind| {
-                if k == JointKind::Prismatic {
-                    1e-3
-                } else {
-                    1f64.to_radians()
-                }
-            };
-            let master = r.hold.get(m).copied().unwrap_or(0.0) * si(u.joints[mj].kind);
-            let v = (mult * master + off) / si(jt.kind);
+            let v = mimic_value(
+                &u,
+                j,
+                mj,
+                *mult,
+                *off,
+                r.hold.get(m).copied().unwrap_or(0.0),
+            );
             held_at.insert(jt.name.clone(), v);
         }
         // Zero pose: link frames in the world, axis frames, carrying axis of each link.
@@ -613,4 +611,19 @@ impl Placement {
             })
             .map(|s| s.checked.contains(&(a.min(b), a.max(b))))
     }
+}
+
+/// The value [deg, mm when prismatic] of URDF joint `j`, which mimics joint `mj` held at
+/// `master` (URDF `<mimic multiplier offset>` relates the values in SI units, rad and m; the
+/// scene holds deg and mm). The loader poses the robot with it, and `collision-matrix` reports
+/// it.
+pub fn mimic_value(u: &Urdf, j: usize, mj: usize, mult: f64, off: f64, master: f64) -> f64 {
+    let si = |k: JointKind| {
+        if k == JointKind::Prismatic {
+            1e-3
+        } else {
+            1f64.to_radians()
+        }
+    };
+    (mult * master * si(u.joints[mj].kind) + off) / si(u.joints[j].kind)
 }
