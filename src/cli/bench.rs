@@ -209,7 +209,7 @@ fn gpu_suite(json: bool) -> Result<Value> {
 }
 
 #[cfg(not(feature = "gpu"))]
-fn gpu_suite(json: bool) -> Result<Value> {
+fn gpu_suite(_json: bool) -> Result<Value> {
     Err(Error::runtime(
         "bench --suite gpu: this binary was built without the `gpu` feature",
     ))
