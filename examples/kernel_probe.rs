@@ -83,7 +83,7 @@ fn main() {
         let mut nbad = 0;
         let mut stats = pair_query::Stats::default();
         for (start, len) in pair_query::tiles(plan.len(), max) {
-            let g = k.run_tile(start, len).unwrap();
+            let g = k.run_tile(start, len, &mut |_| {}).unwrap();
             stats.merge(&g.stats);
             let p = confmap::gpu::structs::PairParams {
                 start: start as u32,

@@ -53,7 +53,7 @@ fn main() {
             let mut ones = 0u64;
             let mut st = pair_query::Stats::default();
             for (start, len) in pair_query::tiles(plan.len(), max) {
-                let g = k.run_tile(start, len).unwrap();
+                let g = k.run_tile(start, len, &mut |_| {}).unwrap();
                 st.merge(&g.stats);
                 ones += g.codes.iter().map(|w| w.count_ones() as u64).sum::<u64>();
             }

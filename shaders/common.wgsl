@@ -54,11 +54,11 @@ struct PairParams {
     debug: u32,         // 1: count traversal steps and stack high-water into the stats words
     row0: u32,          // stage `cull`: first row ia of its invocations
     blocks: u32,        // stage `cull`: B-blocks of CULL_BLOCK columns per row
-    item_base: u32,     // stage `pair_query`: queue item q is survivor item_base + q ...
-    list_off: u32,      // ... or, when non-zero, the survivor index at work[list_off + q]
-    budget: u32,        // stage `pair_query`: steps after which a lane takes no new survivor
-    unfinished_off: u32,// stage `pair_query`: where cut-short traversals' survivors go
+    item_base: u32,     // stage `pair_query`: queue item q is survivor item_base + q
+    resume: u32,        // stage `pair_query`: 1 when lanes may have saved traversals to resume
+    budget: u32,        // stage `pair_query`: node-pair steps of one lane in one dispatch, at most
     pad0: u32,
+    pad1: u32,
 }
 
 // Keep in sync with src/build/mod.rs (CODE_*) and src/build/query.rs (BAND_MM, STACK).
@@ -76,8 +76,9 @@ const LEAF_SIZE: u32 = 8u;
 // fault); debug only: [2] stack high-water, [3] most node-pair steps of one traversal, [4] all
 // steps, [5] B-blocks tested, [6] B-blocks culled whole, [7] lane-steps: per 8-lane group,
 // 8 × its busiest lane's steps (active-lane fraction = steps / lane-steps); always: [8] the
-// queue's next item, [9] traversals cut short by the implementation (their survivors listed
-// at P.unfinished_off), [10], [11] unused.
+// queue's next item, [9] traversals cut short by the implementation (a fault: never on a
+// conforming run), [10] traversals resumed, [11] traversals saved at a round's step budget
+// (both over the tile's rounds: saved − resumed are in flight).
 const STAT_SURVIVORS: u32 = 0u;
 const STAT_OVERFLOW: u32 = 1u;
 const STAT_STACK_HW: u32 = 2u;
@@ -88,6 +89,8 @@ const STAT_BLOCKS_CULLED: u32 = 6u;
 const STAT_LANE_STEPS: u32 = 7u;
 const STAT_NEXT: u32 = 8u;
 const STAT_UNFINISHED: u32 = 9u;
+const STAT_RESUMES: u32 = 10u;
+const STAT_SAVES: u32 = 11u;
 const STATS_WORDS: u32 = 12u;
 const LOCAL_MASK: u32 = 0x00ffffffu;
 const CODE_SHIFT: u32 = 28u;

@@ -16,6 +16,15 @@
 @group(0) @binding(3) var<storage, read> poses: array<Pose>;
 @group(0) @binding(4) var<storage, read_write> work: array<atomic<u32>>;
 @group(0) @binding(5) var<storage, read_write> clearance: array<f32>;
+// One save slot per lane (issue 20): a traversal still in flight when its lane has run
+// `P.budget` steps of this dispatch is saved here and resumed by the same lane in the next
+// round. Header: [0] survivor index + 1 (0: empty), [1] stack depth, [2] steps so far,
+// [3] stack high-water, [4] flag, [5] f32 bits (threshold: found_near, near; min-distance:
+// 0, best2), [6], [7] unused; then the stack, (node of A, node of B) per entry.
+@group(0) @binding(6) var<storage, read_write> saved: array<u32>;
+
+// Keep in sync with `gpu::structs::SLOT_WORDS`.
+const SLOT_WORDS: u32 = 8u + 2u * STACK;
 
 
 fn node_a(i: u32) -> Node {
@@ -46,8 +55,9 @@ fn leaf_point(base: u32, n: Node, k: u32) -> vec3<f32> {
 // Smallest squared distance between the points of leaf `na` of A (moved by `t`) and leaf `nb`
 // of B, written out for LEAF_SIZE = 8 with no loop: Mesa's gallivm (llvmpipe, lavapipe) ends
 // every loop of a shader after 65 535 iterations counted together (LP_MAX_TGSI_LOOP_ITERATIONS,
-// docs/gpu.md), so the only loop of a traversal is its node loop, one iteration a step, and a
-// traversal the limit cuts short is detected (`put_unfinished`), never silently incomplete.
+// docs/gpu.md), so a lane's loops are its node loop (one iteration a step, at most `P.budget`
+// a dispatch) and the copies of its stack to and from its save slot (at most STACK each); a
+// traversal the limit cuts short anyway is detected (`put_unfinished`), never incomplete.
 fn leaf_min2(t: Pose, na: Node, nb: Node) -> f32 {
     let a0 = pose_point(t, leaf_point(P.point_a, na, 0u));
     let a1 = pose_point(t, leaf_point(P.point_a, na, 1u));
@@ -81,12 +91,8 @@ fn min8(a0: vec3<f32>, a1: vec3<f32>, a2: vec3<f32>, a3: vec3<f32>, a4: vec3<f32
 }
 
 
-// Survivor of queue item `q` of this round: the list's `P.item_base + q`, or the index the
-// round's list at `P.list_off` holds (a re-run of traversals cut short).
+// Survivor of queue item `q` of this round.
 fn survivor_of(q: u32) -> u32 {
-    if P.list_off != 0u {
-        return atomicLoad(&work[P.list_off + q]);
-    }
     return P.item_base + q;
 }
 
@@ -138,11 +144,28 @@ fn put_stats(overflow: bool, high_water: u32, steps: u32) {
     }
 }
 
-// A traversal the implementation cut short (Mesa's loop limit, docs/gpu.md): its survivor goes
-// on the unfinished list for a round of one survivor per lane; cut short there, it is a fault.
-fn put_unfinished(i: u32) {
-    let slot = atomicAdd(&work[STAT_UNFINISHED], 1u);
-    atomicStore(&work[P.unfinished_off + slot], i);
+// A traversal the implementation cut short although its lane stayed within `P.budget` steps
+// (Mesa's loop limit, docs/gpu.md, counts them all): a fault, never on a conforming run.
+fn put_unfinished() {
+    atomicAdd(&work[STAT_UNFINISHED], 1u);
+}
+
+// Lane `g`'s save slot: the header of an in-flight traversal (its stack is copied by the
+// caller, which owns it as a private array).
+fn save_header(g: u32, i: u32, sp: u32, steps: u32, high_water: u32, flag: bool, f: f32) {
+    let b = g * SLOT_WORDS;
+    saved[b] = i + 1u;
+    saved[b + 1u] = sp;
+    saved[b + 2u] = steps;
+    saved[b + 3u] = high_water;
+    saved[b + 4u] = select(0u, 1u, flag);
+    saved[b + 5u] = bitcast<u32>(f);
+    atomicAdd(&work[STAT_SAVES], 1u);
+}
+
+// Lane index over a 2-D dispatch: its save slot.
+fn lane_of(gid: vec3<u32>) -> u32 {
+    return gid.y * P.row_pitch + gid.x;
 }
 
 // Longest traversal per group of 8 lanes (one 256-bit SIMD batch of llvmpipe), debug only.
@@ -167,25 +190,32 @@ fn config_of(v: u32) -> vec2<u32> {
     return vec2<u32>(k / P.nb, k % P.nb);
 }
 
-// Both entry points: persistent lanes (issue 10). A lane takes survivors from the round's
-// queue one after another until the queue is empty or it has run `P.budget` steps, so a lane
-// whose traversal ends early takes the next survivor instead of idling until the longest
-// traversal of its SIMD group ends. Each traversal is the twin of `query::threshold` /
-// `query::min_distance` (without the witness hint, which never changes a result), one
-// node-pair step per loop iteration, its state in plain locals (kept in registers).
+// Both entry points: persistent lanes (issue 10) with bounded work per dispatch (issue 20).
+// A lane first resumes the traversal it saved in the previous round, if any, then takes
+// survivors from the round's queue one after another. After `P.budget` node-pair steps in
+// this dispatch it stops: a traversal still in flight is saved to the lane's slot (stack,
+// depth, counters, best distance so far) and the next round's same lane resumes it where it
+// stopped. So no dispatch runs more than `P.budget` steps per lane, no traversal is restarted
+// or cut short, and Mesa's loop limit and driver watchdogs never see a long dispatch. Each
+// traversal is the twin of `query::threshold` / `query::min_distance` (without the witness
+// hint, which never changes a result), one node-pair step per loop iteration, its state in
+// plain locals (kept in registers) except while saved.
 //
 // Structured by construction (issue 9): one loop whose condition carries every exit (queue
 // empty, budget spent), the leaf work written out, no `return` inside the loop, every push
 // checked against STACK (an overflow ends the walk as a fault). A conforming implementation
-// leaves the loop with no traversal in flight; a lane that still has one was cut short by the
+// leaves the loop with no traversal in flight or with its step budget spent (the traversal is
+// then saved); a lane that has one in flight and budget left was cut short by the
 // implementation (`put_unfinished`).
 
 @compute @workgroup_size(64)
-fn threshold_main(@builtin(local_invocation_index) li: u32) {
+fn threshold_main(@builtin(local_invocation_index) li: u32,
+                  @builtin(global_invocation_id) gid: vec3<u32>) {
     let hi = P.thr + BAND_MM;
     let lo = max(P.thr - BAND_MM, 0.0);
     let lo2 = lo * lo;
     let hi2 = hi * hi;
+    let g = lane_of(gid);
     // Traversal stack: (node of A, node of B), body-local indices.
     var stack: array<vec2<u32>, STACK>;
     var have = false;
@@ -202,13 +232,39 @@ fn threshold_main(@builtin(local_invocation_index) li: u32) {
     var hit = false;
     var found_near = false;
     var near = 3.0e38;
+    if P.resume != 0u {
+        let b = g * SLOT_WORDS;
+        let s = saved[b];
+        if s != 0u {
+            saved[b] = 0u;
+            atomicAdd(&work[STAT_RESUMES], 1u);
+            i = s - 1u;
+            v = atomicLoad(&work[STATS_WORDS + i]);
+            let c = config_of(v);
+            t = relative(c.x, c.y);
+            slack = slack_of(c.x, c.y);
+            sp = min(saved[b + 1u], STACK);
+            steps = saved[b + 2u];
+            high_water = saved[b + 3u];
+            found_near = saved[b + 4u] != 0u;
+            near = bitcast<f32>(saved[b + 5u]);
+            for (var k = 0u; k < sp; k += 1u) {
+                stack[k] = vec2<u32>(saved[b + 8u + 2u * k], saved[b + 9u + 2u * k]);
+            }
+            have = true;
+        }
+    }
     while alive {
         if !have {
-            // `>`: a budget of 0 still takes one survivor.
-            if iters > P.budget {
+            if iters >= P.budget {
                 alive = false;
             } else {
-                let q = atomicAdd(&work[STAT_NEXT], 1u);
+                // The load first: once the queue is empty the counter stops growing, so it
+                // cannot wrap however many rounds a long traversal keeps the tile going.
+                var q = P.len;
+                if atomicLoad(&work[STAT_NEXT]) < P.len {
+                    q = atomicAdd(&work[STAT_NEXT], 1u);
+                }
                 if q >= P.len {
                     alive = false;
                 } else {
@@ -258,17 +314,33 @@ fn threshold_main(@builtin(local_invocation_index) li: u32) {
                 atomicStore(&work[STATS_WORDS + i], v | (threshold_code(hit, found_near, near) << CODE_SHIFT));
                 put_stats(overflow, high_water, steps);
                 have = false;
+            } else if iters >= P.budget {
+                alive = false;
             }
         }
     }
+    // Still in flight: saved at the budget, or cut short by the implementation (a fault).
     if have {
-        put_unfinished(i);
+        if iters >= P.budget {
+            save_header(g, i, sp, steps, high_water, found_near, near);
+            // Written out, not a function over a pointer to the stack: that measured 2.5 %
+            // slower on llvmpipe (5° scene with clearance).
+            let b = g * SLOT_WORDS + 8u;
+            for (var k = 0u; k < sp; k += 1u) {
+                saved[b + 2u * k] = stack[k].x;
+                saved[b + 2u * k + 1u] = stack[k].y;
+            }
+        } else {
+            put_unfinished();
+        }
     }
     lane_stats(li, iters);
 }
 
 @compute @workgroup_size(64)
-fn min_distance_main(@builtin(local_invocation_index) li: u32) {
+fn min_distance_main(@builtin(local_invocation_index) li: u32,
+                     @builtin(global_invocation_id) gid: vec3<u32>) {
+    let g = lane_of(gid);
     // Traversal stack: (node of A, node of B), body-local indices.
     var stack: array<vec2<u32>, STACK>;
     var have = false;
@@ -284,12 +356,39 @@ fn min_distance_main(@builtin(local_invocation_index) li: u32) {
     var overflow = false;
     var best2 = 0.0;
     var best = 0.0;
+    if P.resume != 0u {
+        let b = g * SLOT_WORDS;
+        let s = saved[b];
+        if s != 0u {
+            saved[b] = 0u;
+            atomicAdd(&work[STAT_RESUMES], 1u);
+            i = s - 1u;
+            v = atomicLoad(&work[STATS_WORDS + i]);
+            let c = config_of(v);
+            t = relative(c.x, c.y);
+            slack = slack_of(c.x, c.y);
+            sp = min(saved[b + 1u], STACK);
+            steps = saved[b + 2u];
+            high_water = saved[b + 3u];
+            best2 = bitcast<f32>(saved[b + 5u]);
+            best = sqrt(best2);
+            for (var k = 0u; k < sp; k += 1u) {
+                stack[k] = vec2<u32>(saved[b + 8u + 2u * k], saved[b + 9u + 2u * k]);
+            }
+            have = true;
+        }
+    }
     while alive {
         if !have {
-            if iters > P.budget {
+            if iters >= P.budget {
                 alive = false;
             } else {
-                let q = atomicAdd(&work[STAT_NEXT], 1u);
+                // The load first: once the queue is empty the counter stops growing, so it
+                // cannot wrap however many rounds a long traversal keeps the tile going.
+                var q = P.len;
+                if atomicLoad(&work[STAT_NEXT]) < P.len {
+                    q = atomicAdd(&work[STAT_NEXT], 1u);
+                }
                 if q >= P.len {
                     alive = false;
                 } else {
@@ -341,11 +440,25 @@ fn min_distance_main(@builtin(local_invocation_index) li: u32) {
                 clearance[i] = min(best, P.cap);
                 put_stats(overflow, high_water, steps);
                 have = false;
+            } else if iters >= P.budget {
+                alive = false;
             }
         }
     }
+    // Still in flight: saved at the budget, or cut short by the implementation (a fault).
     if have {
-        put_unfinished(i);
+        if iters >= P.budget {
+            save_header(g, i, sp, steps, high_water, false, best2);
+            // Written out, not a function over a pointer to the stack: that measured 2.5 %
+            // slower on llvmpipe (5° scene with clearance).
+            let b = g * SLOT_WORDS + 8u;
+            for (var k = 0u; k < sp; k += 1u) {
+                saved[b + 2u * k] = stack[k].x;
+                saved[b + 2u * k + 1u] = stack[k].y;
+            }
+        } else {
+            put_unfinished();
+        }
     }
     lane_stats(li, iters);
 }

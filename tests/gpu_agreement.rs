@@ -6,6 +6,8 @@
 //! 2-D dispatch are exercised, and each tile is also checked against the kernel's CPU twin.
 #![cfg(feature = "gpu")]
 
+#[path = "common/adversarial.rs"]
+mod adversarial;
 mod common;
 
 use std::path::Path;
@@ -20,6 +22,34 @@ use confmap::scene::Scene;
 
 fn in_band(c: u8) -> bool {
     c & (CODE_BAND | CODE_DEEP) == CODE_BAND
+}
+
+/// GPU pair tables against the `cpu` backend's, whole tables: codes identical unless either
+/// is in the band around δ, clearance within 1e-5 relative plus 1e-3 mm (both f32 here).
+/// Returns the configurations in the band.
+fn assert_tables_agree(name: &str, got: &[PairTable], want: &[PairTable]) -> usize {
+    assert_eq!(got.len(), want.len(), "{name}: pair tables");
+    let mut band = 0;
+    for (g, c) in got.iter().zip(want) {
+        assert_eq!(g.codes.len(), c.codes.len(), "{name}: table length");
+        for (i, (&a, &b)) in g.codes.iter().zip(&c.codes).enumerate() {
+            if in_band(a) || in_band(b) {
+                band += 1;
+            } else {
+                assert_eq!(a, b, "{name}: config {i}");
+            }
+        }
+        assert_eq!(g.clearance.is_some(), c.clearance.is_some(), "{name}: clearance");
+        if let (Some(x), Some(y)) = (g.clearance.as_ref(), c.clearance.as_ref()) {
+            for (i, (a, b)) in x.iter().zip(y).enumerate() {
+                assert!(
+                    (a - b).abs() <= b.abs() * 1e-5 + 1e-3,
+                    "{name}: config {i}: clearance {a} vs {b}"
+                );
+            }
+        }
+    }
+    band
 }
 
 fn full(scene: &Scene, tables: Vec<PairTable>, cap: Option<f32>) -> PairTable {
@@ -119,7 +149,7 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
         reduced += (plan.joints != job.joints) as usize;
         let k = PairKernel::new(ctx, &bufs, &plan, mode).unwrap();
         for (start, len) in pair_query::tiles(plan.len(), max) {
-            let g = k.run_tile(start, len).unwrap();
+            let g = k.run_tile(start, len, &mut |_| {}).unwrap();
             let p = confmap::gpu::structs::PairParams {
                 start: start as u32,
                 len: len as u32,
@@ -285,53 +315,121 @@ fn allocation_failure_is_a_runtime_error() {
     }
 }
 
-/// Persistent lanes (issue 10): with one workgroup of lanes and no step budget, Mesa's loop
-/// limit cuts traversals short on the software adapters; they must be listed, re-run alone,
-/// and give the `cpu` backend's tables all the same.
+/// Resumable traversals (issue 20): with one workgroup of lanes and a budget of a few steps
+/// per dispatch, nearly every traversal is saved and resumed over many rounds; the tables must
+/// equal the `cpu` backend's all the same, on both kernels. With no budget at all, Mesa's loop
+/// limit cuts traversals short on the software adapters, and the fault check must refuse the
+/// build (it never fires on a conforming run).
 #[test]
-fn traversals_cut_short_are_rerun() {
+fn traversals_resume_across_dispatches() {
     let scene = Scene::load(Path::new("meshes/double_turret/scene_5deg.toml")).unwrap();
-    let opts = BuildOptions {
-        clearance: true,
-        certified: false,
-        progress: false,
-    };
-    let cap = Some(scene.clearance_cap as f32);
     let prep = cpu::Prepared::new(&scene);
-    let want: Vec<PairTable> = engine::jobs_for(&scene, &opts)
-        .iter()
-        .map(|j| cpu::eval_pair(&scene, &prep, j, cap))
-        .collect();
-    for &(name, backends) in common::BACKENDS {
-        let Some(mut ctx) = common::context(name, backends) else {
-            continue;
+    for clearance in [false, true] {
+        let opts = BuildOptions {
+            clearance,
+            certified: false,
+            progress: false,
         };
-        ctx.lanes = Some(64);
-        ctx.lane_budget = u32::MAX;
-        let (got, stats) =
-            confmap::gpu::build::pair_tables_stats(&scene, &opts, &ctx, false).unwrap();
-        eprintln!(
-            "{name}: {} survivors in {} rounds, {} traversals cut short and re-run",
-            stats.survivors, stats.rounds, stats.rerun
-        );
-        for (g, c) in got.iter().zip(&want) {
-            for (i, (&a, &b)) in g.codes.iter().zip(&c.codes).enumerate() {
-                if !(in_band(a) || in_band(b)) {
-                    assert_eq!(a, b, "{name}: config {i}");
-                }
-            }
-            let (x, y) = (g.clearance.as_ref().unwrap(), c.clearance.as_ref().unwrap());
-            for (a, b) in x.iter().zip(y) {
-                assert!((a - b).abs() <= b.abs() * 1e-5 + 1e-3, "{name}: {a} vs {b}");
-            }
-        }
-        // Mesa's gallivm (both software adapters) ends a loop after 65 535 iterations; a
-        // conforming GPU never cuts one short.
-        if ctx.is_software() {
-            assert!(
-                stats.rerun > 0,
-                "{name}: no traversal was cut short: path not exercised"
+        let cap = clearance.then_some(scene.clearance_cap as f32);
+        let want: Vec<PairTable> = engine::jobs_for(&scene, &opts)
+            .iter()
+            .map(|j| cpu::eval_pair(&scene, &prep, j, cap))
+            .collect();
+        for &(name, backends) in common::BACKENDS {
+            let Some(mut ctx) = common::context(name, backends) else {
+                continue;
+            };
+            // Occupancy traversals are short (tens of steps): 7 a dispatch splits most of
+            // them; clearance ones average hundreds, so 97 still saves most many times.
+            ctx.lanes = Some(64);
+            ctx.lane_budget = if clearance { 97 } else { 7 };
+            let (got, stats) =
+                confmap::gpu::build::pair_tables_stats(&scene, &opts, &ctx, false).unwrap();
+            eprintln!(
+                "{name} clearance={clearance}: {} survivors in {} rounds, {} traversal states \
+                 saved and resumed",
+                stats.survivors, stats.rounds, stats.saved
             );
+            assert!(
+                stats.saved > stats.survivors,
+                "{name}: {} saves for {} survivors: resumption not exercised",
+                stats.saved,
+                stats.survivors
+            );
+            assert_tables_agree(name, &got, &want);
+            // Mesa's gallivm (both software adapters) ends a lane's loops after 65 535
+            // iterations: without a budget the fault check must refuse, never lie.
+            if ctx.is_software() && clearance {
+                ctx.lane_budget = u32::MAX;
+                let e = confmap::gpu::build::pair_tables_stats(&scene, &opts, &ctx, false)
+                    .expect_err("no step budget: Mesa cuts traversals short");
+                let msg = e.to_string();
+                assert!(msg.contains("cut short by the driver"), "{name}: {msg}");
+            }
         }
+    }
+}
+
+/// Issue 20 item 4: scenes of long traversals (`adversarial::long_traversals`: dense curved
+/// parts near-touching at δ, caps of 30–100 mm, 10⁵ and more node-pair steps for one
+/// configuration, asserted) finish on both adapters with both kernels, saved and resumed
+/// over many dispatches, and equal the `cpu` backend's tables on the whole grid.
+#[test]
+fn long_traversals_finish_on_every_adapter() {
+    common::ensure_runtime_dir();
+    let dir = tempfile::tempdir().unwrap();
+    let ctxs: Vec<(&str, GpuContext)> = common::BACKENDS
+        .iter()
+        .filter_map(|&(n, b)| common::context(n, b).map(|c| (n, c)))
+        .collect();
+    for seed in 0..common::cases(1) as u64 {
+        let path = adversarial::long_traversals(dir.path(), 2000 + seed);
+        let scene = Scene::load(&path).unwrap();
+        let prep = cpu::Prepared::new(&scene);
+        for clearance in [false, true] {
+            let opts = BuildOptions {
+                clearance,
+                certified: false,
+                progress: false,
+            };
+            let cap = clearance.then_some(scene.clearance_cap as f32);
+            let t0 = std::time::Instant::now();
+            let want: Vec<PairTable> = engine::jobs_for(&scene, &opts)
+                .iter()
+                .map(|j| cpu::eval_pair(&scene, &prep, j, cap))
+                .collect();
+            let t_cpu = t0.elapsed().as_secs_f64();
+            for (name, ctx) in &ctxs {
+                let t0 = std::time::Instant::now();
+                let (got, stats) =
+                    confmap::gpu::build::pair_tables_stats(&scene, &opts, ctx, true)
+                        .unwrap_or_else(|e| panic!("{}: {name}: {e}", scene.name));
+                let band = assert_tables_agree(name, &got, &want);
+                eprintln!(
+                    "{} ({} points, cap {} mm) {name} clearance={clearance}: {} survivors, \
+                     {} steps, longest traversal {} steps, {} rounds, {} saves, band {band}; \
+                     gpu {:.2} s, cpu {t_cpu:.2} s",
+                    scene.name,
+                    scene.point_count(),
+                    scene.clearance_cap,
+                    stats.survivors,
+                    stats.steps,
+                    stats.max_steps,
+                    stats.rounds,
+                    stats.saved,
+                    t0.elapsed().as_secs_f64()
+                );
+                assert!(
+                    stats.max_steps >= 100_000,
+                    "{}: longest traversal {} steps: not a long-traversal scene",
+                    scene.name,
+                    stats.max_steps
+                );
+                assert!(stats.saved > 0, "{}: nothing saved and resumed", scene.name);
+            }
+        }
+    }
+    if common::require_gpu() {
+        assert_eq!(ctxs.len(), 2, "CONFMAP_REQUIRE_GPU=1 needs both software adapters");
     }
 }

@@ -136,6 +136,12 @@ fn constants_match_rust() {
         )),
         "BAND_MM differs"
     );
+    // Issue 20: a lane's save slot, header and stack, sized alike on both sides.
+    assert!(
+        source("pair_query").contains("const SLOT_WORDS: u32 = 8u + 2u * STACK;")
+            && confmap::gpu::structs::SLOT_WORDS == 8 + 2 * confmap::engine::query::STACK,
+        "SLOT_WORDS differs between shaders/pair_query.wgsl and gpu::structs"
+    );
     for (name, v) in [
         ("SEG_REL_SLACK", confmap::engine::capsule::SEG_REL_SLACK),
         ("SEG_ABS_SLACK", confmap::engine::capsule::SEG_ABS_SLACK),

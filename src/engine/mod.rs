@@ -111,13 +111,16 @@ pub fn always_colliding(tables: &[PairTable]) -> Option<Vec<(usize, usize)>> {
     Some(out)
 }
 
-/// Longest gpu tile (`gpu::context::DEFAULT_TILE`), for [`memory_needed`].
+/// Longest gpu tile (`gpu::context::DEFAULT_TILE`; software adapters use 2²⁰), for
+/// [`memory_needed`].
 const GPU_TILE: f64 = (1u64 << 23) as f64;
 
 /// The gpu backend's own fixed memory: device, driver and shader compiler. Measured peak RSS of
-/// the smallest bundled scene (dual-arm cell, `--backend gpu`): 231 MiB on Vulkan/lavapipe,
-/// 248 MiB on GL/llvmpipe, where the cpu backend peaks at 22 MiB.
-const GPU_FIXED: f64 = (256u64 << 20) as f64;
+/// the smallest bundled scene (dual-arm cell, `--backend gpu`, `tests/cli_build.rs`): 131.6 MiB
+/// on Vulkan/lavapipe, 135.5 MiB on GL/llvmpipe, where the cpu backend peaks at 25 MiB
+/// (2026-12-23; it was 231 and 248 MiB while software adapters had tiles of 2²³
+/// configurations and three lists per tile, issue 20).
+const GPU_FIXED: f64 = (160u64 << 20) as f64;
 
 /// What `--backend auto` costs on top of the cpu backend when it finds no hardware GPU:
 /// enumerating adapters loads the drivers (Mesa's EGL and Vulkan ones where installed) into the
@@ -214,9 +217,10 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
     }
     if on == MemoryFor::Gpu {
         // The tile buffers and their staging copies (host memory on software adapters): `work`
-        // holds 3 u32 per configuration of the longest tile (its staging copy 1), `clearance`
-        // an f32 (and its copy).
-        peak = plans_gpu + held + tile_gpu * (16.0 + 8.0 * c) + GPU_FIXED;
+        // holds a u32 per configuration of the longest tile (its staging copy 1), `clearance`
+        // an f32 (and its copy). The lanes' save slots (issue 20) are 0.8 MiB on software
+        // adapters, in the fixed part.
+        peak = plans_gpu + held + tile_gpu * (8.0 + 8.0 * c) + GPU_FIXED;
     }
     // The fold: the result beside the tables (the device still open).
     peak = peak.max(held + n / 8.0 + 2.0 * c * n + device);

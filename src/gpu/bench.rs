@@ -74,8 +74,9 @@ pub fn run(ctx: Option<&GpuContext>, scenes: &[&str], clearance: bool) -> Result
     }))
 }
 
-/// Per stage: configurations in, survivors out, work, seconds (`plain`), and from the debug
-/// run (`dbg`) the blocks, traversal steps and the active-lane fraction.
+/// Per stage: configurations in, survivors out, work, seconds, rounds and saves (`plain`), and
+/// from the debug run (`dbg`) the blocks, traversal steps and the active-lane fraction; and
+/// the longest dispatch of either stage (issue 20 item 2).
 pub fn stages_json(plain: &super::pair_query::Stats, dbg: &super::pair_query::Stats) -> Value {
     json!({
         "cull": {
@@ -92,7 +93,11 @@ pub fn stages_json(plain: &super::pair_query::Stats, dbg: &super::pair_query::St
             "stack_high_water": dbg.stack_high_water,
             "active_lane_fraction": dbg.active_lanes(),
             "seconds": plain.query_s,
+            // Issue 20: rounds of bounded dispatches, traversals saved and resumed.
+            "rounds": plain.rounds,
+            "saves": plain.saved,
         },
+        "longest_dispatch_seconds": plain.longest_dispatch_s,
     })
 }
 

@@ -87,16 +87,17 @@ pub fn pair_tables_stats(
         };
         let mut stats = pair_query::Stats::default();
         for (start, len) in pair_query::tiles(n, max_tile) {
-            let out = kernel.run_tile(start, len)?;
+            // The bar advances per round of the traversal stage (issue 20 item 2).
+            let out = kernel.run_tile(start, len, &mut |k| pb.inc(k))?;
             stats.merge(&out.stats);
             scatter_tile(plan, start, len, &out, &mut table);
-            pb.inc(len as u64);
         }
         if engine::trace() {
             eprintln!(
                 "trace: gpu pair {}-{} on {} configs: {:.3} s; cull {:.3} s, {} of {} B-blocks \
-                 culled whole, {} survivors; traversal {:.3} s, {} steps (max {}, stack {}), \
-                 active lanes {}",
+                 culled whole, {} survivors; traversal {:.3} s in {} rounds ({} traversals \
+                 saved and resumed), {} steps (max {}, stack {}), active lanes {}; longest \
+                 dispatch {:.1} ms",
                 scene.bodies[plan.a].name,
                 scene.bodies[plan.b].name,
                 n,
@@ -106,12 +107,15 @@ pub fn pair_tables_stats(
                 stats.blocks,
                 stats.survivors,
                 stats.query_s,
+                stats.rounds,
+                stats.saved,
                 stats.steps,
                 stats.max_steps,
                 stats.stack_high_water,
                 stats
                     .active_lanes()
                     .map_or("-".to_string(), |f| format!("{:.1} %", 100.0 * f)),
+                1e3 * stats.longest_dispatch_s,
             );
         }
         total.merge(&stats);

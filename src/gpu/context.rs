@@ -102,10 +102,10 @@ pub struct GpuContext {
     pub max_groups_x: u32,
     /// Configurations per tile at most; tests lower it to exercise tiling.
     pub tile_configs: usize,
-    /// Steps after which a persistent lane of stage `pair_query` takes no new survivor
-    /// (`pair_query::BUDGET`), and lanes per round (`None`: by adapter kind); tests raise the
-    /// first and shrink the second so Mesa's loop limit cuts traversals short and the re-run
-    /// path runs for real.
+    /// Node-pair steps a persistent lane of stage `pair_query` runs per dispatch
+    /// (`pair_query::SOFTWARE_BUDGET`, `HARDWARE_BUDGET`), and lanes per round (`None`: by adapter kind); tests lower the
+    /// first so traversals are saved and resumed over many rounds, and raise it so Mesa's
+    /// loop limit cuts them short and the fault check fires.
     pub lane_budget: u32,
     pub lanes: Option<usize>,
     /// What making this context cost, before any build: a build's own `seconds` leave it out.
@@ -125,9 +125,12 @@ pub struct Setup {
     pub pipelines_s: f64,
 }
 
-/// Default cap on a tile: keeps one dispatch on a software adapter to seconds and gives the
-/// progress bar something to show.
+/// Default cap on a tile on GPUs, and on software adapters: a tile is one dispatch of stage
+/// `cull`, so on llvmpipe 2²⁰ configurations keep it near 45 ms on this 2-core machine (W1's
+/// largest pair table: 1.17 M configurations culled in 52 ms), and give the progress bar
+/// something to show.
 pub const DEFAULT_TILE: usize = 1 << 23;
+pub const SOFTWARE_TILE: usize = 1 << 20;
 
 impl GpuContext {
     /// An adapter from the backends `WGPU_BACKEND` names (all when unset).
@@ -181,9 +184,9 @@ impl GpuContext {
             })?;
         let info = adapter.get_info();
         let limits = adapter.limits();
-        if limits.max_storage_buffers_per_shader_stage < 5 {
+        if limits.max_storage_buffers_per_shader_stage < 6 {
             return Err(Error::runtime(format!(
-                "GPU adapter {}: {} storage buffers per shader stage, the kernels need 5",
+                "GPU adapter {}: {} storage buffers per shader stage, the kernels need 6",
                 info.name, limits.max_storage_buffers_per_shader_stage
             )));
         }
@@ -225,6 +228,7 @@ impl GpuContext {
         };
         let max_binding =
             (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        let software = info.device_type == wgpu::DeviceType::Cpu;
         Ok(GpuContext {
             instance,
             adapter,
@@ -236,8 +240,12 @@ impl GpuContext {
             threshold_pipeline,
             min_distance_pipeline,
             max_binding,
-            tile_configs: DEFAULT_TILE,
-            lane_budget: super::pair_query::BUDGET,
+            tile_configs: if software { SOFTWARE_TILE } else { DEFAULT_TILE },
+            lane_budget: if software {
+                super::pair_query::SOFTWARE_BUDGET
+            } else {
+                super::pair_query::HARDWARE_BUDGET
+            },
             lanes: None,
             setup,
             fault,

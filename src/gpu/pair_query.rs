@@ -2,7 +2,9 @@
 //! `twin_cull`) proves configurations free by bounds, whole B-blocks at once, and compacts
 //! the rest into a survivor list; `shaders/pair_query.wgsl` (CPU twin `twin_pair_query`)
 //! traverses the survivors with persistent lanes that take them from a queue in rounds, so no
-//! lane idles on a settled configuration or on a short traversal. The table is
+//! lane idles on a settled configuration or on a short traversal, and no round runs more than
+//! its step budget per lane: a traversal still in flight is saved and resumed by the next round
+//! (issue 20), so none is ever cut short, restarted or refused for its length. The table is
 //! cut into tiles so no binding exceeds the adapter's `max_storage_buffer_binding_size`; each
 //! stage dispatches in 2-D when it needs more than `max_groups_x` workgroups. Only the
 //! survivor count (between the stages) and the survivors' results come back.
@@ -11,18 +13,36 @@ use crate::error::{Error, Result};
 
 use super::context::GpuContext;
 use super::pack::{PairPlan, ScenePack};
-use super::structs::{PairParams, CODES_PER_WORD, CODE_SHIFT, LOCAL_BITS, STATS_WORDS, WORKGROUP};
+use super::structs::{
+    PairParams, CODES_PER_WORD, CODE_SHIFT, LOCAL_BITS, SLOT_WORDS, STATS_WORDS, WORKGROUP,
+};
 
 /// Stats words the host reads or sets (`common.wgsl`).
 const STAT_NEXT: usize = 8;
 const STAT_UNFINISHED: usize = 9;
-// `set_stats(STAT_NEXT, &[0, 0])` clears both.
-const _: () = assert!(STAT_UNFINISHED == STAT_NEXT + 1);
+const STAT_RESUMES: usize = 10;
+const STAT_SAVES: usize = 11;
+// `set_stats(STAT_NEXT, &[0; 4])` clears all four.
+const _: () = assert!(
+    STAT_UNFINISHED == STAT_NEXT + 1
+        && STAT_RESUMES == STAT_NEXT + 2
+        && STAT_SAVES == STAT_NEXT + 3
+);
 
-/// Node-pair steps after which a persistent lane of stage `pair_query` takes no new survivor:
-/// with one traversal of at most 65 535 − `BUDGET` steps in flight, a lane stays below Mesa's
-/// loop limit (docs/gpu.md); longer ones are cut short, listed and re-run alone.
-pub const BUDGET: u32 = 16384;
+/// Rounds of stage `pair_query` submitted together at most: the host reads the stats back
+/// after each batch (the round trip costs about 2.5 ms on llvmpipe), doubling the batch from
+/// 1 while work remains, so at most half of a tile's rounds run after its queue is empty.
+pub const MAX_BATCH: usize = 16;
+
+/// Node-pair steps one lane of stage `pair_query` runs in one dispatch, at most, on software
+/// adapters and on GPUs: a dispatch's work is bounded by budget × lanes (issue 20 item 2).
+/// A traversal still in flight then is saved and resumed in the next round, so a lane's loops
+/// stay far below Mesa's limit of 65 535 iterations (docs/gpu.md) however long the traversal.
+/// Software: 1 024 lanes × 256 steps, about 40 ms a dispatch on llvmpipe on this 2-core
+/// machine (6–7 M steps/s, docs/gpu.md). GPUs: 2¹⁷ lanes × 2 048 steps = 2.7·10⁸ steps, a
+/// fraction of a second even at 10⁹ steps/s, far under the 2 s Windows watchdog.
+pub const SOFTWARE_BUDGET: u32 = 256;
+pub const HARDWARE_BUDGET: u32 = 2048;
 /// Persistent lanes per round on software adapters (a few per SIMD lane of the CPU's cores: few
 /// enough that each takes many survivors, the point of persistence) and on GPUs (enough to
 /// fill one).
@@ -75,12 +95,17 @@ pub struct Stats {
     /// Per 8-lane group, 8 × its longest traversal, summed: `steps / lane_steps` is the
     /// fraction of lanes busy in the traversal stage.
     pub lane_steps: u64,
-    /// Rounds of persistent lanes, and traversals cut short by the driver and re-run alone.
+    /// Rounds (dispatches) of persistent lanes, and traversal states saved at a round's step
+    /// budget and resumed by the next round.
     pub rounds: u64,
-    pub rerun: u64,
+    pub saved: u64,
     /// Seconds in stage `cull` and in stage `pair_query` (host clock, read-back included).
     pub cull_s: f64,
     pub query_s: f64,
+    /// The longest dispatch of either stage, submit to read-back of the stats words (issue 20
+    /// item 2: the bound each dispatch's work is chosen to keep); for a batch of rounds
+    /// submitted together, the batch's time over its rounds.
+    pub longest_dispatch_s: f64,
 }
 
 impl Stats {
@@ -110,9 +135,10 @@ impl Stats {
         self.blocks_culled += o.blocks_culled;
         self.lane_steps += o.lane_steps;
         self.rounds += o.rounds;
-        self.rerun += o.rerun;
+        self.saved += o.saved;
         self.cull_s += o.cull_s;
         self.query_s += o.query_s;
+        self.longest_dispatch_s = self.longest_dispatch_s.max(o.longest_dispatch_s);
     }
 
     /// Fraction of lanes busy in the traversal stage (debug runs; `None` without data).
@@ -138,13 +164,27 @@ pub fn tiles(n: usize, max: usize) -> Vec<(usize, usize)> {
 
 /// The longest tile the context allows (the same in both modes).
 pub fn max_tile(ctx: &GpuContext, _mode: Mode) -> usize {
-    // `work` holds the stats and three lists of at most one u32 per configuration (survivors,
-    // two of cut-short traversals); `clearance` an f32 per survivor.
-    let by_binding = (ctx.max_binding / 4 - STATS_WORDS as u64) / 3;
+    // `work` holds the stats and the survivor list (one u32 per configuration at most);
+    // `clearance` an f32 per survivor.
+    let by_binding = ctx.max_binding / 4 - STATS_WORDS as u64;
     // One dispatch covers at most max_groups_x² workgroups.
     let by_dispatch = (ctx.max_groups_x as u64).pow(2) * WORKGROUP as u64;
     let most = by_binding.min(by_dispatch).min(1 << LOCAL_BITS);
     (ctx.tile_configs as u64).clamp(64, most.max(64)) as usize
+}
+
+/// Persistent lanes of stage `pair_query` per round at most: a few per SIMD lane of the CPU's
+/// cores on software adapters, enough to fill a GPU on hardware (`ctx.lanes` overrides), and
+/// no more than one binding of save slots holds. A multiple of `WORKGROUP`.
+pub fn max_lanes(ctx: &GpuContext) -> usize {
+    let most = ctx.lanes.unwrap_or(if ctx.is_software() {
+        SOFTWARE_LANES
+    } else {
+        HARDWARE_LANES
+    });
+    let by_binding = (ctx.max_binding / (SLOT_WORDS as u64 * 4)) as usize;
+    let w = WORKGROUP as usize;
+    most.max(1).next_multiple_of(w).min(by_binding / w * w).max(w)
 }
 
 /// Workgroup counts `(x, y)` for `len` invocations.
@@ -159,21 +199,24 @@ pub struct Buffers {
     nodes: wgpu::Buffer,
     points: wgpu::Buffer,
     params: wgpu::Buffer,
-    /// Stats words, the survivor list, two lists of cut-short traversals (`common.wgsl`).
+    /// Stats words and the survivor list (`common.wgsl`).
     work: wgpu::Buffer,
+    /// One save slot of `SLOT_WORDS` per persistent lane (`shaders/pair_query.wgsl`); all
+    /// empty (zero) between tiles.
+    saved: wgpu::Buffer,
+    /// Persistent lanes per round at most (`max_lanes`).
+    lanes: usize,
     clearance: wgpu::Buffer,
     work_staging: wgpu::Buffer,
     clearance_staging: wgpu::Buffer,
-    /// Survivors a tile can have (its longest length).
-    capacity: usize,
 }
 
 impl Buffers {
     /// Upload the packed trees; size the tile buffers for tiles of `max_tile` configurations.
     pub fn new(ctx: &GpuContext, pack: &ScenePack, max_tile: usize, mode: Mode) -> Result<Buffers> {
         use wgpu::BufferUsages as U;
-        // Stats, the survivor list, two lists of cut-short traversals.
-        let work_bytes = ((STATS_WORDS + 3 * max_tile) * 4) as u64;
+        let work_bytes = ((STATS_WORDS + max_tile) * 4) as u64;
+        let lanes = max_lanes(ctx);
         let clr_bytes = if mode == Mode::MinDistance {
             max_tile as u64 * 4
         } else {
@@ -188,6 +231,9 @@ impl Buffers {
                 U::UNIFORM | U::COPY_DST,
             )?,
             work: ctx.buffer("work", work_bytes, U::STORAGE | U::COPY_SRC | U::COPY_DST)?,
+            // Zeroed at creation (wgpu's guarantee): every slot empty.
+            saved: ctx.buffer("save slots", (lanes * SLOT_WORDS * 4) as u64, U::STORAGE)?,
+            lanes,
             clearance: ctx.buffer("clearance", clr_bytes, U::STORAGE | U::COPY_SRC)?,
             // Only the stats and the survivor list come back.
             work_staging: ctx.buffer(
@@ -200,7 +246,6 @@ impl Buffers {
                 clr_bytes,
                 U::MAP_READ | U::COPY_DST,
             )?,
-            capacity: max_tile,
         })
     }
 }
@@ -245,6 +290,7 @@ impl<'a> PairKernel<'a> {
             entry(2, &bufs.points),
             entry(3, &poses),
             entry(4, &bufs.work),
+            entry(6, &bufs.saved),
         ];
         if mode == Mode::MinDistance {
             entries.push(entry(5, &bufs.clearance));
@@ -278,14 +324,16 @@ impl<'a> PairKernel<'a> {
         })
     }
 
-    /// Submit one dispatch of `n` invocations with `params` (tile fields set by the caller).
-    fn dispatch(
+    /// Submit `rounds` dispatches of `n` invocations with the same `params` in one command
+    /// buffer.
+    fn dispatch_rounds(
         &self,
         label: &str,
         pipeline: &wgpu::ComputePipeline,
         group: &wgpu::BindGroup,
         params: PairParams,
         n: usize,
+        rounds: usize,
     ) {
         let ctx = self.ctx;
         let (gx, gy) = dispatch_size(n, ctx.max_groups_x);
@@ -297,7 +345,7 @@ impl<'a> PairKernel<'a> {
         ctx.queue
             .write_buffer(&self.bufs.params, 0, bytemuck::bytes_of(&params));
         let mut enc = ctx.device.create_command_encoder(&Default::default());
-        {
+        for _ in 0..rounds {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some(label),
                 timestamp_writes: None,
@@ -327,13 +375,21 @@ impl<'a> PairKernel<'a> {
     }
 
     /// Run configurations `start .. start + len` of the pair table through both stages.
-    pub fn run_tile(&self, start: usize, len: usize) -> Result<TileOut> {
+    /// `progress` is told, after each round, how many more of the tile's configurations are
+    /// settled (the increments sum to `len`).
+    pub fn run_tile(
+        &self,
+        start: usize,
+        len: usize,
+        progress: &mut dyn FnMut(u64),
+    ) -> Result<TileOut> {
         let ctx = self.ctx;
         let nb = self.plan.nb.max(1);
         let mut codes = vec![0u32; len.div_ceil(CODES_PER_WORD)];
         let cap = self.plan.params.cap;
         let mut clearance = (self.mode == Mode::MinDistance).then(|| vec![cap; len]);
         if len == 0 {
+            progress(0);
             return Ok(TileOut {
                 codes,
                 clearance,
@@ -353,7 +409,8 @@ impl<'a> PairKernel<'a> {
         };
         self.set_stats(0, &[0; STATS_WORDS]);
         let invocations = (row1 - row0) * blocks;
-        self.dispatch("cull", &ctx.cull_pipeline, &self.cull_group, p, invocations);
+        let (pipeline, group) = (&ctx.cull_pipeline, &self.cull_group);
+        self.dispatch_rounds("cull", pipeline, group, p, invocations, 1);
         let head = self.read_head()?;
         let n = head[0] as usize;
         if n > len {
@@ -363,82 +420,81 @@ impl<'a> PairKernel<'a> {
             )));
         }
         let cull_s = t0.elapsed().as_secs_f64();
+        let mut longest = cull_s;
         // Stage `pair_query`: persistent lanes over the survivors.
         let t1 = std::time::Instant::now();
         let mut stats = Stats::from_words(&head);
-        let (mut rounds, mut rerun) = (0, 0);
+        let (mut rounds, mut saves) = (0u64, 0u64);
         let mut survivors = Vec::with_capacity(n);
+        // Configurations reported settled so far: the culled ones now, each survivor when its
+        // traversal ends.
+        let mut told = (len - n) as u64;
+        progress(told);
         if n > 0 {
-            // Persistent lanes in rounds: each round's lanes take survivors from the queue
-            // until it is empty or they have run `BUDGET` steps; the next round starts where
-            // the queue stopped. Traversals an implementation cut short (Mesa's loop limit)
-            // are listed and re-run one per lane; cut short alone, they are a fault.
-            let cap = self.bufs.capacity;
-            let (list_a, list_b) = ((STATS_WORDS + cap) as u32, (STATS_WORDS + 2 * cap) as u32);
-            let base = PairParams {
-                start: start as u32,
-                budget: ctx.lane_budget,
-                unfinished_off: list_a,
-                ..self.plan.params
-            };
-            let lanes = |items: usize| {
-                let most = ctx.lanes.unwrap_or(if ctx.is_software() {
-                    SOFTWARE_LANES
-                } else {
-                    HARDWARE_LANES
-                });
-                items.min(most.max(1)).next_multiple_of(WORKGROUP as usize)
-            };
-            let mut done = 0usize;
-            let mut head = vec![0u32; STATS_WORDS];
-            while done < n {
-                self.set_stats(STAT_NEXT, &[0]);
+            // Persistent lanes in rounds of at most `budget` steps per lane: each round's lanes
+            // first resume the traversals they saved in the previous round, then take
+            // survivors from the queue, whose counter runs on over the rounds. The same lanes
+            // run every round of the tile, so each finds its own save slot, and the rounds
+            // need nothing from the host: batches of them go in one submit.
+            let budget = ctx.lane_budget.max(1);
+            let lanes = self.bufs.lanes.min(n.next_multiple_of(WORKGROUP as usize));
+            self.set_stats(STAT_NEXT, &[0; 4]);
+            let (mut next, mut in_flight, mut batch) = (0usize, 0u32, 1usize);
+            let mut head;
+            loop {
                 let p = PairParams {
-                    item_base: done as u32,
-                    len: (n - done) as u32,
-                    ..base
+                    start: start as u32,
+                    item_base: 0,
+                    len: n as u32,
+                    // The first round finds every slot empty.
+                    resume: (rounds > 0) as u32,
+                    budget,
+                    ..self.plan.params
                 };
                 let (pipeline, group) = (&self.query_pipeline, &self.query_group);
-                self.dispatch("pair_query", pipeline, group, p, lanes(n - done));
+                let t = std::time::Instant::now();
+                self.dispatch_rounds("pair_query", pipeline, group, p, lanes, batch);
                 head = self.read_head()?;
-                let took = (head[STAT_NEXT] as usize).min(n - done);
-                if took == 0 {
+                longest = longest.max(t.elapsed().as_secs_f64() / batch as f64);
+                rounds += batch as u64;
+                if head[STAT_UNFINISHED] > 0 {
+                    return Err(Error::runtime(format!(
+                        "GPU {}: {} traversals of pair table configurations {start}..{} were cut \
+                         short by the driver although no lane ran more than {budget} steps in a \
+                         dispatch; the result would be incomplete, so nothing is written. Use \
+                         --backend cpu",
+                        ctx.describe(),
+                        head[STAT_UNFINISHED],
+                        start + len
+                    )));
+                }
+                let took = (head[STAT_NEXT] as usize).min(n);
+                let was = in_flight;
+                // Saved and not yet resumed.
+                in_flight = head[STAT_SAVES].wrapping_sub(head[STAT_RESUMES]);
+                if took == next && in_flight == 0 && was == 0 && took < n {
                     return Err(Error::runtime(format!(
                         "GPU {}: stage pair_query took no survivor of the queue",
                         ctx.describe()
                     )));
                 }
-                done += took;
-                rounds += 1;
-            }
-            let unfinished = head[STAT_UNFINISHED] as usize;
-            if unfinished > 0 {
-                self.set_stats(STAT_NEXT, &[0, 0]); // STAT_NEXT, STAT_UNFINISHED
-                let p = PairParams {
-                    list_off: list_a,
-                    len: unfinished as u32,
-                    budget: 0,
-                    unfinished_off: list_b,
-                    ..base
-                };
-                let (pipeline, group) = (&self.query_pipeline, &self.query_group);
-                let invocations = unfinished.next_multiple_of(WORKGROUP as usize);
-                self.dispatch("pair_query re-run", pipeline, group, p, invocations);
-                let again = self.read_head()?;
-                rounds += 1;
-                if again[STAT_UNFINISHED] > 0 {
+                if in_flight as usize > lanes {
                     return Err(Error::runtime(format!(
-                        "GPU {}: {} traversals of pair table configurations {start}..{} were cut \
-                         short by the driver even alone (Mesa's llvmpipe/lavapipe stop every \
-                         shader loop after 65535 iterations); the result would be incomplete, so \
-                         nothing is written. Use --backend cpu",
-                        ctx.describe(),
-                        again[STAT_UNFINISHED],
-                        start + len
+                        "GPU {}: stage pair_query saved {in_flight} traversals with {lanes} lanes",
+                        ctx.describe()
                     )));
                 }
+                next = took;
+                // Survivors finished: taken and not in flight.
+                let settled = (len - n + next).saturating_sub(in_flight as usize) as u64;
+                progress(settled.saturating_sub(told));
+                told = settled;
+                if next == n && in_flight == 0 {
+                    break;
+                }
+                batch = (2 * batch).min(MAX_BATCH);
             }
-            rerun = unfinished as u64;
+            saves = head[STAT_SAVES] as u64;
             let bytes = ((STATS_WORDS + n) * 4) as u64;
             let w = ctx.read_back(&self.bufs.work, &self.bufs.work_staging, bytes)?;
             let w: Vec<u32> = bytemuck::pod_collect_to_vec(&w[..bytes as usize]);
@@ -471,8 +527,9 @@ impl<'a> PairKernel<'a> {
             }
         }
         stats.configs = len as u64;
-        (stats.rounds, stats.rerun) = (rounds, rerun);
+        (stats.rounds, stats.saved) = (rounds, saves);
         stats.cull_s = cull_s;
+        stats.longest_dispatch_s = longest;
         stats.query_s = t1.elapsed().as_secs_f64();
         if stats.overflow > 0 {
             // Unreachable for trees of median splits (depth bound in `sphere_tree`); if it

@@ -76,15 +76,14 @@ pub struct PairParams {
     /// (`nb.div_ceil(CULL_BLOCK)`); invocation `(ia − row0) · blocks + j` tests block `j`.
     pub row0: u32,
     pub blocks: u32,
-    /// Stage `pair_query`'s round: queue item `q` is survivor `item_base + q`, or, when
-    /// `list_off` is non-zero, the survivor index stored at `work[list_off + q]`.
+    /// Stage `pair_query`'s round: queue item `q` is survivor `item_base + q`.
     pub item_base: u32,
-    pub list_off: u32,
-    /// Node-pair steps after which a persistent lane takes no new survivor (0: one each).
+    /// 1 when lanes may have traversals saved by the previous round to resume first.
+    pub resume: u32,
+    /// Node-pair steps one lane runs in one dispatch, at most (at least 1): a traversal still
+    /// in flight then is saved to the lane's slot and resumed by the next round (issue 20).
     pub budget: u32,
-    /// Where lanes list the survivors whose traversal the implementation cut short.
-    pub unfinished_off: u32,
-    pub _pad: u32,
+    pub _pad: [u32; 2],
 }
 
 /// Invocations per workgroup; keep in sync with `@workgroup_size` in `shaders/pair_query.wgsl`.
@@ -102,6 +101,9 @@ pub const CULL_SUB: usize = 8;
 /// the top 4 (`common.wgsl`: `LOCAL_MASK`, `CODE_SHIFT`): tiles are at most 2²⁴ long.
 pub const LOCAL_BITS: u32 = 24;
 pub const CODE_SHIFT: u32 = 28;
+/// u32 words of one lane's save slot in stage `pair_query` (`SLOT_WORDS` in
+/// `shaders/pair_query.wgsl`): an 8-word header and the traversal stack, two words an entry.
+pub const SLOT_WORDS: usize = 8 + 2 * crate::engine::query::STACK;
 
 #[cfg(test)]
 mod tests {

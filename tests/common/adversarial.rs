@@ -383,6 +383,42 @@ fn coaxial(b: &mut Builder, rng: &mut impl Rng, delta: f32) {
     );
 }
 
+/// Points on the side of a cylinder along x (radius `r`, from `x0` over `len`) at spacing `h`.
+fn cylinder_points(r: f64, x0: f64, len: f64, h: f64) -> Vec<[f64; 3]> {
+    let nu = ((std::f64::consts::TAU * r) / h).ceil() as usize;
+    let nv = (len / h).ceil() as usize;
+    let mut pts = Vec::with_capacity(nu * (nv + 1));
+    for i in 0..nu {
+        let a = std::f64::consts::TAU * i as f64 / nu as f64;
+        for j in 0..=nv {
+            pts.push([x0 + len * j as f64 / nv as f64, r * a.cos(), r * a.sin()]);
+        }
+    }
+    pts
+}
+
+/// Issue 20 item 4: a scene of long traversals. A dense shaft (points 1.5–2 mm apart on a
+/// cylinder 300 mm long) turns inside a dense sleeve just over δ away, tilted a little by a
+/// second joint so the shaft's ends graze or cross δ: every leaf of the shaft has leaves of
+/// the sleeve within δ, so one configuration's traversal takes 10⁵ and more node-pair steps
+/// (the test asserts it), in both kernels. Clearance cap 30–100 mm. Returns the scene file.
+pub fn long_traversals(dir: &Path, seed: u64) -> PathBuf {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let delta = 5.0f32;
+    let name = format!("long-traversals-{seed}");
+    let mut b = Builder::new(dir, &name, delta, delta, [0.0; 3]);
+    let cap = [30.0, 60.0, 100.0][rng.random_range(0..3)];
+    b.toml = b.toml.replace("clearance_cap = 60.0", &format!("clearance_cap = {cap}"));
+    let h = rng.random_range(1.5..2.0);
+    let r = 40.0;
+    let gap = delta as f64 + rng.random_range(1.0..2.0);
+    b.joint("r", "world", [1.0, 0.0, 0.0], [0.0; 3], 0.0, 300.0, 60.0, true);
+    b.joint("p", "world", [0.0, 1.0, 0.0], [0.0; 3], -0.8, 0.8, 0.4, false);
+    b.points("Shaft", "r", cylinder_points(r, -150.0, 300.0, h));
+    b.points("Sleeve", "p", cylinder_points(r + gap, -200.0, 400.0, h));
+    b.finish(&name)
+}
+
 /// Write scene `kind` with `seed` into `dir`; returns the scene file.
 pub fn scene(dir: &Path, kind: &str, seed: u64) -> PathBuf {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
