@@ -59,7 +59,10 @@ pub fn pair_tables_stats(
         .map(|j| PairPlan::new(scene, &prep, &pack, j, cap))
         .collect();
     let t_plans = Instant::now();
-    let max_tile = pair_query::max_tile(ctx, mode);
+    // Tile buffers no longer than the longest pair table needs: a small scene on a GPU would
+    // otherwise hold buffers for 2²³ configurations.
+    let longest = plans.iter().map(|p| p.len()).max().unwrap_or(0);
+    let max_tile = pair_query::max_tile(ctx, mode).min(longest.next_multiple_of(64).max(64));
     let bufs = Buffers::new(ctx, &pack, max_tile, mode)?;
     if engine::trace() {
         eprintln!(

@@ -40,7 +40,8 @@ pub const MAX_BATCH: usize = 16;
 /// stay far below Mesa's limit of 65 535 iterations (docs/gpu.md) however long the traversal.
 /// Software: 1 024 lanes × 256 steps, about 40 ms a dispatch on llvmpipe on this 2-core
 /// machine (6–7 M steps/s, docs/gpu.md). GPUs: 2¹⁷ lanes × 2 048 steps = 2.7·10⁸ steps, a
-/// fraction of a second even at 10⁹ steps/s, far under the 2 s Windows watchdog.
+/// fraction of a second even at 10⁹ steps/s, far under the 2 s Windows watchdog; not yet
+/// measured on a hardware GPU (none was lent to this task): `scripts/gpu_bench.sh` prints it.
 pub const SOFTWARE_BUDGET: u32 = 256;
 pub const HARDWARE_BUDGET: u32 = 2048;
 /// Persistent lanes per round on software adapters (a few per SIMD lane of the CPU's cores: few
@@ -216,7 +217,8 @@ impl Buffers {
     pub fn new(ctx: &GpuContext, pack: &ScenePack, max_tile: usize, mode: Mode) -> Result<Buffers> {
         use wgpu::BufferUsages as U;
         let work_bytes = ((STATS_WORDS + max_tile) * 4) as u64;
-        let lanes = max_lanes(ctx);
+        // No more lanes than a tile can have survivors (and their save slots).
+        let lanes = max_lanes(ctx).min(max_tile.next_multiple_of(WORKGROUP as usize));
         let clr_bytes = if mode == Mode::MinDistance {
             max_tile as u64 * 4
         } else {
