@@ -54,11 +54,11 @@ struct PairParams {
     debug: u32,         // 1: count traversal steps and stack high-water into the stats words
     row0: u32,          // stage `cull`: first row ia of its invocations
     blocks: u32,        // stage `cull`: B-blocks of CULL_BLOCK columns per row
-    item_base: u32,     // stage `pair_query`: queue item q is survivor item_base + q
     resume: u32,        // stage `pair_query`: 1 when lanes may have saved traversals to resume
     budget: u32,        // stage `pair_query`: node-pair steps of one lane in one dispatch, at most
     pad0: u32,
     pad1: u32,
+    pad2: u32,
 }
 
 // Keep in sync with src/build/mod.rs (CODE_*) and src/build/query.rs (BAND_MM, STACK).

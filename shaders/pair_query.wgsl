@@ -91,11 +91,6 @@ fn min8(a0: vec3<f32>, a1: vec3<f32>, a2: vec3<f32>, a3: vec3<f32>, a4: vec3<f32
 }
 
 
-// Survivor of queue item `q` of this round.
-fn survivor_of(q: u32) -> u32 {
-    return P.item_base + q;
-}
-
 // Twin: `cpu::classify` turning a finished threshold walk into code bits.
 fn threshold_code(hit: bool, found_near: bool, near: f32) -> u32 {
     if hit {
@@ -232,6 +227,9 @@ fn threshold_main(@builtin(local_invocation_index) li: u32,
     var hit = false;
     var found_near = false;
     var near = 3.0e38;
+    // Resume this lane's saved traversal (the same block as in `min_distance_main`, which
+    // saves `best2` where this saves `found_near` and `near`; the stack copy is written out
+    // in both, see the save below).
     if P.resume != 0u {
         let b = g * SLOT_WORDS;
         let s = saved[b];
@@ -268,7 +266,7 @@ fn threshold_main(@builtin(local_invocation_index) li: u32,
                 if q >= P.len {
                     alive = false;
                 } else {
-                    i = survivor_of(q);
+                    i = q; // the queue is the survivor list, in order
                     v = atomicLoad(&work[STATS_WORDS + i]);
                     let c = config_of(v);
                     t = relative(c.x, c.y);
@@ -392,7 +390,7 @@ fn min_distance_main(@builtin(local_invocation_index) li: u32,
                 if q >= P.len {
                     alive = false;
                 } else {
-                    i = survivor_of(q);
+                    i = q; // the queue is the survivor list, in order
                     v = atomicLoad(&work[STATS_WORDS + i]);
                     let c = config_of(v);
                     t = relative(c.x, c.y);

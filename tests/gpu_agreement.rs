@@ -39,7 +39,11 @@ fn assert_tables_agree(name: &str, got: &[PairTable], want: &[PairTable]) -> usi
                 assert_eq!(a, b, "{name}: config {i}");
             }
         }
-        assert_eq!(g.clearance.is_some(), c.clearance.is_some(), "{name}: clearance");
+        assert_eq!(
+            g.clearance.is_some(),
+            c.clearance.is_some(),
+            "{name}: clearance"
+        );
         if let (Some(x), Some(y)) = (g.clearance.as_ref(), c.clearance.as_ref()) {
             for (i, (a, b)) in x.iter().zip(y).enumerate() {
                 assert!(
@@ -50,6 +54,25 @@ fn assert_tables_agree(name: &str, got: &[PairTable], want: &[PairTable]) -> usi
         }
     }
     band
+}
+
+/// The build options and the `cpu` backend's pair tables of `scene`, with or without clearance.
+fn cpu_tables(
+    scene: &Scene,
+    prep: &cpu::Prepared,
+    clearance: bool,
+) -> (BuildOptions, Vec<PairTable>) {
+    let opts = BuildOptions {
+        clearance,
+        certified: false,
+        progress: false,
+    };
+    let cap = clearance.then_some(scene.clearance_cap as f32);
+    let want = engine::jobs_for(scene, &opts)
+        .iter()
+        .map(|j| cpu::eval_pair(scene, prep, j, cap))
+        .collect();
+    (opts, want)
 }
 
 fn full(scene: &Scene, tables: Vec<PairTable>, cap: Option<f32>) -> PairTable {
@@ -325,16 +348,7 @@ fn traversals_resume_across_dispatches() {
     let scene = Scene::load(Path::new("meshes/double_turret/scene_5deg.toml")).unwrap();
     let prep = cpu::Prepared::new(&scene);
     for clearance in [false, true] {
-        let opts = BuildOptions {
-            clearance,
-            certified: false,
-            progress: false,
-        };
-        let cap = clearance.then_some(scene.clearance_cap as f32);
-        let want: Vec<PairTable> = engine::jobs_for(&scene, &opts)
-            .iter()
-            .map(|j| cpu::eval_pair(&scene, &prep, j, cap))
-            .collect();
+        let (opts, want) = cpu_tables(&scene, &prep, clearance);
         for &(name, backends) in common::BACKENDS {
             let Some(mut ctx) = common::context(name, backends) else {
                 continue;
@@ -387,23 +401,13 @@ fn long_traversals_finish_on_every_adapter() {
         let scene = Scene::load(&path).unwrap();
         let prep = cpu::Prepared::new(&scene);
         for clearance in [false, true] {
-            let opts = BuildOptions {
-                clearance,
-                certified: false,
-                progress: false,
-            };
-            let cap = clearance.then_some(scene.clearance_cap as f32);
             let t0 = std::time::Instant::now();
-            let want: Vec<PairTable> = engine::jobs_for(&scene, &opts)
-                .iter()
-                .map(|j| cpu::eval_pair(&scene, &prep, j, cap))
-                .collect();
+            let (opts, want) = cpu_tables(&scene, &prep, clearance);
             let t_cpu = t0.elapsed().as_secs_f64();
             for (name, ctx) in &ctxs {
                 let t0 = std::time::Instant::now();
-                let (got, stats) =
-                    confmap::gpu::build::pair_tables_stats(&scene, &opts, ctx, true)
-                        .unwrap_or_else(|e| panic!("{}: {name}: {e}", scene.name));
+                let (got, stats) = confmap::gpu::build::pair_tables_stats(&scene, &opts, ctx, true)
+                    .unwrap_or_else(|e| panic!("{}: {name}: {e}", scene.name));
                 let band = assert_tables_agree(name, &got, &want);
                 eprintln!(
                     "{} ({} points, cap {} mm) {name} clearance={clearance}: {} survivors, \
@@ -430,6 +434,10 @@ fn long_traversals_finish_on_every_adapter() {
         }
     }
     if common::require_gpu() {
-        assert_eq!(ctxs.len(), 2, "CONFMAP_REQUIRE_GPU=1 needs both software adapters");
+        assert_eq!(
+            ctxs.len(),
+            2,
+            "CONFMAP_REQUIRE_GPU=1 needs both software adapters"
+        );
     }
 }

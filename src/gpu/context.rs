@@ -103,9 +103,9 @@ pub struct GpuContext {
     /// Configurations per tile at most; tests lower it to exercise tiling.
     pub tile_configs: usize,
     /// Node-pair steps a persistent lane of stage `pair_query` runs per dispatch
-    /// (`pair_query::SOFTWARE_BUDGET`, `HARDWARE_BUDGET`), and lanes per round (`None`: by adapter kind); tests lower the
-    /// first so traversals are saved and resumed over many rounds, and raise it so Mesa's
-    /// loop limit cuts them short and the fault check fires.
+    /// (`pair_query::SOFTWARE_BUDGET`, `HARDWARE_BUDGET`), and lanes per round (`None`: by
+    /// adapter kind); tests lower the first so traversals are saved and resumed over many
+    /// rounds, and raise it so Mesa's loop limit cuts them short and the fault check fires.
     pub lane_budget: u32,
     pub lanes: Option<usize>,
     /// What making this context cost, before any build: a build's own `seconds` leave it out.
@@ -125,11 +125,12 @@ pub struct Setup {
     pub pipelines_s: f64,
 }
 
-/// Default cap on a tile on GPUs, and on software adapters: a tile is one dispatch of stage
-/// `cull`, so on llvmpipe 2²⁰ configurations keep it near 45 ms on this 2-core machine (W1's
-/// largest pair table: 1.17 M configurations culled in 52 ms), and give the progress bar
-/// something to show.
+/// Default cap on a tile on GPUs. A tile is one dispatch of stage `cull`, and its length
+/// also paces the progress bar.
 pub const DEFAULT_TILE: usize = 1 << 23;
+/// The same on software adapters: 2²⁰ configurations keep a cull dispatch near 45 ms on
+/// llvmpipe on this 2-core machine (W1's largest pair table: 1.17 M configurations culled in
+/// 52 ms).
 pub const SOFTWARE_TILE: usize = 1 << 20;
 
 impl GpuContext {
@@ -171,7 +172,7 @@ impl GpuContext {
         let rank = |i: &wgpu::AdapterInfo| (rank(i.device_type), is_lavapipe(i) as u8);
         let adapter = adapters
             .into_iter()
-            .filter(|a| req == Require::Any || a.get_info().device_type != wgpu::DeviceType::Cpu)
+            .filter(|a| req == Require::Any || !is_software(&a.get_info()))
             .min_by_key(|a| rank(&a.get_info()))
             .ok_or_else(|| {
                 Error::runtime(format!(
@@ -228,7 +229,7 @@ impl GpuContext {
         };
         let max_binding =
             (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
-        let software = info.device_type == wgpu::DeviceType::Cpu;
+        let software = is_software(&info);
         Ok(GpuContext {
             instance,
             adapter,
@@ -240,7 +241,11 @@ impl GpuContext {
             threshold_pipeline,
             min_distance_pipeline,
             max_binding,
-            tile_configs: if software { SOFTWARE_TILE } else { DEFAULT_TILE },
+            tile_configs: if software {
+                SOFTWARE_TILE
+            } else {
+                DEFAULT_TILE
+            },
             lane_budget: if software {
                 super::pair_query::SOFTWARE_BUDGET
             } else {
@@ -264,7 +269,7 @@ impl GpuContext {
 
     /// True for software rasterisers (llvmpipe, lavapipe, SwiftShader).
     pub fn is_software(&self) -> bool {
-        self.info.device_type == wgpu::DeviceType::Cpu
+        is_software(&self.info)
     }
 
     /// The adapter for `build --json` (`adapter`): name, backend, device type, driver, and the
@@ -389,6 +394,11 @@ impl GpuContext {
         staging.unmap();
         Ok(out)
     }
+}
+
+/// A software adapter (llvmpipe, lavapipe): wgpu reports its device type as `Cpu`.
+fn is_software(info: &wgpu::AdapterInfo) -> bool {
+    info.device_type == wgpu::DeviceType::Cpu
 }
 
 /// Mesa's lavapipe: the Vulkan driver on llvmpipe.

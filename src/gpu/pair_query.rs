@@ -29,9 +29,11 @@ const _: () = assert!(
         && STAT_SAVES == STAT_NEXT + 3
 );
 
-/// Rounds of stage `pair_query` submitted together at most: the host reads the stats back
-/// after each batch (the round trip costs about 2.5 ms on llvmpipe), doubling the batch from
-/// 1 while work remains, so at most half of a tile's rounds run after its queue is empty.
+/// Rounds of stage `pair_query` submitted together at most. Rounds need nothing from the host,
+/// so it reads the stats back only after each batch (a read-back waits for the queue to drain,
+/// which a GPU would do after every short dispatch); the batch doubles from 1 while work
+/// remains, so at most half of a tile's rounds run after its queue is empty. On llvmpipe the
+/// batching measured no different in time: there each dispatch runs synchronously anyway.
 pub const MAX_BATCH: usize = 16;
 
 /// Node-pair steps one lane of stage `pair_query` runs in one dispatch, at most, on software
@@ -185,7 +187,10 @@ pub fn max_lanes(ctx: &GpuContext) -> usize {
     });
     let by_binding = (ctx.max_binding / (SLOT_WORDS as u64 * 4)) as usize;
     let w = WORKGROUP as usize;
-    most.max(1).next_multiple_of(w).min(by_binding / w * w).max(w)
+    most.max(1)
+        .next_multiple_of(w)
+        .min(by_binding / w * w)
+        .max(w)
 }
 
 /// Workgroup counts `(x, y)` for `len` invocations.
@@ -446,7 +451,6 @@ impl<'a> PairKernel<'a> {
             loop {
                 let p = PairParams {
                     start: start as u32,
-                    item_base: 0,
                     len: n as u32,
                     // The first round finds every slot empty.
                     resume: (rounds > 0) as u32,

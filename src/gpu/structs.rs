@@ -76,14 +76,14 @@ pub struct PairParams {
     /// (`nb.div_ceil(CULL_BLOCK)`); invocation `(ia − row0) · blocks + j` tests block `j`.
     pub row0: u32,
     pub blocks: u32,
-    /// Stage `pair_query`'s round: queue item `q` is survivor `item_base + q`.
-    pub item_base: u32,
-    /// 1 when lanes may have traversals saved by the previous round to resume first.
+    /// Stage `pair_query`: 1 when lanes may have traversals saved by the previous round to
+    /// resume first. Queue item `q` is survivor `q`; the queue's counter runs on over a tile's
+    /// rounds.
     pub resume: u32,
     /// Node-pair steps one lane runs in one dispatch, at most (at least 1): a traversal still
     /// in flight then is saved to the lane's slot and resumed by the next round (issue 20).
     pub budget: u32,
-    pub _pad: [u32; 2],
+    pub _pad: [u32; 3],
 }
 
 /// Invocations per workgroup; keep in sync with `@workgroup_size` in `shaders/pair_query.wgsl`.

@@ -138,11 +138,11 @@ struct Builder {
 }
 
 impl Builder {
-    fn new(dir: &Path, name: &str, delta: f32, dm: f32, offset: V) -> Builder {
+    fn new(dir: &Path, name: &str, delta: f32, dm: f32, cap: f32, offset: V) -> Builder {
         Builder {
             dir: dir.to_path_buf(),
             toml: format!(
-                "name = \"{name}\"\nsafe_distance = {delta}\npoint_spacing = {dm}\nclearance_cap = 60.0\n\n"
+                "name = \"{name}\"\nsafe_distance = {delta}\npoint_spacing = {dm}\nclearance_cap = {cap}\n\n"
             ),
             offset,
         }
@@ -406,14 +406,31 @@ pub fn long_traversals(dir: &Path, seed: u64) -> PathBuf {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let delta = 5.0f32;
     let name = format!("long-traversals-{seed}");
-    let mut b = Builder::new(dir, &name, delta, delta, [0.0; 3]);
     let cap = [30.0, 60.0, 100.0][rng.random_range(0..3)];
-    b.toml = b.toml.replace("clearance_cap = 60.0", &format!("clearance_cap = {cap}"));
+    let mut b = Builder::new(dir, &name, delta, delta, cap, [0.0; 3]);
     let h = rng.random_range(1.5..2.0);
     let r = 40.0;
     let gap = delta as f64 + rng.random_range(1.0..2.0);
-    b.joint("r", "world", [1.0, 0.0, 0.0], [0.0; 3], 0.0, 300.0, 60.0, true);
-    b.joint("p", "world", [0.0, 1.0, 0.0], [0.0; 3], -0.8, 0.8, 0.4, false);
+    b.joint(
+        "r",
+        "world",
+        [1.0, 0.0, 0.0],
+        [0.0; 3],
+        0.0,
+        300.0,
+        60.0,
+        true,
+    );
+    b.joint(
+        "p",
+        "world",
+        [0.0, 1.0, 0.0],
+        [0.0; 3],
+        -0.8,
+        0.8,
+        0.4,
+        false,
+    );
     b.points("Shaft", "r", cylinder_points(r, -150.0, 300.0, h));
     b.points("Sleeve", "p", cylinder_points(r + gap, -200.0, 400.0, h));
     b.finish(&name)
@@ -430,7 +447,7 @@ pub fn scene(dir: &Path, kind: &str, seed: u64) -> PathBuf {
     } else {
         [0.0; 3]
     };
-    let mut b = Builder::new(dir, &name, delta, dm, offset);
+    let mut b = Builder::new(dir, &name, delta, dm, 60.0, offset);
     match kind {
         "turrets" | "far" => turrets(&mut b, &mut rng),
         "plates" => plates(&mut b, &mut rng, delta),
