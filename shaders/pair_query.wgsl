@@ -20,11 +20,12 @@
 // `P.budget` steps of this dispatch is saved here and resumed by the same lane in the next
 // round. Header: [0] survivor index + 1 (0: empty), [1] stack depth, [2] steps so far,
 // [3] stack high-water, [4] flag, [5] f32 bits (threshold: found_near, near; min-distance:
-// 0, best2), [6], [7] unused; then the stack, (node of A, node of B) per entry.
+// 0, best2), [6], [7] unused; then the stack: (node of A, node of B) per entry, and in
+// min-distance mode the entry's lower bound (f32 bits) as a third word.
 @group(0) @binding(6) var<storage, read_write> saved: array<u32>;
 
 // Keep in sync with `gpu::structs::SLOT_WORDS`.
-const SLOT_WORDS: u32 = 8u + 2u * STACK;
+const SLOT_WORDS: u32 = 8u + 3u * STACK;
 
 
 fn node_a(i: u32) -> Node {
@@ -193,8 +194,16 @@ fn config_of(v: u32) -> vec2<u32> {
 // stopped. So no dispatch runs more than `P.budget` steps per lane, no traversal is restarted
 // or cut short, and Mesa's loop limit and driver watchdogs never see a long dispatch. Each
 // traversal is the twin of `query::threshold` / `query::min_distance` (without the witness
-// hint, which never changes a result), one node-pair step per loop iteration, its state in
-// plain locals (kept in registers) except while saved.
+// hint, which never changes a result), its state in plain locals (kept in registers) except
+// while saved. Both push only child pairs their bound does not prune (min-distance keeps each
+// entry's bound, as `query::min_distance` does); the results are the same as pruning on pop.
+//
+// WHILE-WHILE (Aila & Laine 2009, "Understanding the efficiency of ray traversal on GPUs"):
+// the threshold walk's inner loop expands node pairs until it meets a leaf pair, then the leaf
+// work runs once for the SIMD group's lanes together; with one step per iteration (if-if)
+// every iteration paid for the leaf work of any lane that had one. W1 occupancy on llvmpipe
+// (`CONFMAP_TRACE=1`): traversal 2.06 → 1.10 s. The min-distance walk, whose leaf pairs come
+// in runs (nearest first), keeps one step per iteration: while-while measured no faster there.
 //
 // Structured by construction (issue 9): one loop whose condition carries every exit (queue
 // empty, budget spent), the leaf work written out, no `return` inside the loop, every push
@@ -284,28 +293,48 @@ fn threshold_main(@builtin(local_invocation_index) li: u32,
             }
         }
         if have {
-            iters += 1u;
-            sp -= 1u;
-            steps += 1u;
-            let e = stack[sp];
-            let na = node_a(e.x);
-            let nb = node_b(e.y);
-            if lower_bound(t, na, nb, slack) <= hi {
+            // Inner node pairs until a leaf pair within reach (see WHILE-WHILE above).
+            var leaf = false;
+            var la: Node;
+            var lb: Node;
+            while sp > 0u && !leaf && !overflow && iters < P.budget {
+                iters += 1u;
+                sp -= 1u;
+                steps += 1u;
+                let e = stack[sp];
+                let na = node_a(e.x);
+                let nb = node_b(e.y);
+                // Every entry is within reach: its bound was checked when it was pushed (the
+                // root's is not needed: the walk starts with it).
                 if na.count > 0u && nb.count > 0u {
-                    let m = leaf_min2(t, na, nb);
-                    if m <= hi2 {
-                        hit = hit || m < lo2;
-                        near = min(near, m);
-                        found_near = true;
-                    }
+                    leaf = true;
+                    la = na;
+                    lb = nb;
                 } else if sp + 2u <= STACK {
+                    // Push only child pairs within reach: a pair the bound prunes then costs
+                    // no iteration (W1: 11.9 M → 6.6 M steps).
                     let sa = split_a(na, nb);
-                    stack[sp] = select(vec2<u32>(e.x, nb.right_or_first), vec2<u32>(na.right_or_first, e.y), sa);
-                    stack[sp + 1u] = select(vec2<u32>(e.x, e.y + 1u), vec2<u32>(e.x + 1u, e.y), sa);
-                    sp += 2u;
+                    let c0 = select(vec2<u32>(e.x, nb.right_or_first), vec2<u32>(na.right_or_first, e.y), sa);
+                    let c1 = select(vec2<u32>(e.x, e.y + 1u), vec2<u32>(e.x + 1u, e.y), sa);
+                    if lower_bound(t, node_a(c0.x), node_b(c0.y), slack) <= hi {
+                        stack[sp] = c0;
+                        sp += 1u;
+                    }
+                    if lower_bound(t, node_a(c1.x), node_b(c1.y), slack) <= hi {
+                        stack[sp] = c1;
+                        sp += 1u;
+                    }
                     high_water = max(high_water, sp);
                 } else {
                     overflow = true;
+                }
+            }
+            if leaf {
+                let m = leaf_min2(t, la, lb);
+                if m <= hi2 {
+                    hit = hit || m < lo2;
+                    near = min(near, m);
+                    found_near = true;
                 }
             }
             if sp == 0u || hit || overflow {
@@ -341,6 +370,9 @@ fn min_distance_main(@builtin(local_invocation_index) li: u32,
     let g = lane_of(gid);
     // Traversal stack: (node of A, node of B), body-local indices.
     var stack: array<vec2<u32>, STACK>;
+    // Each entry's lower bound, computed once when it is pushed (as `query::min_distance`):
+    // an entry the bound already prunes when popped costs no node loads.
+    var bounds: array<f32, STACK>;
     var have = false;
     var alive = true;
     var iters = 0u;
@@ -371,7 +403,8 @@ fn min_distance_main(@builtin(local_invocation_index) li: u32,
             best2 = bitcast<f32>(saved[b + 5u]);
             best = sqrt(best2);
             for (var k = 0u; k < sp; k += 1u) {
-                stack[k] = vec2<u32>(saved[b + 8u + 2u * k], saved[b + 9u + 2u * k]);
+                stack[k] = vec2<u32>(saved[b + 8u + 3u * k], saved[b + 9u + 3u * k]);
+                bounds[k] = bitcast<f32>(saved[b + 10u + 3u * k]);
             }
             have = true;
         }
@@ -396,6 +429,7 @@ fn min_distance_main(@builtin(local_invocation_index) li: u32,
                     t = relative(c.x, c.y);
                     slack = slack_of(c.x, c.y);
                     stack[0] = vec2<u32>(0u, 0u);
+                    bounds[0] = -3.0e38;
                     sp = 1u;
                     steps = 0u;
                     high_water = 1u;
@@ -411,23 +445,33 @@ fn min_distance_main(@builtin(local_invocation_index) li: u32,
             sp -= 1u;
             steps += 1u;
             let e = stack[sp];
-            let na = node_a(e.x);
-            let nb = node_b(e.y);
-            if lower_bound(t, na, nb, slack) < best {
+            if bounds[sp] < best {
+                let na = node_a(e.x);
+                let nb = node_b(e.y);
                 if na.count > 0u && nb.count > 0u {
                     best2 = min(best2, leaf_min2(t, na, nb));
                     best = sqrt(best2);
                 } else if sp + 2u <= STACK {
-                    // Visit the nearer child pair first so the bound tightens early.
+                    // Visit the nearer child pair first so the bound tightens early; push only
+                    // child pairs the bound does not already prune.
                     let sa = split_a(na, nb);
                     let c0 = select(vec2<u32>(e.x, e.y + 1u), vec2<u32>(e.x + 1u, e.y), sa);
                     let c1 = select(vec2<u32>(e.x, nb.right_or_first), vec2<u32>(na.right_or_first, e.y), sa);
                     let d0 = lower_bound(t, node_a(c0.x), node_b(c0.y), slack);
                     let d1 = lower_bound(t, node_a(c1.x), node_b(c1.y), slack);
                     let near_first = d0 <= d1;
-                    stack[sp] = select(c0, c1, near_first);
-                    stack[sp + 1u] = select(c1, c0, near_first);
-                    sp += 2u;
+                    let far_d = select(d0, d1, near_first);
+                    let near_d = select(d1, d0, near_first);
+                    if far_d < best {
+                        stack[sp] = select(c0, c1, near_first);
+                        bounds[sp] = far_d;
+                        sp += 1u;
+                    }
+                    if near_d < best {
+                        stack[sp] = select(c1, c0, near_first);
+                        bounds[sp] = near_d;
+                        sp += 1u;
+                    }
                     high_water = max(high_water, sp);
                 } else {
                     overflow = true;
@@ -451,8 +495,9 @@ fn min_distance_main(@builtin(local_invocation_index) li: u32,
             // slower on llvmpipe (5° scene with clearance).
             let b = g * SLOT_WORDS + 8u;
             for (var k = 0u; k < sp; k += 1u) {
-                saved[b + 2u * k] = stack[k].x;
-                saved[b + 2u * k + 1u] = stack[k].y;
+                saved[b + 3u * k] = stack[k].x;
+                saved[b + 3u * k + 1u] = stack[k].y;
+                saved[b + 3u * k + 2u] = bitcast<u32>(bounds[k]);
             }
         } else {
             put_unfinished();

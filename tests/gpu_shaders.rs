@@ -138,8 +138,8 @@ fn constants_match_rust() {
     );
     // Issue 20: a lane's save slot, header and stack, sized alike on both sides.
     assert!(
-        source("pair_query").contains("const SLOT_WORDS: u32 = 8u + 2u * STACK;")
-            && confmap::gpu::structs::SLOT_WORDS == 8 + 2 * confmap::engine::query::STACK,
+        source("pair_query").contains("const SLOT_WORDS: u32 = 8u + 3u * STACK;")
+            && confmap::gpu::structs::SLOT_WORDS == 8 + 3 * confmap::engine::query::STACK,
         "SLOT_WORDS differs between shaders/pair_query.wgsl and gpu::structs"
     );
     for (name, v) in [

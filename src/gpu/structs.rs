@@ -102,8 +102,9 @@ pub const CULL_SUB: usize = 8;
 pub const LOCAL_BITS: u32 = 24;
 pub const CODE_SHIFT: u32 = 28;
 /// u32 words of one lane's save slot in stage `pair_query` (`SLOT_WORDS` in
-/// `shaders/pair_query.wgsl`): an 8-word header and the traversal stack, two words an entry.
-pub const SLOT_WORDS: usize = 8 + 2 * crate::engine::query::STACK;
+/// `shaders/pair_query.wgsl`): an 8-word header and the traversal stack, up to three words an
+/// entry (two node indices; min-distance mode adds the entry's lower bound).
+pub const SLOT_WORDS: usize = 8 + 3 * crate::engine::query::STACK;
 
 #[cfg(test)]
 mod tests {
