@@ -82,36 +82,31 @@ fn main() {
         let mut worst = 0f32;
         let mut nbad = 0;
         let mut stats = pair_query::Stats::default();
-        for (start, len) in pair_query::tiles(plan.len(), max) {
-            let g = k.run_tile(start, len, &mut |_| {}).unwrap();
+        // Every configuration of the table, not only the block stage's survivors.
+        let all: Vec<u32> = (0..plan.len() as u32).collect();
+        for batch in pair_query::batches(&all, max) {
+            let g = k.run_survivors(batch, &mut |_| {}).unwrap();
             stats.merge(&g.stats);
-            let p = confmap::gpu::structs::PairParams {
-                start: start as u32,
-                len: len as u32,
-                ..plan.params
+            let t = twin_pair_query::run_survivors(&prep.trees, &plan, &plan.params, batch, mode);
+            let as_f32 = |o: &pair_query::TileOut| {
+                o.clearance
+                    .clone()
+                    .unwrap_or_else(|| o.codes.iter().map(|&c| c as f32).collect())
             };
-            let t = twin_pair_query::run_tile(&prep.trees, &plan, &p, mode);
-            let (gc, tc) = (
-                g.clearance
-                    .clone()
-                    .unwrap_or_else(|| (0..len).map(|l| g.code(l) as f32).collect()),
-                t.clearance
-                    .clone()
-                    .unwrap_or_else(|| (0..len).map(|l| t.code(l) as f32).collect()),
-            );
-            for lin in 0..len {
-                let e = (gc[lin] - tc[lin]).abs();
-                let band = g.code(lin) & 6 == 2 || t.code(lin) & 6 == 2;
-                if e > 1e-3 + 1e-5 * tc[lin].abs() && !band {
+            let (gc, tc) = (as_f32(&g), as_f32(&t));
+            for i in 0..batch.len() {
+                let e = (gc[i] - tc[i]).abs();
+                let band = g.codes[i] & 6 == 2 || t.codes[i] & 6 == 2;
+                if e > 1e-3 + 1e-5 * tc[i].abs() && !band {
                     nbad += 1;
                     if nbad <= 2 {
                         eprintln!(
                             "  pair {}-{} config {}: gpu {} twin {}",
                             scene.bodies[job.a].name,
                             scene.bodies[job.b].name,
-                            start + lin,
-                            gc[lin],
-                            tc[lin]
+                            batch[i],
+                            gc[i],
+                            tc[i]
                         );
                     }
                 }

@@ -1,5 +1,5 @@
-//! Time the pair tables of at least 10 M configurations of a scene, three times, through both
-//! GPU stages, optionally with stage `pair_query` compiled from a WGSL file (the whole stage,
+//! Time the pair tables of at least 10 M configurations of a scene, three times, through the
+//! block stage and the traversal kernel, optionally with stage `pair_query` compiled from a WGSL file (the whole stage,
 //! `common.wgsl` included), to compare kernel variants on one adapter (issue 10):
 //!
 //!     cargo run --release --example kernel_time -- gl|vulkan SCENE [VARIANT.wgsl]
@@ -50,18 +50,28 @@ fn main() {
         let k = PairKernel::new(&ctx, &bufs, &plan, mode).unwrap();
         for rep in 0..3 {
             let t = Instant::now();
+            let geo = plan.block_geometry(&scene, &prep, &job);
+            let far = |k: usize, level: f32| plan.far(k, level);
+            let free_at = engine::block::free_level(job.thr, None);
+            let hidden = indicatif::ProgressBar::hidden();
+            let (surv, _) =
+                engine::block::bound_survivors(&geo, free_at, plan.params.reach, &far, &hidden);
+            let t_blocks = t.elapsed().as_secs_f64();
             let mut ones = 0u64;
             let mut st = pair_query::Stats::default();
-            for (start, len) in pair_query::tiles(plan.len(), max) {
-                let g = k.run_tile(start, len, &mut |_| {}).unwrap();
+            for batch in pair_query::batches(&surv, max) {
+                let g = k.run_survivors(batch, &mut |_| {}).unwrap();
                 st.merge(&g.stats);
-                ones += g.codes.iter().map(|w| w.count_ones() as u64).sum::<u64>();
+                ones += g
+                    .codes
+                    .iter()
+                    .filter(|&&c| c & engine::CODE_COLLIDE != 0)
+                    .count() as u64;
             }
             println!(
-                "{} variant '{var}' rep {rep}: {:.3} s, code bits {ones}; cull {:.3} s, traversal {:.3} s, survivors {}",
+                "{} variant '{var}' rep {rep}: {:.3} s, colliding survivors {ones}; blocks {t_blocks:.3} s, traversal {:.3} s, survivors {}",
                 ctx.describe(),
                 t.elapsed().as_secs_f64(),
-                st.cull_s,
                 st.query_s,
                 st.survivors
             );

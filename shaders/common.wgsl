@@ -52,8 +52,8 @@ struct PairParams {
     cap_a: Capsule,
     cap_b: Capsule,
     debug: u32,         // 1: count traversal steps and stack high-water into the stats words
-    row0: u32,          // stage `cull`: first row ia of its invocations
-    blocks: u32,        // stage `cull`: B-blocks of CULL_BLOCK columns per row
+    unused0: u32,       // (were the former stage `cull`'s)
+    unused1: u32,
     resume: u32,        // stage `pair_query`: 1 when lanes may have saved traversals to resume
     budget: u32,        // stage `pair_query`: node-pair steps of one lane in one dispatch, at most
     pad0: u32,
@@ -69,23 +69,22 @@ const BAND_MM: f32 = 1e-3;
 const STACK: u32 = 96u;
 // Keep in sync with `gpu::GPU_LEAF_SIZE` (tests/gpu_shaders.rs checks).
 const LEAF_SIZE: u32 = 8u;
-// The `work` buffer of a tile (keep in sync with `gpu::pair_query::Stats` and
-// `gpu::structs`): STATS_WORDS stats words, then one entry per survivor of stage `cull`, its
-// tile-local configuration in the low 24 bits; stage `pair_query` adds the code at CODE_SHIFT.
+// The `work` buffer of a batch (keep in sync with `gpu::pair_query::Stats` and
+// `gpu::structs`): STATS_WORDS stats words, then one entry per survivor of the block stage, its
+// configuration relative to the batch's first (`start`) in the low 24 bits; stage `pair_query`
+// adds the code at CODE_SHIFT.
 // Stats: [0] survivors (always), [1] traversals that overflowed their stack (always: a
 // fault); debug only: [2] stack high-water, [3] most node-pair steps of one traversal, [4] all
-// steps, [5] B-blocks tested, [6] B-blocks culled whole, [7] lane-steps: per 8-lane group,
+// steps, [5], [6] unused, [7] lane-steps: per 8-lane group,
 // 8 × its busiest lane's steps (active-lane fraction = steps / lane-steps); always: [8] the
 // queue's next item, [9] traversals cut short by the implementation (a fault: never on a
 // conforming run), [10] traversals resumed, [11] traversals saved at a round's step budget
-// (both over the tile's rounds: saved − resumed are in flight).
+// (both over the batch's rounds: saved − resumed are in flight).
 const STAT_SURVIVORS: u32 = 0u;
 const STAT_OVERFLOW: u32 = 1u;
 const STAT_STACK_HW: u32 = 2u;
 const STAT_MAX_STEPS: u32 = 3u;
 const STAT_STEPS: u32 = 4u;
-const STAT_BLOCKS: u32 = 5u;
-const STAT_BLOCKS_CULLED: u32 = 6u;
 const STAT_LANE_STEPS: u32 = 7u;
 const STAT_NEXT: u32 = 8u;
 const STAT_UNFINISHED: u32 = 9u;
@@ -94,10 +93,6 @@ const STAT_SAVES: u32 = 11u;
 const STATS_WORDS: u32 = 12u;
 const LOCAL_MASK: u32 = 0x00ffffffu;
 const CODE_SHIFT: u32 = 28u;
-// Columns per B-block of stage `cull`, and per sub-block (keep in sync with
-// `gpu::structs::CULL_BLOCK`, `CULL_SUB`).
-const CULL_BLOCK: u32 = 64u;
-const CULL_SUB: u32 = 8u;
 
 fn pose_point(t: Pose, p: vec3<f32>) -> vec3<f32> {
     return t.x.xyz * p.x + t.y.xyz * p.y + t.z.xyz * p.z + t.t.xyz;

@@ -1,5 +1,5 @@
-// Stage `pair_query` (issue 10), the second of a tile's two stages: persistent lanes take the
-// survivors of stage `cull` (`shaders/cull.wgsl`) from a queue, one after another, so every
+// Stage `pair_query` (issue 10): persistent lanes take the survivors of the block stage
+// (`engine::block::bound_survivors`, on the CPU) from a queue, one after another, so every
 // lane traverses and none idles on a configuration the bounds settled or waits for the longest
 // traversal of its SIMD group. The relative transform
 // T = pb_inv[ib] * pa[ia] and the exact dual sphere-tree traversal of `src/build/query.rs`

@@ -2,8 +2,9 @@
 //! every bundled scene and seeded random small scenes, occupancy and clearance. Bits must be
 //! identical except configurations whose distance lies within `BAND_MM` of the threshold
 //! (counted, printed, and below 1e-4 of all configurations); clearance within f16 rounding
-//! plus 1e-3 mm. Random scenes run with tiny tiles and a tiny dispatch width, so tiling and the
-//! 2-D dispatch are exercised, and each tile is also checked against the kernel's CPU twin.
+//! plus 1e-3 mm. Random scenes run with tiny batches and a tiny dispatch width, so batching and
+//! the 2-D dispatch are exercised, and each batch is also checked against the kernel's CPU
+//! twin, the block stage's survivors against a brute-force traversal of every configuration.
 #![cfg(feature = "gpu")]
 
 #[path = "common/adversarial.rs"]
@@ -146,8 +147,11 @@ fn compare(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usize) {
     (band, c.codes.len())
 }
 
-/// Every tile of every pair against the CPU twin of the kernel. Returns how many pairs had
-/// interleaved joints (scattered tables) and shared chain prefixes (reduced tables).
+/// Every batch of every pair against the CPU twin of the kernel, and the block stage's
+/// survivors against brute force: every configuration the twin's traversal finds near (a
+/// code, or clearance below the cap) must be a survivor (what is left out is stored free and
+/// saturated). Returns how many pairs
+/// had interleaved joints (scattered tables) and shared chain prefixes (reduced tables).
 fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usize) {
     let opts = BuildOptions {
         clearance,
@@ -161,80 +165,66 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
         Mode::Threshold
     };
     let (mut scattered, mut reduced) = (0, 0);
-    let mut cull_differ = (0usize, 0usize);
     let prep = cpu::Prepared::with_leaf(scene, confmap::gpu::GPU_LEAF_SIZE);
     let pack = ScenePack::new(&prep);
     let max = pair_query::max_tile(ctx, mode);
     let bufs = Buffers::new(ctx, &pack, max, mode).unwrap();
+    let hidden = indicatif::ProgressBar::hidden();
     for job in engine::jobs_for(scene, &opts) {
         let plan = PairPlan::new(scene, &prep, &pack, &job, cap);
         scattered += plan.scatter.is_some() as usize;
         reduced += (plan.joints != job.joints) as usize;
-        let k = PairKernel::new(ctx, &bufs, &plan, mode).unwrap();
-        for (start, len) in pair_query::tiles(plan.len(), max) {
-            let g = k.run_tile(start, len, &mut |_| {}).unwrap();
-            let p = confmap::gpu::structs::PairParams {
-                start: start as u32,
-                len: len as u32,
-                ..plan.params
-            };
-            let t = twin_pair_query::run_tile(&prep.trees, &plan, &p, mode);
-            // Stage `cull` against its twin: every configuration the twin's traversal found
-            // near (a code, or clearance below the cap) survived on the GPU, and the two
-            // survivor sets differ at most where f32 bounds sit on the cull radius.
-            let gs: std::collections::HashSet<u32> = g.survivors.iter().copied().collect();
-            for lin in 0..len {
-                let near = t.code(lin) != 0
-                    || t.clearance
-                        .as_ref()
-                        .is_some_and(|c| c[lin] < plan.params.cap);
-                assert!(
-                    !near || gs.contains(&(lin as u32)),
-                    "{}: stage cull dropped pair {}-{} config {} (code {}, twin survivors {})",
-                    scene.name,
-                    job.a,
-                    job.b,
-                    start + lin,
-                    t.code(lin),
-                    t.survivors.len()
-                );
-            }
-            let ts: std::collections::HashSet<u32> = t.survivors.iter().copied().collect();
-            let differ = gs.symmetric_difference(&ts).count();
+        let geo = plan.block_geometry(scene, &prep, &job);
+        let far = |k: usize, level: f32| plan.far(k, level);
+        let free_at = engine::block::free_level(job.thr, cap);
+        let (surv, st) =
+            engine::block::bound_survivors(&geo, free_at, plan.params.reach, &far, &hidden);
+        assert_eq!(
+            st.configs(),
+            plan.len() as u64,
+            "{}: blocks cover the table",
+            scene.name
+        );
+        assert!(
+            surv.windows(2).all(|w| w[0] < w[1]),
+            "survivors sorted, distinct"
+        );
+        // Brute force over the whole table: the twin's traversal of every configuration.
+        let all: Vec<u32> = (0..plan.len() as u32).collect();
+        let t = twin_pair_query::run_survivors(&prep.trees, &plan, &plan.params, &all, mode);
+        let is_surv: std::collections::HashSet<u32> = surv.iter().copied().collect();
+        for k in 0..plan.len() {
+            let near =
+                t.codes[k] != 0 || t.clearance.as_ref().is_some_and(|c| c[k] < plan.params.cap);
             assert!(
-                differ <= 2 + t.survivors.len() / 1000,
-                "{}: pair {}-{}: {differ} survivors differ from the twin's ({} vs {})",
+                !near || is_surv.contains(&(k as u32)),
+                "{}: the block stage dropped pair {}-{} config {k} (code {})",
                 scene.name,
                 job.a,
                 job.b,
-                g.survivors.len(),
-                t.survivors.len()
+                t.codes[k]
             );
-            cull_differ.0 += differ;
-            cull_differ.1 += t.survivors.len();
-            for lin in 0..len {
-                let (a, b) = (g.code(lin), t.code(lin));
+        }
+        let k = PairKernel::new(ctx, &bufs, &plan, mode).unwrap();
+        for batch in pair_query::batches(&surv, max) {
+            let g = k.run_survivors(batch, &mut |_| {}).unwrap();
+            let tw = twin_pair_query::run_survivors(&prep.trees, &plan, &plan.params, batch, mode);
+            assert_eq!(g.survivors, tw.survivors);
+            for i in 0..batch.len() {
+                let (a, b) = (g.codes[i], tw.codes[i]);
                 if !(in_band(a) || in_band(b)) {
                     assert_eq!(
-                        a,
-                        b,
+                        a, b,
                         "{}: twin: pair {}-{} config {}",
-                        scene.name,
-                        job.a,
-                        job.b,
-                        start + lin
+                        scene.name, job.a, job.b, batch[i]
                     );
                 }
-                if let (Some(x), Some(y)) = (&g.clearance, &t.clearance) {
-                    assert!((x[lin] - y[lin]).abs() <= y[lin].abs() * 1e-5 + 1e-3);
+                if let (Some(x), Some(y)) = (&g.clearance, &tw.clearance) {
+                    assert!((x[i] - y[i]).abs() <= y[i].abs() * 1e-5 + 1e-3);
                 }
             }
         }
     }
-    eprintln!(
-        "{}: stage cull: {} of {} twin survivors differ from the GPU's",
-        scene.name, cull_differ.0, cull_differ.1
-    );
     (scattered, reduced)
 }
 
@@ -280,7 +270,7 @@ fn gpu_matches_cpu_on_bundled_and_random_scenes() {
                 total += n;
             }
         }
-        // Tiny tiles and dispatch rows: many tiles, each a 2-D dispatch.
+        // Tiny batches and dispatch rows: many batches, each a 2-D dispatch.
         ctx.tile_configs = 1000;
         ctx.max_groups_x = 3;
         let (mut scattered, mut reduced, mut colliding) = (0, 0, 0);

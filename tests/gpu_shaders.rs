@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-const STAGES: &[&str] = &["cull", "pair_query"];
+const STAGES: &[&str] = &["pair_query"];
 
 fn source(stage: &str) -> String {
     let common = std::fs::read_to_string("shaders/common.wgsl").unwrap();
@@ -121,8 +121,6 @@ fn constants_match_rust() {
             "STATS_WORDS",
             confmap::gpu::structs::STATS_WORDS.to_string(),
         ),
-        ("CULL_BLOCK", confmap::gpu::structs::CULL_BLOCK.to_string()),
-        ("CULL_SUB", confmap::gpu::structs::CULL_SUB.to_string()),
         ("CODE_SHIFT", confmap::gpu::structs::CODE_SHIFT.to_string()),
     ];
     for (name, v) in want {

@@ -143,7 +143,7 @@ pub fn run(a: Args) -> Result<u8> {
         out.insert("damp".into(), v);
     }
     if want("gpu") {
-        out.insert("gpu".into(), gpu_suite(a.json)?);
+        out.insert("gpu".into(), gpu_suite(a.json, a.runs)?);
     }
     if a.json {
         crate::cli::emit_json(&Value::Object(out));
@@ -152,9 +152,9 @@ pub fn run(a: Args) -> Result<u8> {
 }
 
 /// `gpu` vs `cpu` on the 5° scene and W1 in the same run, on each software or `WGPU_BACKEND`
-/// adapter, with per-stage figures (issue 10).
+/// adapter, with per-stage figures (issue 10), and W1 as whole processes (issue 20 item 3).
 #[cfg(feature = "gpu")]
-fn gpu_suite(json: bool) -> Result<Value> {
+fn gpu_suite(json: bool, n_runs: usize) -> Result<Value> {
     eprintln!(
         "bench: gpu vs cpu (occupancy) on {:?}",
         crate::gpu::bench::SCENES
@@ -180,18 +180,25 @@ fn gpu_suite(json: bool) -> Result<Value> {
                 continue;
             }
         };
-        let v = crate::gpu::bench::run(Some(&ctx), &scenes, false)?;
+        let mut v = crate::gpu::bench::run(Some(&ctx), &scenes, false)?;
         crate::cli::reportln!(json, "  adapter: {}", ctx.describe());
+        // W1 as a user runs it: whole processes, device creation and shaders included.
+        let w = whole_processes(&paths[paths.len() - 1], &ctx, n_runs)?;
+        crate::cli::reportln!(json,
+            "  {} as whole processes ({n_runs} runs each, alternating, medians): gpu {:.3} s, cpu {:.3} s, gpu/cpu {:.3}",
+            paths[paths.len() - 1], w["gpu_median_s"].as_f64().unwrap_or(f64::NAN), w["cpu_median_s"].as_f64().unwrap_or(f64::NAN), w["gpu_over_cpu"].as_f64().unwrap_or(f64::NAN)
+        );
+        v["whole_process"] = w;
         for r in v["scenes"].as_array().into_iter().flatten() {
             let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
             crate::cli::reportln!(json,
                 "  {}: {} configurations, gpu {:.3} s ({:.3e}/s), cpu {:.3} s ({:.3e}/s), gpu/cpu {:.3}, bits differing {}",
                 r["scene"], r["configs"], f("gpu_seconds"), f("gpu_configs_per_s"), f("cpu_seconds"), f("cpu_configs_per_s"), f("gpu_over_cpu"), r["bits_differing"]
             );
-            let (c, t) = (&r["stages"]["cull"], &r["stages"]["traversal"]);
+            let (c, t) = (&r["stages"]["blocks"], &r["stages"]["traversal"]);
             crate::cli::reportln!(json,
-                "    stage cull: {} configurations in, {} of {} B-blocks culled whole, {} survivors out, {:.3} s",
-                c["configs_in"], c["b_blocks_culled_whole"], c["b_blocks_tested"], c["survivors_out"], c["seconds"].as_f64().unwrap_or(f64::NAN)
+                "    block stage (cpu): {} configurations in, {} blocks tested, {} free ({} configurations), {} by bounds one by one, {} survivors out, {:.3} s",
+                c["configs_in"], c["blocks_tested"], c["blocks_free"], c["configs_free_by_blocks"], c["configs_by_bounds_one_by_one"], c["survivors_out"], c["seconds"].as_f64().unwrap_or(f64::NAN)
             );
             crate::cli::reportln!(json,
                 "    stage traversal: {} survivors in, {} node-pair steps, active lanes {}, {:.3} s",
@@ -208,8 +215,58 @@ fn gpu_suite(json: bool) -> Result<Value> {
     Ok(Value::Array(runs))
 }
 
+/// `confmap build SCENE --backend gpu|cpu` as child processes of this binary, `runs` times each,
+/// alternating, on `ctx`'s backend (`WGPU_BACKEND`): wall clock seconds, medians, and their
+/// ratio `cpu / gpu` (issue 20 item 3: ≥ 0.3 for W1 occupancy on llvmpipe).
+#[cfg(feature = "gpu")]
+fn whole_processes(scene: &str, ctx: &crate::gpu::GpuContext, runs: usize) -> Result<Value> {
+    let exe = std::env::current_exe()
+        .map_err(|e| Error::runtime(format!("bench: the running binary: {e}")))?;
+    let dir = tempfile::tempdir()
+        .map_err(|e| Error::runtime(format!("bench: a temporary folder: {e}")))?;
+    let backend = format!("{:?}", ctx.info.backend).to_lowercase();
+    let (mut gpu, mut cpu) = (Vec::new(), Vec::new());
+    for _ in 0..runs.max(1) {
+        for (be, out) in [("gpu", &mut gpu), ("cpu", &mut cpu)] {
+            let file = dir.path().join(format!("{be}.cspace"));
+            let _ = std::fs::remove_file(&file);
+            let t = std::time::Instant::now();
+            let o = std::process::Command::new(&exe)
+                .args(["build", scene, "--backend", be, "-o"])
+                .arg(&file)
+                .env("WGPU_BACKEND", &backend)
+                .env_remove("CONFMAP_TRACE")
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .output()
+                .map_err(|e| Error::runtime(format!("bench: {}: {e}", crate::term::shown(&exe))))?;
+            if !o.status.success() {
+                return Err(Error::runtime(format!(
+                    "bench: `confmap build {scene} --backend {be}` failed: {}",
+                    String::from_utf8_lossy(&o.stderr).trim()
+                )));
+            }
+            out.push(t.elapsed().as_secs_f64());
+        }
+    }
+    let (g, c) = (
+        crate::bench::median(gpu.clone()),
+        crate::bench::median(cpu.clone()),
+    );
+    Ok(serde_json::json!({
+        "scene": scene,
+        "backend": backend,
+        "runs": runs,
+        "gpu_s": gpu,
+        "cpu_s": cpu,
+        "gpu_median_s": g,
+        "cpu_median_s": c,
+        "gpu_over_cpu": c / g,
+    }))
+}
+
 #[cfg(not(feature = "gpu"))]
-fn gpu_suite(_json: bool) -> Result<Value> {
+fn gpu_suite(_json: bool, _runs: usize) -> Result<Value> {
     Err(Error::runtime(
         "bench --suite gpu: this binary was built without the `gpu` feature",
     ))

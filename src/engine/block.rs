@@ -59,6 +59,12 @@ pub const LEAF_CONFIGS: usize = 16;
 pub const TREE_CONFIGS: usize = 16;
 pub const TREE_REACH: f32 = 2.0;
 
+/// The level a block's bound must clear for the free rule (see the module comment): `thr`
+/// (occupancy) or `max(cap, thr + 2·band)` (clearance), plus [`SETTLE_MARGIN`].
+pub fn free_level(thr: f32, cap: Option<f32>) -> f32 {
+    cap.map_or(thr, |c| c.max(thr + 2.0 * BAND_MM)) + SETTLE_MARGIN
+}
+
 /// What the block stage did for one pair table (or a sum of them).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct BlockStats {
@@ -171,6 +177,19 @@ impl BlockGeometry {
         }
     }
 
+    /// The block `lo .. hi` (of more than one configuration) halved along [`Self::split_axis`]:
+    /// the upper half first, then the lower (push order: the lower half is popped next).
+    pub fn halves(&self, lo: Vec<usize>, hi: Vec<usize>) -> [(Vec<usize>, Vec<usize>); 2] {
+        let a = self
+            .split_axis(&lo, &hi)
+            .expect("a block of > 1 configuration");
+        let mid = (lo[a] + hi[a]) / 2;
+        let (mut hi1, mut lo2) = (hi.clone(), lo.clone());
+        hi1[a] = mid;
+        lo2[a] = mid;
+        [(lo2, hi), (lo, hi1)]
+    }
+
     /// The axis to halve: the largest contribution to `D` among axes with more than one value.
     fn split_axis(&self, lo: &[usize], hi: &[usize]) -> Option<usize> {
         (0..lo.len())
@@ -208,7 +227,7 @@ pub fn eval_pair(
         }
         stats.exact_configs = 1;
     } else if n > 0 {
-        let free_at = cap.map_or(job.thr, |c| c.max(job.thr + 2.0 * BAND_MM)) + SETTLE_MARGIN;
+        let free_at = free_level(job.thr, cap);
         let hit_at = cap.is_none().then_some(job.thr - SETTLE_MARGIN);
         // Tasks are runs of first-axis values (contiguous in the table): enough of them to
         // keep every thread busy while blocks can still span several values.
@@ -323,18 +342,9 @@ impl Task<'_, '_> {
                 progress.inc(len as u64);
                 continue;
             }
-            let a = self
-                .geo
-                .split_axis(&lo, &hi)
-                .expect("a block of > 1 configuration");
-            let mid = (lo[a] + hi[a]) / 2;
-            let (mut hi1, mut lo2) = (hi.clone(), lo.clone());
-            hi1[a] = mid;
-            lo2[a] = mid;
             // The far half first on the stack, so the near half (lower indices) runs next and
             // the witness hint follows the table's order.
-            stack.push((lo2, hi));
-            stack.push((lo, hi1));
+            stack.extend(self.geo.halves(lo, hi));
         }
         st
     }
@@ -395,6 +405,98 @@ impl Task<'_, '_> {
             .sum::<usize>()
             - self.base
     }
+}
+
+/// The gpu backend's block stage (issue 19 item 3): the same blocks, bound `D` and free rule
+/// as [`eval_pair`], by bounds alone (root spheres and capsules: `far(k, level)` proves every
+/// sample pair of configuration `k` farther than `level`), and the configurations of leaf
+/// blocks the rule leaves, each tested by `far` at `reach` (the kernels' cull radius): those
+/// that fail are the survivors, returned sorted, for the traversal kernel. `geo.strides` give
+/// each axis' step of the linear index `k`. The survivors' exact queries run on the GPU; the
+/// rest are free and saturated (the kernel's table starts so).
+///
+/// Why on the host: the recursion is adaptive and branchy, and its work follows the boundary
+/// of the C-obstacle (W1's gun–gun table: see `docs/gpu.md` for the counts against the
+/// one-axis B-blocks of the former `cull.wgsl`), while a GPU pass per level of the recursion
+/// would cost a round trip each. The traversals, the expensive part, stay on the
+/// GPU. Why bounds alone: on W1 every configuration that fails the per-configuration bounds
+/// lies in a block the tree queries do not settle either (179 567 of 179 567), and a tree
+/// query on the host is the work the GPU is there for.
+pub fn bound_survivors(
+    geo: &BlockGeometry,
+    free_at: f32,
+    reach: f32,
+    far: &(dyn Fn(usize, f32) -> bool + Sync),
+    progress: &indicatif::ProgressBar,
+) -> (Vec<u32>, BlockStats) {
+    let k = geo.dims.len();
+    let n: usize = geo.dims.iter().product();
+    if n == 0 {
+        return (Vec::new(), BlockStats::default());
+    }
+    if k == 0 {
+        // Two fixed bodies: one configuration.
+        progress.inc(1);
+        let surv = if far(0, reach) { vec![] } else { vec![0] };
+        let st = BlockStats {
+            exact_configs: surv.len() as u64,
+            free_configs: 1 - surv.len() as u64,
+            ..Default::default()
+        };
+        return (surv, st);
+    }
+    // Tasks: runs of first-axis values, as `eval_pair`.
+    let n0 = geo.dims[0];
+    let rows = (n0 / (8 * rayon::current_num_threads())).max(1);
+    let parts: Vec<(Vec<u32>, BlockStats)> = (0..n0.div_ceil(rows))
+        .into_par_iter()
+        .map(|t| {
+            let mut lo = vec![0; k];
+            let mut hi = geo.dims.clone();
+            lo[0] = t * rows;
+            hi[0] = (lo[0] + rows).min(n0);
+            let lin = |idx: &[usize]| idx.iter().zip(&geo.strides).map(|(i, s)| i * s).sum();
+            let (mut surv, mut st) = (Vec::new(), BlockStats::default());
+            let mut rep = vec![0usize; k];
+            let mut stack = vec![(lo, hi)];
+            while let Some((lo, hi)) = stack.pop() {
+                let len: usize = lo.iter().zip(&hi).map(|(l, h)| h - l).product();
+                if len <= LEAF_CONFIGS {
+                    let mut idx = lo.clone();
+                    loop {
+                        let c = lin(&idx);
+                        if !far(c, reach) {
+                            surv.push(c as u32);
+                        }
+                        if !odometer(&mut idx, &lo, &hi) {
+                            break;
+                        }
+                    }
+                    st.exact_configs += len as u64;
+                    progress.inc(len as u64);
+                    continue;
+                }
+                let d_block = geo.representative(&lo, &hi, &mut rep);
+                st.blocks_tested += 1;
+                if far(lin(&rep), free_at + d_block) {
+                    st.free_blocks += 1;
+                    st.free_configs += len as u64;
+                    progress.inc(len as u64);
+                    continue;
+                }
+                stack.extend(geo.halves(lo, hi));
+            }
+            (surv, st)
+        })
+        .collect();
+    let mut st = BlockStats::default();
+    let mut surv = Vec::new();
+    for (s, b) in parts {
+        surv.extend(s);
+        st.merge(&b);
+    }
+    surv.par_sort_unstable();
+    (surv, st)
 }
 
 /// Next multi-index of the box `lo .. hi` in row-major order; false after the last.

@@ -74,17 +74,20 @@ pub fn run(ctx: Option<&GpuContext>, scenes: &[&str], clearance: bool) -> Result
     }))
 }
 
-/// Per stage: configurations in, survivors out, work, seconds, rounds and saves (`plain`), and
-/// from the debug run (`dbg`) the blocks, traversal steps and the active-lane fraction; and
-/// the longest dispatch of either stage (issue 20 item 2).
+/// Per stage: configurations in, blocks, survivors out, work, seconds, rounds and saves
+/// (`plain`), and from the debug run (`dbg`) the traversal steps and the active-lane fraction;
+/// and the longest dispatch (issue 20 item 2).
 pub fn stages_json(plain: &super::pair_query::Stats, dbg: &super::pair_query::Stats) -> Value {
     json!({
-        "cull": {
+        // The block stage (issue 19 item 3, on the CPU): blocks settled by bounds.
+        "blocks": {
             "configs_in": plain.configs,
-            "b_blocks_tested": dbg.blocks,
-            "b_blocks_culled_whole": dbg.blocks_culled,
+            "blocks_tested": plain.blocks.blocks_tested,
+            "blocks_free": plain.blocks.free_blocks,
+            "configs_free_by_blocks": plain.blocks.free_configs,
+            "configs_by_bounds_one_by_one": plain.blocks.exact_configs,
             "survivors_out": plain.survivors,
-            "seconds": plain.cull_s,
+            "seconds": plain.blocks_s,
         },
         "traversal": {
             "survivors_in": plain.survivors,

@@ -1,11 +1,12 @@
 //! The `gpu` backend: the same pair decomposition as the `cpu` backend (`engine::pairs`),
-//! each pair table computed by the `pair_query` kernel tile by tile, then folded and packed
+//! each pair table settled block by block on the CPU (`engine::block::bound_survivors`) and
+//! its survivors traversed by the `pair_query` kernel batch by batch, then folded and packed
 //! on the CPU by `engine::finish` (shared with the `cpu` backend).
 
 use std::time::Instant;
 
 use crate::engine::cpu::Prepared;
-use crate::engine::{self, BuildOptions, BuildOutput, PairTable};
+use crate::engine::{self, block, BuildOptions, BuildOutput, PairTable};
 use crate::error::Result;
 use crate::scene::Scene;
 
@@ -54,19 +55,20 @@ pub fn pair_tables_stats(
     } else {
         Mode::Threshold
     };
-    let plans: Vec<PairPlan> = engine::jobs_for(scene, opts)
+    let jobs = engine::jobs_for(scene, opts);
+    let plans: Vec<PairPlan> = jobs
         .iter()
         .map(|j| PairPlan::new(scene, &prep, &pack, j, cap))
         .collect();
     let t_plans = Instant::now();
-    // Tile buffers no longer than the longest pair table needs: a small scene on a GPU would
-    // otherwise hold buffers for 2²³ configurations.
+    // Batch buffers no longer than the longest pair table needs: a small scene on a GPU would
+    // otherwise hold buffers for 2²³ survivors.
     let longest = plans.iter().map(|p| p.len()).max().unwrap_or(0);
     let max_tile = pair_query::max_tile(ctx, mode).min(longest.next_multiple_of(64).max(64));
     let bufs = Buffers::new(ctx, &pack, max_tile, mode)?;
     if engine::trace() {
         eprintln!(
-            "trace: gpu setup: trees and plans {:.3} s, tile buffers {:.3} s",
+            "trace: gpu setup: trees and plans {:.3} s, batch buffers {:.3} s",
             (t_plans - t_setup).as_secs_f64(),
             t_plans.elapsed().as_secs_f64()
         );
@@ -77,7 +79,7 @@ pub fn pair_tables_stats(
     }
     let mut tables = Vec::with_capacity(plans.len());
     let mut total = pair_query::Stats::default();
-    for plan in &plans {
+    for (plan, job) in plans.iter().zip(&jobs) {
         let t1 = Instant::now();
         let mut kernel = PairKernel::new(ctx, &bufs, plan, mode)?;
         kernel.debug = debug;
@@ -88,26 +90,39 @@ pub fn pair_tables_stats(
             clearance: cap.map(|c| vec![c; n]),
             pair: Some((plan.a, plan.b)),
         };
-        let mut stats = pair_query::Stats::default();
-        for (start, len) in pair_query::tiles(n, max_tile) {
-            // The bar advances per round of the traversal stage (issue 20 item 2).
-            let out = kernel.run_tile(start, len, &mut |k| pb.inc(k))?;
+        // The block stage (issue 19 item 3): whole blocks settled by bounds, the survivors
+        // left for the kernel. The bar advances as blocks settle, then per round.
+        let geo = plan.block_geometry(scene, &prep, job);
+        let free_at = block::free_level(plan.params.thr, cap);
+        let far = |k: usize, level: f32| plan.far(k, level);
+        let (survivors, blocks) =
+            block::bound_survivors(&geo, free_at, plan.params.reach, &far, &pb);
+        let mut stats = pair_query::Stats {
+            configs: n as u64,
+            blocks,
+            blocks_s: t1.elapsed().as_secs_f64(),
+            ..Default::default()
+        };
+        for batch in pair_query::batches(&survivors, max_tile) {
+            let out = kernel.run_survivors(batch, &mut |k| pb.inc(k))?;
             stats.merge(&out.stats);
-            scatter_tile(plan, start, len, &out, &mut table);
+            scatter(plan, &out, &mut table);
         }
         if engine::trace() {
             eprintln!(
-                "trace: gpu pair {}-{} on {} configs: {:.3} s; cull {:.3} s, {} of {} B-blocks \
-                 culled whole, {} survivors; traversal {:.3} s in {} rounds ({} traversals \
-                 saved and resumed), {} steps (max {}, stack {}), active lanes {}; longest \
-                 dispatch {:.1} ms",
+                "trace: gpu pair {}-{} on {} configs: {:.3} s; blocks {:.3} s: {} tested, {} \
+                 free ({} configs), {} configs by bounds one by one, {} survivors; traversal \
+                 {:.3} s in {} rounds ({} traversals saved and resumed), {} steps (max {}, \
+                 stack {}), active lanes {}; longest dispatch {:.1} ms",
                 scene.bodies[plan.a].name,
                 scene.bodies[plan.b].name,
                 n,
                 t1.elapsed().as_secs_f64(),
-                stats.cull_s,
-                stats.blocks_culled,
-                stats.blocks,
+                stats.blocks_s,
+                stats.blocks.blocks_tested,
+                stats.blocks.free_blocks,
+                stats.blocks.free_configs,
+                stats.blocks.exact_configs,
                 stats.survivors,
                 stats.query_s,
                 stats.rounds,
@@ -129,23 +144,14 @@ pub fn pair_tables_stats(
     Ok((tables, total))
 }
 
-/// Put a tile's results into the pair table (through the plan's scatter when A's joints do
+/// Put a batch's results into the pair table (through the plan's scatter when A's joints do
 /// not all come before B's).
-pub fn scatter_tile(plan: &PairPlan, start: usize, len: usize, out: &TileOut, t: &mut PairTable) {
-    if plan.scatter.is_none() {
-        for (lin, c) in t.codes[start..start + len].iter_mut().enumerate() {
-            *c = out.code(lin);
-        }
+pub fn scatter(plan: &PairPlan, out: &TileOut, t: &mut PairTable) {
+    for (i, &k) in out.survivors.iter().enumerate() {
+        let at = plan.table_index(k as usize);
+        t.codes[at] = out.codes[i];
         if let (Some(d), Some(s)) = (t.clearance.as_mut(), out.clearance.as_ref()) {
-            d[start..start + len].copy_from_slice(&s[..len]);
-        }
-        return;
-    }
-    for lin in 0..len {
-        let k = plan.table_index(start + lin);
-        t.codes[k] = out.code(lin);
-        if let (Some(d), Some(s)) = (t.clearance.as_mut(), out.clearance.as_ref()) {
-            d[k] = s[lin];
+            d[at] = s[i];
         }
     }
 }

@@ -18,10 +18,8 @@ pub enum Require {
 }
 
 /// The compute stages, each a file in `shaders/` with `common.wgsl` prepended.
-pub const STAGES: &[(&str, &str)] = &[
-    ("cull", include_str!("../../shaders/cull.wgsl")),
-    ("pair_query", include_str!("../../shaders/pair_query.wgsl")),
-];
+pub const STAGES: &[(&str, &str)] =
+    &[("pair_query", include_str!("../../shaders/pair_query.wgsl"))];
 
 /// Shared structs and helpers, prepended to every stage.
 pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
@@ -73,6 +71,58 @@ fn compile_query(
     Ok((p.pop().expect("two entry points"), m))
 }
 
+/// One dispatch of `pipeline` that does nothing: zeroed parameters (`len` 0, `budget` 0, no
+/// resume), so every lane leaves at once; tiny buffers for its bindings.
+fn warm_up(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    pipeline: &wgpu::ComputePipeline,
+    clearance: bool,
+) {
+    use wgpu::BufferUsages as U;
+    let buf = |usage: U| {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("warm-up"),
+            size: std::mem::size_of::<super::structs::PairParams>() as u64,
+            usage,
+            mapped_at_creation: false,
+        })
+    };
+    let bufs: Vec<(u32, wgpu::Buffer)> = [
+        (0, U::UNIFORM),
+        (1, U::STORAGE),
+        (2, U::STORAGE),
+        (3, U::STORAGE),
+        (4, U::STORAGE),
+        (5, U::STORAGE),
+        (6, U::STORAGE),
+    ]
+    .into_iter()
+    .filter(|&(b, _)| clearance || b != 5)
+    .map(|(b, u)| (b, buf(u)))
+    .collect();
+    let entries: Vec<wgpu::BindGroupEntry> = bufs
+        .iter()
+        .map(|(b, buf)| wgpu::BindGroupEntry {
+            binding: *b,
+            resource: buf.as_entire_binding(),
+        })
+        .collect();
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("warm-up"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &entries,
+    });
+    let mut enc = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.dispatch_workgroups(1, 1, 1);
+    }
+    queue.submit([enc.finish()]);
+}
+
 /// The full WGSL source of a stage (WGSL has no includes).
 pub fn shader_source(stage: &str) -> Option<String> {
     STAGES
@@ -89,8 +139,6 @@ pub struct GpuContext {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub info: wgpu::AdapterInfo,
-    /// Stage `cull` (`shaders/cull.wgsl`).
-    pub cull_pipeline: wgpu::ComputePipeline,
     /// Stage `pair_query`'s entry points.
     pub threshold_pipeline: wgpu::ComputePipeline,
     pub min_distance_pipeline: wgpu::ComputePipeline,
@@ -125,12 +173,10 @@ pub struct Setup {
     pub pipelines_s: f64,
 }
 
-/// Default cap on a tile on GPUs. A tile is one dispatch of stage `cull`, and its length
-/// also paces the progress bar.
+/// Default cap on a batch of survivors (one upload and read-back) on GPUs.
 pub const DEFAULT_TILE: usize = 1 << 23;
-/// The same on software adapters: 2²⁰ configurations keep a cull dispatch near 45 ms on
-/// llvmpipe on this 2-core machine (W1's largest pair table: 1.17 M configurations culled in
-/// 52 ms).
+/// The same on software adapters: smaller, so the host holds less (W1's gun–gun table has
+/// 179 567 survivors, one batch).
 pub const SOFTWARE_TILE: usize = 1 << 20;
 
 impl GpuContext {
@@ -218,10 +264,15 @@ impl GpuContext {
         let src = shader_source("pair_query").expect("stage exists");
         let (threshold_pipeline, min_distance_pipeline) =
             compile_query(&device, &src).map_err(rejected)?;
-        let src = shader_source("cull").expect("stage exists");
-        let cull_pipeline = compile(&device, "cull", &src, &["cull_main"])
-            .map_err(rejected)?
-            .remove(0);
+        // Drivers may compile a pipeline on its first dispatch (llvmpipe does: 0.6 s on W1's
+        // first traversal round, counted as a dispatch); an empty dispatch of each now puts
+        // that into `pipelines_s`, where `build --json` reports it (issue 20 item 3).
+        for (p, clearance) in [(&threshold_pipeline, false), (&min_distance_pipeline, true)] {
+            warm_up(&device, &queue, p, clearance);
+        }
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| rejected(format!("poll: {e}")))?;
         let setup = Setup {
             adapter_s: t_adapter,
             device_s: t_device - t_adapter,
@@ -237,7 +288,6 @@ impl GpuContext {
             queue,
             max_groups_x: limits.max_compute_workgroups_per_dimension,
             info,
-            cull_pipeline,
             threshold_pipeline,
             min_distance_pipeline,
             max_binding,

@@ -2,11 +2,12 @@
 //! backend outside the ±`BAND_MM` band around δ.
 //!
 //! Pipeline: `context` (device setup, built once) → `pack` (trees, pair decomposition, chain
-//! poses and the culls' world points, shared with the CPU) → per tile of a pair table two
-//! stages, `shaders/cull.wgsl` (bounds and compaction; CPU twin `twin_cull`) and
-//! `shaders/pair_query.wgsl` (one traversal per survivor; CPU twin `twin_pair_query`), hosted
-//! by `pair_query` → `build` (pair tables, folded on the CPU by `engine::finish`). `bench`
-//! times it against the `cpu` backend, stage by stage.
+//! poses and the bounds' world points, shared with the CPU) → per pair table the block stage
+//! (`engine::block::bound_survivors` on the CPU: whole blocks settled by bounds, the
+//! survivors listed) and, per batch of survivors, `shaders/pair_query.wgsl` (one traversal
+//! per survivor; CPU twin `twin_pair_query`), hosted by `pair_query` → `build` (pair tables,
+//! folded on the CPU by `engine::finish`). `bench` times it against the `cpu` backend, stage
+//! by stage.
 
 pub mod bench;
 pub mod build;
@@ -14,7 +15,6 @@ pub mod context;
 pub mod pack;
 pub mod pair_query;
 pub mod structs;
-pub mod twin_cull;
 pub mod twin_pair_query;
 
 pub use build::build_gpu;

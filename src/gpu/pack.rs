@@ -6,6 +6,7 @@
 //! does not depend on the prefix, so the pair table lives on the remaining joints only and
 //! `combine::fold` broadcasts it over the shared ones.
 
+use crate::engine::block::BlockGeometry;
 use crate::engine::cpu::Prepared;
 use crate::engine::pairs::{embed_offsets, PairJob};
 use crate::engine::query::BAND_MM;
@@ -13,7 +14,7 @@ use crate::engine::sphere_tree::Node;
 use crate::math::Iso;
 use crate::scene::Scene;
 
-use super::structs::{GpuPose, PairParams, CULL_BLOCK, CULL_SUB};
+use super::structs::{GpuPose, PairParams};
 
 /// All bodies' trees, concatenated; node links and leaf ranges stay body-local.
 pub struct ScenePack {
@@ -55,64 +56,31 @@ pub struct PairPlan {
     /// Where configuration `(ia, ib)` goes in the table over `joints`; `None` when it is
     /// `ia * nb + ib` (A's joints all before B's).
     pub scatter: Option<(Vec<usize>, Vec<usize>)>,
-    /// Stage `cull`'s inputs (`shaders/cull.wgsl`): per pose of A then B, the world root
-    /// centre with the root radius in `w`, and the world capsule end points; then per B-block
-    /// of `CULL_BLOCK` columns its representative root centre with root radius plus spread,
-    /// and its representative capsule with the capsule spread in `w`. See [`cull_data`].
+    /// The block stage's inputs ([`cull_data`]): per pose of A then B, the world root centre
+    /// with the root radius in `w`, and the world capsule end points.
     pub cull: Vec<[f32; 4]>,
-    /// Everything but the tile fields (`start`, `len`, `row_pitch`, `row0`).
+    /// The joints of chains A and B the table's kernel index `k = ia·nb + ib` runs over:
+    /// A's (row-major in this order) then B's; the first `na_axes` are A's.
+    pub axes: Vec<usize>,
+    pub na_axes: usize,
+    /// Everything but the batch fields (`start`, `len`, `row_pitch`, `resume`, `budget`).
     pub params: PairParams,
 }
 
-/// Stage `cull`'s inputs for chains A (poses `pa`) and B (`pb`): the world points the `cpu`
-/// backend's culls use (`cpu::eval_pair`: `transform_point3a` of the root centre, capsule
-/// end points by `Capsule::transformed`), identical f32 values, and per B-block of
-/// `CULL_BLOCK` consecutive columns, then per sub-block of `CULL_SUB` of them, the middle
-/// pose's points with the block's spread: the
-/// largest distance [mm] of any pose's root centre (capsule end point) from the middle one's,
-/// in f64 from those f32 values, rounded up by 1e-6 relative plus 1e-3 mm so the f32 sums of
-/// `cull.wgsl` never shrink a bound.
+/// The bounds' inputs for chains A (poses `pa`) and B (`pb`): per pose of A then B, the world
+/// root centre with the root radius in `w`, then the world capsule end points — the points the
+/// `cpu` backend's bounds use (`cpu::eval_pair`: `transform_point3a` of the root centre,
+/// capsule end points by `Capsule::transformed`), identical f32 values.
 pub fn cull_data(prep: &Prepared, a: usize, b: usize, pa: &[Iso], pb: &[Iso]) -> Vec<[f32; 4]> {
     use crate::math::Vec3A;
-    let per_block = 3 * (1 + CULL_BLOCK / CULL_SUB);
-    let mut out =
-        Vec::with_capacity(3 * (pa.len() + pb.len()) + per_block * pb.len().div_ceil(CULL_BLOCK));
-    let world = |body: usize, t: &Iso| {
-        let root = prep.trees[body].root();
-        let c = t.transform_point3a(Vec3A::from_array(root.center));
-        let (p0, p1) = prep.capsules[body].transformed(t);
-        (c, root.radius, p0, p1)
-    };
+    let mut out = Vec::with_capacity(3 * (pa.len() + pb.len()));
     let v4 = |v: Vec3A, w: f32| [v.x, v.y, v.z, w];
     for (body, poses) in [(a, pa), (b, pb)] {
+        let root = prep.trees[body].root();
         for t in poses {
-            let (c, r, p0, p1) = world(body, t);
-            out.extend([v4(c, r), v4(p0, 0.0), v4(p1, 0.0)]);
-        }
-    }
-    let wb: Vec<_> = pb.iter().map(|t| world(b, t)).collect();
-    // Largest distance of `pts` from `rep`, rounded up (see above).
-    let spread = |pts: &mut dyn Iterator<Item = Vec3A>, rep: Vec3A| {
-        let s = pts
-            .map(|p| (p.as_dvec3() - rep.as_dvec3()).length())
-            .fold(0.0, f64::max);
-        (s * (1.0 + 1e-6) + 1e-6 * rep.as_dvec3().length() + 1e-3) as f32
-    };
-    // A block's (or sub-block's) representative points and spreads, padded to
-    // CULL_BLOCK / CULL_SUB sub-blocks per block (a short last block repeats its last
-    // sub-block; the kernel never reads past the columns it has).
-    let bound = |blk: &[(Vec3A, f32, Vec3A, Vec3A)]| {
-        let (c, r, p0, p1) = blk[blk.len() / 2];
-        let s_sphere = spread(&mut blk.iter().map(|w| w.0), c);
-        let s_capsule =
-            spread(&mut blk.iter().map(|w| w.2), p0).max(spread(&mut blk.iter().map(|w| w.3), p1));
-        [v4(c, r + s_sphere), v4(p0, s_capsule), v4(p1, 0.0)]
-    };
-    for blk in wb.chunks(CULL_BLOCK) {
-        out.extend(bound(blk));
-        let subs: Vec<_> = blk.chunks(CULL_SUB).collect();
-        for k in 0..CULL_BLOCK / CULL_SUB {
-            out.extend(bound(subs[k.min(subs.len() - 1)]));
+            let c = t.transform_point3a(Vec3A::from_array(root.center));
+            let (p0, p1) = prep.capsules[body].transformed(t);
+            out.extend([v4(c, root.radius), v4(p0, 0.0), v4(p1, 0.0)]);
         }
     }
     out
@@ -175,10 +143,63 @@ impl PairPlan {
             nb,
             scatter: (!contiguous).then_some((off_a, off_b)),
             cull: cull_data(prep, job.a, job.b, &pa, &pb),
-            params: PairParams {
-                blocks: nb.div_ceil(CULL_BLOCK) as u32,
-                ..params
-            },
+            axes: sa.iter().chain(&sb).copied().collect(),
+            na_axes: sa.len(),
+            params,
+        }
+    }
+
+    /// True when root spheres or capsules prove every sample pair of kernel configuration `k`
+    /// farther than `level` (the `cpu` backend's `beyond_by_bounds`, on the same f32 points).
+    pub fn far(&self, k: usize, level: f32) -> bool {
+        use crate::engine::capsule;
+        use crate::math::Vec3A;
+        let c = &self.cull;
+        let (a, b) = (3 * (k / self.nb), 3 * (self.na + k % self.nb));
+        let v = |i: usize| Vec3A::new(c[i][0], c[i][1], c[i][2]);
+        capsule::sphere_lower_bound(v(a), c[a][3], v(b), c[b][3]) > level
+            || capsule::lower_bound(
+                (v(a + 1), v(a + 2)),
+                self.params.cap_a.radius,
+                (v(b + 1), v(b + 2)),
+                self.params.cap_b.radius,
+            ) > level
+    }
+
+    /// The block stage's geometry over the kernel's axes ([`PairPlan::axes`]): values per
+    /// axis, each axis' step of `k`, and the bound's mm per step (`engine::block::weights`).
+    pub fn block_geometry(&self, scene: &Scene, prep: &Prepared, job: &PairJob) -> BlockGeometry {
+        let w = crate::engine::block::weights(scene, prep, job);
+        let na_axes = self.na_axes;
+        let dims: Vec<usize> = self
+            .axes
+            .iter()
+            .map(|&j| scene.joints[j].axis.count)
+            .collect();
+        // Row-major within each chain, A's index times nb.
+        let mut strides = vec![0usize; dims.len()];
+        let mut s = 1;
+        for i in (na_axes..dims.len()).rev() {
+            strides[i] = s;
+            s *= dims[i];
+        }
+        let mut s = self.nb;
+        for i in (0..na_axes).rev() {
+            strides[i] = s;
+            s *= dims[i];
+        }
+        let per_step = self
+            .axes
+            .iter()
+            .map(|j| {
+                let k = job.joints.iter().position(|x| x == j).expect("chain joint");
+                w[k] * scene.joints[*j].axis.step.to_radians()
+            })
+            .collect();
+        BlockGeometry {
+            dims,
+            strides,
+            per_step,
         }
     }
 

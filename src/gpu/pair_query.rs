@@ -1,21 +1,19 @@
-//! Host side of a pair table's two stages (issue 10): `shaders/cull.wgsl` (CPU twin
-//! `twin_cull`) proves configurations free by bounds, whole B-blocks at once, and compacts
-//! the rest into a survivor list; `shaders/pair_query.wgsl` (CPU twin `twin_pair_query`)
-//! traverses the survivors with persistent lanes that take them from a queue in rounds, so no
-//! lane idles on a settled configuration or on a short traversal, and no round runs more than
-//! its step budget per lane: a traversal still in flight is saved and resumed by the next round
-//! (issue 20), so none is ever cut short, restarted or refused for its length. The table is
-//! cut into tiles so no binding exceeds the adapter's `max_storage_buffer_binding_size`; each
-//! stage dispatches in 2-D when it needs more than `max_groups_x` workgroups. Only the
-//! survivor count (between the stages) and the survivors' results come back.
+//! Host side of a pair table's traversal stage (issues 10, 19, 20): the block stage
+//! (`engine::block::bound_survivors`, on the CPU) settles whole blocks of configurations by
+//! bounds and leaves a sorted survivor list; `shaders/pair_query.wgsl` (CPU twin
+//! `twin_pair_query`) traverses the survivors with persistent lanes that take them from a
+//! queue in rounds, so no lane idles on a short traversal, and no round runs more than its
+//! step budget per lane: a traversal still in flight is saved and resumed by the next round
+//! (issue 20), so none is ever cut short, restarted or refused for its length. The list goes
+//! to the GPU in batches no binding exceeds (`max_storage_buffer_binding_size`); only the
+//! survivors' results come back.
 
 use crate::error::{Error, Result};
 
 use super::context::GpuContext;
 use super::pack::{PairPlan, ScenePack};
-use super::structs::{
-    PairParams, CODES_PER_WORD, CODE_SHIFT, LOCAL_BITS, SLOT_WORDS, STATS_WORDS, WORKGROUP,
-};
+use super::structs::{PairParams, CODE_SHIFT, LOCAL_BITS, SLOT_WORDS, STATS_WORDS, WORKGROUP};
+use crate::engine::block::BlockStats;
 
 /// Stats words the host reads or sets (`common.wgsl`).
 const STAT_NEXT: usize = 8;
@@ -61,27 +59,30 @@ pub enum Mode {
     MinDistance,
 }
 
-/// One tile's results: codes packed 4 bits per configuration (8 per word), and the f32
-/// clearance per configuration in `MinDistance` mode (the host expands the survivors'
-/// results: configurations stage `cull` settled have code 0 and clearance `cap`).
+/// One batch's results, per survivor in the order given: its code and, in `MinDistance`
+/// mode, its f32 clearance (the configurations the block stage settled have code 0 and
+/// clearance `cap`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TileOut {
-    pub codes: Vec<u32>,
-    pub clearance: Option<Vec<f32>>,
-    /// Stage `cull`'s survivors, tile-local, in the order of the GPU's list (any order).
+    /// The batch's survivors, relative to its `start`.
     pub survivors: Vec<u32>,
+    pub codes: Vec<u8>,
+    pub clearance: Option<Vec<f32>>,
     pub stats: Stats,
 }
 
-/// What a tile's stages did (the stats words at the head of `work`, `common.wgsl`), and how
-/// long each stage took on the host's clock (submit to read-back). `survivors` and
-/// `overflow` are always counted; the rest only when the kernels run with `debug` set
-/// ([`PairKernel::debug`]), else zero.
+/// What a pair table's stages did: the block stage's figures, and the stats words at the head
+/// of `work` (`common.wgsl`) with how long each stage took on the host's clock.
+/// `survivors` and `overflow` are always counted; the steps, lanes and high-water marks only
+/// when the kernel runs with `debug` set ([`PairKernel::debug`]), else zero.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Stats {
-    /// Configurations given to stage `cull`.
+    /// Configurations of the pair tables.
     pub configs: u64,
-    /// Configurations stage `cull` left for the traversal stage.
+    /// The block stage: blocks tested and settled, configurations left to the bounds one by
+    /// one (`exact_configs`).
+    pub blocks: BlockStats,
+    /// Configurations the block stage left for the traversal stage.
     pub survivors: u64,
     /// Traversals that overflowed their stack or were cut short by the driver (a fault:
     /// never dropped).
@@ -92,9 +93,6 @@ pub struct Stats {
     pub max_steps: u32,
     /// All node-pair steps.
     pub steps: u64,
-    /// B-blocks stage `cull` tested, and those it culled whole.
-    pub blocks: u64,
-    pub blocks_culled: u64,
     /// Per 8-lane group, 8 × its longest traversal, summed: `steps / lane_steps` is the
     /// fraction of lanes busy in the traversal stage.
     pub lane_steps: u64,
@@ -102,12 +100,13 @@ pub struct Stats {
     /// budget and resumed by the next round.
     pub rounds: u64,
     pub saved: u64,
-    /// Seconds in stage `cull` and in stage `pair_query` (host clock, read-back included).
-    pub cull_s: f64,
+    /// Seconds in the block stage (CPU) and in stage `pair_query` (host clock, upload and
+    /// read-back included).
+    pub blocks_s: f64,
     pub query_s: f64,
-    /// The longest dispatch of either stage, submit to read-back of the stats words (issue 20
-    /// item 2: the bound each dispatch's work is chosen to keep); for a batch of rounds
-    /// submitted together, the batch's time over its rounds.
+    /// The longest dispatch, submit to read-back of the stats words (issue 20 item 2: the
+    /// bound each dispatch's work is chosen to keep); for a batch of rounds submitted
+    /// together, the batch's time over its rounds.
     pub longest_dispatch_s: f64,
 }
 
@@ -119,8 +118,6 @@ impl Stats {
             stack_high_water: w[2],
             max_steps: w[3],
             steps: w[4] as u64,
-            blocks: w[5] as u64,
-            blocks_culled: w[6] as u64,
             lane_steps: w[7] as u64,
             ..Default::default()
         }
@@ -134,12 +131,11 @@ impl Stats {
         self.stack_high_water = self.stack_high_water.max(o.stack_high_water);
         self.max_steps = self.max_steps.max(o.max_steps);
         self.steps += o.steps;
-        self.blocks += o.blocks;
-        self.blocks_culled += o.blocks_culled;
+        self.blocks.merge(&o.blocks);
         self.lane_steps += o.lane_steps;
         self.rounds += o.rounds;
         self.saved += o.saved;
-        self.cull_s += o.cull_s;
+        self.blocks_s += o.blocks_s;
         self.query_s += o.query_s;
         self.longest_dispatch_s = self.longest_dispatch_s.max(o.longest_dispatch_s);
     }
@@ -150,25 +146,23 @@ impl Stats {
     }
 }
 
-impl TileOut {
-    /// Code of tile-local configuration `lin`.
-    #[inline]
-    pub fn code(&self, lin: usize) -> u8 {
-        ((self.codes[lin / CODES_PER_WORD] >> ((lin % CODES_PER_WORD) * 4)) & 0xF) as u8
+/// Batches of a sorted survivor list: each at most `max` survivors, all within `2^LOCAL_BITS`
+/// of the batch's first (list entries hold `k − first` in their low bits).
+pub fn batches(survivors: &[u32], max: usize) -> Vec<&[u32]> {
+    let mut out = Vec::new();
+    let mut rest = survivors;
+    while let Some(&first) = rest.first() {
+        let span = rest.partition_point(|&k| ((k - first) as u64) < 1 << LOCAL_BITS);
+        let (b, r) = rest.split_at(span.min(max.max(1)));
+        out.push(b);
+        rest = r;
     }
+    out
 }
 
-/// Tiles `(start, len)` covering `0..n`: each a multiple of 64 configurations long (so code
-/// words never straddle tiles), at most `max` long.
-pub fn tiles(n: usize, max: usize) -> Vec<(usize, usize)> {
-    let step = (max / 64).max(1) * 64;
-    (0..n).step_by(step).map(|s| (s, step.min(n - s))).collect()
-}
-
-/// The longest tile the context allows (the same in both modes).
+/// The most survivors in one batch the context allows (the same in both modes).
 pub fn max_tile(ctx: &GpuContext, _mode: Mode) -> usize {
-    // `work` holds the stats and the survivor list (one u32 per configuration at most);
-    // `clearance` an f32 per survivor.
+    // `work` holds the stats and the survivor list; `clearance` an f32 per survivor.
     let by_binding = ctx.max_binding / 4 - STATS_WORDS as u64;
     // One dispatch covers at most max_groups_x² workgroups.
     let by_dispatch = (ctx.max_groups_x as u64).pow(2) * WORKGROUP as u64;
@@ -202,6 +196,8 @@ pub fn dispatch_size(len: usize, max_groups_x: u32) -> (u32, u32) {
 
 /// Scene-wide buffers (uploaded once per build) and the reusable tile buffers.
 pub struct Buffers {
+    /// Survivors per batch at most.
+    pub max_batch: usize,
     nodes: wgpu::Buffer,
     points: wgpu::Buffer,
     params: wgpu::Buffer,
@@ -218,11 +214,11 @@ pub struct Buffers {
 }
 
 impl Buffers {
-    /// Upload the packed trees; size the tile buffers for tiles of `max_tile` configurations.
+    /// Upload the packed trees; size the batch buffers for batches of `max_tile` survivors.
     pub fn new(ctx: &GpuContext, pack: &ScenePack, max_tile: usize, mode: Mode) -> Result<Buffers> {
         use wgpu::BufferUsages as U;
         let work_bytes = ((STATS_WORDS + max_tile) * 4) as u64;
-        // No more lanes than a tile can have survivors (and their save slots).
+        // No more lanes than a batch has survivors (and their save slots).
         let lanes = max_lanes(ctx).min(max_tile.next_multiple_of(WORKGROUP as usize));
         let clr_bytes = if mode == Mode::MinDistance {
             max_tile as u64 * 4
@@ -230,6 +226,7 @@ impl Buffers {
             16
         };
         Ok(Buffers {
+            max_batch: max_tile,
             nodes: ctx.upload("nodes", bytemuck::cast_slice(&pack.nodes))?,
             points: ctx.upload("points", bytemuck::cast_slice(&pack.points))?,
             params: ctx.buffer(
@@ -257,18 +254,16 @@ impl Buffers {
     }
 }
 
-/// One pair's kernels: its poses and cull data uploaded and both stages' bind groups made.
+/// One pair's kernel: its poses uploaded and the traversal stage's bind group made.
 pub struct PairKernel<'a> {
     ctx: &'a GpuContext,
     bufs: &'a Buffers,
     plan: &'a PairPlan,
     mode: Mode,
-    cull_group: wgpu::BindGroup,
     query_group: wgpu::BindGroup,
     query_pipeline: wgpu::ComputePipeline,
     _poses: wgpu::Buffer,
-    _cull: wgpu::Buffer,
-    /// Count steps, blocks, lanes and stack high-water marks (slower: atomics per invocation).
+    /// Count steps, lanes and stack high-water marks (slower: atomics per invocation).
     pub debug: bool,
 }
 
@@ -286,7 +281,6 @@ impl<'a> PairKernel<'a> {
             )));
         }
         let poses = ctx.upload("poses", bytemuck::cast_slice(&plan.poses))?;
-        let cull = ctx.upload("cull", bytemuck::cast_slice(&plan.cull))?;
         let pipeline = match mode {
             Mode::Threshold => &ctx.threshold_pipeline,
             Mode::MinDistance => &ctx.min_distance_pipeline,
@@ -308,25 +302,14 @@ impl<'a> PairKernel<'a> {
             layout: &pipeline.get_bind_group_layout(0),
             entries: &entries,
         });
-        let cull_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("cull"),
-            layout: &ctx.cull_pipeline.get_bind_group_layout(0),
-            entries: &[
-                entry(0, &bufs.params),
-                entry(1, &cull),
-                entry(2, &bufs.work),
-            ],
-        });
         Ok(PairKernel {
             ctx,
             bufs,
             plan,
             mode,
-            cull_group,
             query_group,
             query_pipeline: pipeline.clone(),
             _poses: poses,
-            _cull: cull,
             debug: crate::engine::trace(),
         })
     }
@@ -381,67 +364,46 @@ impl<'a> PairKernel<'a> {
         Ok(bytemuck::pod_collect_to_vec(&h[..STATS_WORDS * 4]))
     }
 
-    /// Run configurations `start .. start + len` of the pair table through both stages.
-    /// `progress` is told, after each round, how many more of the tile's configurations are
-    /// settled (the increments sum to `len`).
-    pub fn run_tile(
-        &self,
-        start: usize,
-        len: usize,
-        progress: &mut dyn FnMut(u64),
-    ) -> Result<TileOut> {
+    /// Traverse the survivors `list` of the pair table (kernel indices `ia·nb + ib`, ascending:
+    /// one of [`batches`], at most the batch size [`Buffers::new`] was made for). `progress`
+    /// is told, after each batch of rounds, how many more of them are finished (the increments
+    /// sum to `list.len()`).
+    pub fn run_survivors(&self, list: &[u32], progress: &mut dyn FnMut(u64)) -> Result<TileOut> {
         let ctx = self.ctx;
-        let nb = self.plan.nb.max(1);
-        let mut codes = vec![0u32; len.div_ceil(CODES_PER_WORD)];
+        let n = list.len();
+        let mut codes = vec![0u8; n];
         let cap = self.plan.params.cap;
-        let mut clearance = (self.mode == Mode::MinDistance).then(|| vec![cap; len]);
-        if len == 0 {
-            progress(0);
-            return Ok(TileOut {
-                codes,
-                clearance,
-                survivors: Vec::new(),
-                stats: Stats::default(),
-            });
-        }
-        // Stage `cull`: one invocation per (row, B-block) the tile touches.
-        let t0 = std::time::Instant::now();
-        let (row0, row1) = (start / nb, (start + len - 1) / nb + 1);
-        let blocks = self.plan.params.blocks as usize;
-        let p = PairParams {
-            start: start as u32,
-            len: len as u32,
-            row0: row0 as u32,
-            ..self.plan.params
-        };
-        self.set_stats(0, &[0; STATS_WORDS]);
-        let invocations = (row1 - row0) * blocks;
-        let (pipeline, group) = (&ctx.cull_pipeline, &self.cull_group);
-        self.dispatch_rounds("cull", pipeline, group, p, invocations, 1);
-        let head = self.read_head()?;
-        let n = head[0] as usize;
-        if n > len {
+        let mut clearance = (self.mode == Mode::MinDistance).then(|| vec![cap; n]);
+        let start = list.first().copied().unwrap_or(0);
+        // Entries hold `k − start` in their low bits.
+        let local: Vec<u32> = list.iter().map(|&k| k.wrapping_sub(start)).collect();
+        let start = start as usize;
+        if n > self.bufs.max_batch || local.iter().any(|&v| v as u64 >= 1 << LOCAL_BITS) {
             return Err(Error::runtime(format!(
-                "GPU {}: stage cull reported {n} survivors of a {len}-configuration tile",
-                ctx.describe()
+                "GPU {}: a batch of {n} survivors does not fit the buffers made for {}",
+                ctx.describe(),
+                self.bufs.max_batch
             )));
         }
-        let cull_s = t0.elapsed().as_secs_f64();
-        let mut longest = cull_s;
+        let mut stats = Stats::default();
+        let mut longest = 0f64;
+        let (mut rounds, mut saves) = (0u64, 0u64);
         // Stage `pair_query`: persistent lanes over the survivors.
         let t1 = std::time::Instant::now();
-        let mut stats = Stats::from_words(&head);
-        let (mut rounds, mut saves) = (0u64, 0u64);
-        let mut survivors = Vec::with_capacity(n);
-        // Configurations reported settled so far: the culled ones now, each survivor when its
-        // traversal ends.
-        let mut told = (len - n) as u64;
-        progress(told);
+        let mut told = 0u64;
         if n > 0 {
+            let mut head = [0u32; STATS_WORDS];
+            head[0] = n as u32;
+            self.set_stats(0, &head);
+            ctx.queue.write_buffer(
+                &self.bufs.work,
+                (STATS_WORDS * 4) as u64,
+                bytemuck::cast_slice(&local),
+            );
             // Persistent lanes in rounds of at most `budget` steps per lane: each round's lanes
             // first resume the traversals they saved in the previous round, then take
             // survivors from the queue, whose counter runs on over the rounds. The same lanes
-            // run every round of the tile, so each finds its own save slot, and the rounds
+            // run every round of the batch, so each finds its own save slot, and the rounds
             // need nothing from the host: batches of them go in one submit.
             let budget = ctx.lane_budget.max(1);
             let lanes = self.bufs.lanes.min(n.next_multiple_of(WORKGROUP as usize));
@@ -471,7 +433,7 @@ impl<'a> PairKernel<'a> {
                          --backend cpu",
                         ctx.describe(),
                         head[STAT_UNFINISHED],
-                        start + len
+                        *list.last().unwrap_or(&0) as usize + 1
                     )));
                 }
                 let took = (head[STAT_NEXT] as usize).min(n);
@@ -492,7 +454,7 @@ impl<'a> PairKernel<'a> {
                 }
                 next = took;
                 // Survivors finished: taken and not in flight.
-                let settled = (len - n + next).saturating_sub(in_flight as usize) as u64;
+                let settled = next.saturating_sub(in_flight as usize) as u64;
                 progress(settled.saturating_sub(told));
                 told = settled;
                 if next == n && in_flight == 0 {
@@ -518,23 +480,22 @@ impl<'a> PairKernel<'a> {
             };
             let mask = (1u32 << LOCAL_BITS) - 1;
             for (i, &v) in w[STATS_WORDS..].iter().enumerate() {
-                let lin = (v & mask) as usize;
-                if lin >= len {
+                // The kernel adds the code in the top bits of the entry, in place.
+                if v & mask != local[i] {
                     return Err(Error::runtime(format!(
-                        "GPU {}: survivor entry {v:#x} outside its tile of {len}",
-                        ctx.describe()
+                        "GPU {}: survivor entry {i} came back as {v:#x}, not {:#x}",
+                        ctx.describe(),
+                        local[i]
                     )));
                 }
-                survivors.push(lin as u32);
-                codes[lin / CODES_PER_WORD] |= (v >> CODE_SHIFT) << ((lin % CODES_PER_WORD) * 4);
+                codes[i] = (v >> CODE_SHIFT) as u8;
                 if let (Some(c), Some(d)) = (clearance.as_mut(), d.as_ref()) {
-                    c[lin] = d[i];
+                    c[i] = d[i];
                 }
             }
+            progress((n as u64).saturating_sub(told));
         }
-        stats.configs = len as u64;
         (stats.rounds, stats.saved) = (rounds, saves);
-        stats.cull_s = cull_s;
         stats.longest_dispatch_s = longest;
         stats.query_s = t1.elapsed().as_secs_f64();
         if stats.overflow > 0 {
@@ -546,14 +507,14 @@ impl<'a> PairKernel<'a> {
                  nothing is written. Use --backend cpu",
                 ctx.describe(),
                 stats.overflow,
-                start + len,
+                *list.last().unwrap_or(&0) as usize + 1,
                 crate::engine::query::STACK
             )));
         }
         Ok(TileOut {
+            survivors: list.to_vec(),
             codes,
             clearance,
-            survivors,
             stats,
         })
     }
@@ -570,24 +531,21 @@ fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
 mod tests {
     use super::*;
     #[test]
-    fn tiles_cover_and_align() {
-        for (n, max) in [
-            (0usize, 64usize),
-            (1, 64),
-            (64, 64),
-            (65, 64),
-            (1000, 100),
-            (5, 1),
+    fn batches_cover_and_fit() {
+        let far = 1u32 << LOCAL_BITS;
+        for (list, max) in [
+            (vec![], 4usize),
+            (vec![0u32, 1, 2, 3, 4], 2),
+            (vec![5, far + 4, far + 5, 3 * far], 100),
+            (vec![7], 1),
         ] {
-            let t = tiles(n, max);
-            let mut next = 0;
-            for &(s, l) in &t {
-                assert_eq!(s, next);
-                assert_eq!(s % 64, 0);
-                assert!(l > 0);
-                next = s + l;
+            let mut seen = Vec::new();
+            for b in batches(&list, max) {
+                assert!(!b.is_empty() && b.len() <= max);
+                assert!(b.iter().all(|&k| ((k - b[0]) as u64) < 1 << LOCAL_BITS));
+                seen.extend_from_slice(b);
             }
-            assert_eq!(next, n);
+            assert_eq!(seen, list);
         }
     }
 

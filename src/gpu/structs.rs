@@ -72,10 +72,8 @@ pub struct PairParams {
     pub cap_b: Capsule,
     /// 1: count traversal steps and the stack high-water mark into the stats words.
     pub debug: u32,
-    /// Stage `cull`: first row `ia` of its invocations, and B-blocks per row
-    /// (`nb.div_ceil(CULL_BLOCK)`); invocation `(ia − row0) · blocks + j` tests block `j`.
-    pub row0: u32,
-    pub blocks: u32,
+    /// Unused (were the former stage `cull`'s); the struct keeps its size.
+    pub _unused: [u32; 2],
     /// Stage `pair_query`: 1 when lanes may have traversals saved by the previous round to
     /// resume first. Queue item `q` is survivor `q`; the queue's counter runs on over a tile's
     /// rounds.
@@ -88,17 +86,12 @@ pub struct PairParams {
 
 /// Invocations per workgroup; keep in sync with `@workgroup_size` in `shaders/pair_query.wgsl`.
 pub const WORKGROUP: u32 = 64;
-/// Codes per u32 word (4 bits each) of a tile's dense codes (`pair_query::TileOut`, host side).
-pub const CODES_PER_WORD: usize = 8;
 /// u32 stats words at the head of the `work` buffer; keep in sync with `STATS_WORDS` in
 /// `common.wgsl`.
 pub const STATS_WORDS: usize = 12;
-/// Columns `ib` per B-block of stage `cull`, and per sub-block (`CULL_BLOCK / CULL_SUB` of them
-/// per block); keep in sync with `CULL_BLOCK`, `CULL_SUB` in `common.wgsl`.
-pub const CULL_BLOCK: usize = 64;
-pub const CULL_SUB: usize = 8;
-/// Survivor entries hold the tile-local configuration in their low 24 bits and the code in
-/// the top 4 (`common.wgsl`: `LOCAL_MASK`, `CODE_SHIFT`): tiles are at most 2²⁴ long.
+/// Survivor entries hold the configuration relative to the batch's first in their low 24 bits
+/// and the code in the top 4 (`common.wgsl`: `LOCAL_MASK`, `CODE_SHIFT`): a batch spans at
+/// most 2²⁴ configurations.
 pub const LOCAL_BITS: u32 = 24;
 pub const CODE_SHIFT: u32 = 28;
 /// u32 words of one lane's save slot in stage `pair_query` (`SLOT_WORDS` in
