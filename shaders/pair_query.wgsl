@@ -42,6 +42,18 @@ fn lower_bound(t: Pose, na: Node, nb: Node, slack: f32) -> f32 {
     return length(ca - nb.center) - na.radius - nb.radius - slack;
 }
 
+// `lower_bound` of the child pair of (na, nb) whose node on the split side (A's when `sa`) is
+// `ci`: the same f32 operations, but only that child node is loaded (the other side's node is
+// the parent's), where `lower_bound(t, node_a(..), node_b(..), slack)` loaded both.
+fn child_bound(t: Pose, na: Node, nb: Node, sa: bool, ci: u32, slack: f32) -> f32 {
+    let k = nodes[select(P.node_b, P.node_a, sa) + ci];
+    let ca = select(na.center, k.center, sa);
+    let cb = select(k.center, nb.center, sa);
+    let ra = select(na.radius, k.radius, sa);
+    let rb = select(k.radius, nb.radius, sa);
+    return length(pose_point(t, ca) - cb) - ra - rb - slack;
+}
+
 // Twin: `query::split_a`.
 fn split_a(na: Node, nb: Node) -> bool {
     return na.count == 0u && (nb.count > 0u || na.radius >= nb.radius);
@@ -319,8 +331,8 @@ fn threshold_main(@builtin(local_invocation_index) li: u32,
                     let sa = split_a(na, nb);
                     let c0 = select(vec2<u32>(e.x, nb.right_or_first), vec2<u32>(na.right_or_first, e.y), sa);
                     let c1 = select(vec2<u32>(e.x, e.y + 1u), vec2<u32>(e.x + 1u, e.y), sa);
-                    let d0 = lower_bound(t, node_a(c0.x), node_b(c0.y), slack);
-                    let d1 = lower_bound(t, node_a(c1.x), node_b(c1.y), slack);
+                    let d0 = child_bound(t, na, nb, sa, select(c0.y, c0.x, sa), slack);
+                    let d1 = child_bound(t, na, nb, sa, select(c1.y, c1.x, sa), slack);
                     let near_first = d1 <= d0;
                     let far_d = select(d1, d0, near_first);
                     let near_d = select(d0, d1, near_first);
@@ -465,8 +477,8 @@ fn min_distance_main(@builtin(local_invocation_index) li: u32,
                     let sa = split_a(na, nb);
                     let c0 = select(vec2<u32>(e.x, e.y + 1u), vec2<u32>(e.x + 1u, e.y), sa);
                     let c1 = select(vec2<u32>(e.x, nb.right_or_first), vec2<u32>(na.right_or_first, e.y), sa);
-                    let d0 = lower_bound(t, node_a(c0.x), node_b(c0.y), slack);
-                    let d1 = lower_bound(t, node_a(c1.x), node_b(c1.y), slack);
+                    let d0 = child_bound(t, na, nb, sa, select(c0.y, c0.x, sa), slack);
+                    let d1 = child_bound(t, na, nb, sa, select(c1.y, c1.x, sa), slack);
                     let near_first = d0 <= d1;
                     let far_d = select(d0, d1, near_first);
                     let near_d = select(d1, d0, near_first);
