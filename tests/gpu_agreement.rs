@@ -177,8 +177,14 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
         let geo = plan.block_geometry(scene, &prep, &job);
         let far = |k: usize, level: f32| plan.far(k, level);
         let free_at = engine::block::free_level(job.thr, cap);
-        let (surv, st) =
-            engine::block::bound_survivors(&geo, free_at, plan.params.reach, &far, &hidden);
+        let (surv, st) = engine::block::bound_survivors(
+            &geo,
+            0..usize::MAX,
+            free_at,
+            plan.params.reach,
+            &far,
+            &hidden,
+        );
         assert_eq!(
             st.configs(),
             plan.len() as u64,

@@ -59,6 +59,11 @@ pub const LEAF_CONFIGS: usize = 16;
 pub const TREE_CONFIGS: usize = 16;
 pub const TREE_REACH: f32 = 2.0;
 
+/// The gpu backend runs [`bound_survivors`] in pieces of at most `1 / PIECE_OF_TILE` of a
+/// batch of survivors in configurations, or one first-axis value (`gpu::build`; the memory
+/// estimate, `engine::memory_needed_for`, counts them).
+pub const PIECE_OF_TILE: usize = 8;
+
 /// The level a block's bound must clear for the free rule (see the module comment): `thr`
 /// (occupancy) or `max(cap, thr + 2·band)` (clearance), plus [`SETTLE_MARGIN`].
 pub fn free_level(thr: f32, cap: Option<f32>) -> f32 {
@@ -407,8 +412,9 @@ impl Task<'_, '_> {
     }
 }
 
-/// The gpu backend's block stage (issue 19 item 3): the same blocks, bound `D` and free rule
-/// as [`eval_pair`], by bounds alone (root spheres and capsules: `far(k, level)` proves every
+/// The gpu backend's block stage (issue 19 item 3) over the first-axis values `rows` (the gpu
+/// backend goes through a table in such pieces, so the survivors it holds stay bounded): the
+/// same blocks, bound `D` and free rule as [`eval_pair`], by bounds alone (root spheres and capsules: `far(k, level)` proves every
 /// sample pair of configuration `k` farther than `level`), and the configurations of leaf
 /// blocks the rule leaves, each tested by `far` at `reach` (the kernels' cull radius): those
 /// that fail are the survivors, returned sorted, for the traversal kernel. `geo.strides` give
@@ -424,16 +430,13 @@ impl Task<'_, '_> {
 /// query on the host is the work the GPU is there for.
 pub fn bound_survivors(
     geo: &BlockGeometry,
+    rows: std::ops::Range<usize>,
     free_at: f32,
     reach: f32,
     far: &(dyn Fn(usize, f32) -> bool + Sync),
     progress: &indicatif::ProgressBar,
 ) -> (Vec<u32>, BlockStats) {
     let k = geo.dims.len();
-    let n: usize = geo.dims.iter().product();
-    if n == 0 {
-        return (Vec::new(), BlockStats::default());
-    }
     if k == 0 {
         // Two fixed bodies: one configuration.
         progress.inc(1);
@@ -445,16 +448,27 @@ pub fn bound_survivors(
         };
         return (surv, st);
     }
-    // Tasks: runs of first-axis values, as `eval_pair`.
-    let n0 = geo.dims[0];
-    let rows = (n0 / (8 * rayon::current_num_threads())).max(1);
-    let parts: Vec<(Vec<u32>, BlockStats)> = (0..n0.div_ceil(rows))
+    let mut lo = vec![0; k];
+    let mut hi = geo.dims.clone();
+    (lo[0], hi[0]) = (rows.start, rows.end.min(geo.dims[0]));
+    if lo.iter().zip(&hi).any(|(l, h)| l >= h) {
+        return (Vec::new(), BlockStats::default());
+    }
+    // Tasks: slabs along the first axis with enough values to keep every thread busy (the
+    // outermost that has, else the longest), so a range of one first-axis value splits too.
+    let want = 8 * rayon::current_num_threads();
+    let ax = (0..k)
+        .find(|&a| hi[a] - lo[a] >= want)
+        .unwrap_or_else(|| (0..k).max_by_key(|&a| hi[a] - lo[a]).unwrap_or(0));
+    let per = ((hi[ax] - lo[ax]) / want).max(1);
+    let parts: Vec<(Vec<u32>, BlockStats)> = (lo[ax]..hi[ax])
+        .step_by(per)
+        .collect::<Vec<_>>()
         .into_par_iter()
-        .map(|t| {
-            let mut lo = vec![0; k];
-            let mut hi = geo.dims.clone();
-            lo[0] = t * rows;
-            hi[0] = (lo[0] + rows).min(n0);
+        .map(|t0| {
+            let (mut lo, mut hi) = (lo.clone(), hi.clone());
+            lo[ax] = t0;
+            hi[ax] = (t0 + per).min(hi[ax]);
             let lin = |idx: &[usize]| idx.iter().zip(&geo.strides).map(|(i, s)| i * s).sum();
             let (mut surv, mut st) = (Vec::new(), BlockStats::default());
             let mut rep = vec![0usize; k];
@@ -490,7 +504,7 @@ pub fn bound_survivors(
         })
         .collect();
     let mut st = BlockStats::default();
-    let mut surv = Vec::new();
+    let mut surv = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
     for (s, b) in parts {
         surv.extend(s);
         st.merge(&b);

@@ -183,7 +183,7 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
     // cpu: tables held until the fold, one job's transients at a time.
     let (mut held, mut peak) = (0.0f64, 0.0f64);
     // gpu: every pair plan (poses, GPU copies, offsets) is built before the first tile runs.
-    let (mut plans_gpu, mut tile_gpu) = (0.0f64, 0.0f64);
+    let (mut plans_gpu, mut tile_gpu, mut surv_gpu) = (0.0f64, 0.0f64, 0.0f64);
     for job in jobs_for(scene, opts) {
         let m = job.grid(scene).len() as f64;
         let (na, nb) = (chain_len(job.a), chain_len(job.b));
@@ -214,13 +214,28 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
         };
         plans_gpu += 192.0 * own(&ca, &cb) + 327.0 * own(&cb, &ca);
         tile_gpu = tile_gpu.max(m.min(GPU_TILE));
+        // The block stage's survivors on the host (`gpu::build`): pending, fewer than an
+        // eighth of a batch plus a piece (4 B each), and the batch's local copy (4 B), plus a
+        // piece's survivors twice while it is collected (8 B); a piece is an eighth of a batch
+        // in configurations, or one value of the table's first axis.
+        let first = ca
+            .iter()
+            .chain(&cb)
+            .find(|j| !(ca.contains(j) && cb.contains(j)))
+            .map_or(1.0, |&j| scene.joints[j].axis.count as f64);
+        let piece = (GPU_TILE / block::PIECE_OF_TILE as f64)
+            .max(m / first)
+            .min(m);
+        let eighth = m.min(GPU_TILE) / block::PIECE_OF_TILE as f64;
+        surv_gpu = surv_gpu.max(8.0 * (eighth + piece) + 8.0 * piece);
     }
     if on == MemoryFor::Gpu {
-        // The tile buffers and their staging copies (host memory on software adapters): `work`
-        // holds a u32 per configuration of the longest tile (its staging copy 1), `clearance`
-        // an f32 (and its copy). The lanes' save slots (issue 20) are 0.8 MiB on software
-        // adapters, in the fixed part.
-        peak = plans_gpu + held + tile_gpu * (8.0 + 8.0 * c) + GPU_FIXED;
+        // The batch buffers: `work` holds a u32 per survivor of the longest batch and its
+        // staging copy another, `clearance` an f32 and its copy. On software adapters (2²⁰
+        // a batch) all four are host memory, on GPUs (2²³) only the staging copies: the larger
+        // of the two is 4 B · (1 + c) · 2²³. The lanes' save slots (issue 20) are 1.2 MiB on
+        // software adapters, in the fixed part.
+        peak = plans_gpu + held + tile_gpu * (4.0 + 4.0 * c) + surv_gpu + GPU_FIXED;
     }
     // The fold: the result beside the tables (the device still open).
     peak = peak.max(held + n / 8.0 + 2.0 * c * n + device);

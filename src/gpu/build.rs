@@ -91,22 +91,38 @@ pub fn pair_tables_stats(
             pair: Some((plan.a, plan.b)),
         };
         // The block stage (issue 19 item 3): whole blocks settled by bounds, the survivors
-        // left for the kernel. The bar advances as blocks settle, then per round.
+        // left for the kernel, in pieces of first-axis values of at most a PIECE_OF_TILE-th
+        // of a batch in configurations (or one value), the survivors sent whenever an eighth of a batch is pending: the host
+        // holds a bounded list however large the table. The bar advances as blocks settle,
+        // then per round.
         let geo = plan.block_geometry(scene, &prep, job);
         let free_at = block::free_level(plan.params.thr, cap);
         let far = |k: usize, level: f32| plan.far(k, level);
-        let (survivors, blocks) =
-            block::bound_survivors(&geo, free_at, plan.params.reach, &far, &pb);
         let mut stats = pair_query::Stats {
             configs: n as u64,
-            blocks,
-            blocks_s: t1.elapsed().as_secs_f64(),
             ..Default::default()
         };
-        for batch in pair_query::batches(&survivors, max_tile) {
-            let out = kernel.run_survivors(batch, &mut |k| pb.inc(k))?;
-            stats.merge(&out.stats);
-            scatter(plan, &out, &mut table);
+        let (n0, row) = match geo.dims.first() {
+            Some(&d) => (d, n / d.max(1)),
+            None => (1, 1),
+        };
+        let rows = (max_tile / block::PIECE_OF_TILE / row.max(1)).max(1);
+        let mut pending: Vec<u32> = Vec::new();
+        for r0 in (0..n0).step_by(rows) {
+            let t = Instant::now();
+            let (s, b) =
+                block::bound_survivors(&geo, r0..r0 + rows, free_at, plan.params.reach, &far, &pb);
+            stats.blocks.merge(&b);
+            stats.blocks_s += t.elapsed().as_secs_f64();
+            pending.extend(s);
+            if pending.len() >= max_tile / block::PIECE_OF_TILE || r0 + rows >= n0 {
+                for batch in pair_query::batches(&pending, max_tile) {
+                    let out = kernel.run_survivors(batch, &mut |k| pb.inc(k))?;
+                    stats.merge(&out.stats);
+                    scatter(plan, &out, &mut table);
+                }
+                pending.clear();
+            }
         }
         if engine::trace() {
             eprintln!(
