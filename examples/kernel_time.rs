@@ -50,18 +50,8 @@ fn main() {
         let k = PairKernel::new(&ctx, &bufs, &plan, mode).unwrap();
         for rep in 0..3 {
             let t = Instant::now();
-            let geo = plan.block_geometry(&scene, &prep, &job);
-            let far = |k: usize, level: f32| plan.far(k, level);
-            let free_at = engine::block::free_level(job.thr, None);
             let hidden = indicatif::ProgressBar::hidden();
-            let (surv, _) = engine::block::bound_survivors(
-                &geo,
-                0..usize::MAX,
-                free_at,
-                plan.params.reach,
-                &far,
-                &hidden,
-            );
+            let (surv, _) = plan.survivors(&scene, &prep, &job, None, &hidden);
             let t_blocks = t.elapsed().as_secs_f64();
             let mut ones = 0u64;
             let mut st = pair_query::Stats::default();

@@ -174,17 +174,7 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
         let plan = PairPlan::new(scene, &prep, &pack, &job, cap);
         scattered += plan.scatter.is_some() as usize;
         reduced += (plan.joints != job.joints) as usize;
-        let geo = plan.block_geometry(scene, &prep, &job);
-        let far = |k: usize, level: f32| plan.far(k, level);
-        let free_at = engine::block::free_level(job.thr, cap);
-        let (surv, st) = engine::block::bound_survivors(
-            &geo,
-            0..usize::MAX,
-            free_at,
-            plan.params.reach,
-            &far,
-            &hidden,
-        );
+        let (surv, st) = plan.survivors(scene, &prep, &job, cap, &hidden);
         assert_eq!(
             st.configs(),
             plan.len() as u64,

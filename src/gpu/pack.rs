@@ -166,6 +166,23 @@ impl PairPlan {
             ) > level
     }
 
+    /// The block stage over the whole table at once (`gpu::build` goes in pieces of the first
+    /// axis): the sorted survivors and what the blocks did.
+    pub fn survivors(
+        &self,
+        scene: &Scene,
+        prep: &Prepared,
+        job: &PairJob,
+        cap: Option<f32>,
+        progress: &indicatif::ProgressBar,
+    ) -> (Vec<u32>, crate::engine::block::BlockStats) {
+        let geo = self.block_geometry(scene, prep, job);
+        let far = |k: usize, level: f32| self.far(k, level);
+        let free_at = crate::engine::block::free_level(job.thr, cap);
+        let all = 0..usize::MAX;
+        crate::engine::block::bound_survivors(&geo, all, free_at, self.params.reach, &far, progress)
+    }
+
     /// The block stage's geometry over the kernel's axes ([`PairPlan::axes`]): values per
     /// axis, each axis' step of `k`, and the bound's mm per step (`engine::block::weights`).
     pub fn block_geometry(&self, scene: &Scene, prep: &Prepared, job: &PairJob) -> BlockGeometry {
