@@ -84,7 +84,7 @@ fn main() {
         let mut stats = pair_query::Stats::default();
         // Every configuration of the table, not only the block stage's survivors.
         let all: Vec<u32> = (0..plan.len() as u32).collect();
-        for batch in pair_query::batches(&all, max) {
+        for batch in k.batches(&all) {
             let g = k.run_survivors(batch, &mut |_| {}).unwrap();
             stats.merge(&g.stats);
             let t = twin_pair_query::run_survivors(&prep.trees, &plan, &plan.params, batch, mode);

@@ -55,7 +55,7 @@ fn main() {
             let t_blocks = t.elapsed().as_secs_f64();
             let mut ones = 0u64;
             let mut st = pair_query::Stats::default();
-            for batch in pair_query::batches(&surv, max) {
+            for batch in k.batches(&surv) {
                 let g = k.run_survivors(batch, &mut |_| {}).unwrap();
                 st.merge(&g.stats);
                 ones += g

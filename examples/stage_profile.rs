@@ -32,7 +32,8 @@ fn main() {
         for ia in 0..p.na {
             let mut hint = [0u32; 2];
             for ib in 0..p.nb {
-                let (pa, pb) = (pose(p.pose_a + ia), pose(p.pose_b + ib));
+                let pa = pose(p.pose_a + ia);
+                let pb = pose(p.pose_b_inv + ib).inverse();
                 let (ra, rb) = (ta.root(), tb.root());
                 let wa = pa.transform_point3a(Vec3A::from_array(ra.center));
                 let wb = pb.transform_point3a(Vec3A::from_array(rb.center));

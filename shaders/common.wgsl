@@ -41,9 +41,9 @@ struct PairParams {
     point_a: u32,       // body A's first point in `points`
     node_b: u32,
     point_b: u32,
-    pose_a: u32,        // first pose of chain A in `poses`
-    pose_b: u32,        // first pose of chain B
-    pose_b_inv: u32,    // first inverse pose of chain B
+    pose_a: u32,        // slot in `poses` of chain A's pose `ia0` (the batch's window)
+    pose_b_inv: u32,    // slot in `poses` of chain B's inverse pose `ib0`
+    ia0: u32,           // first chain-A configuration of the batch's pose window
     row_pitch: u32,     // invocations per dispatch row (2-D dispatch): groups_x * 64
     thr: f32,           // collision threshold [mm]
     cap: f32,           // stored clearance saturates here [mm]
@@ -52,8 +52,8 @@ struct PairParams {
     cap_a: Capsule,
     cap_b: Capsule,
     debug: u32,         // 1: count traversal steps and stack high-water into the stats words
-    unused0: u32,       // (were the former stage `cull`'s)
-    unused1: u32,
+    ib0: u32,           // first chain-B configuration of the batch's pose window
+    unused1: u32,       // (was the former stage `cull`'s)
     resume: u32,        // stage `pair_query`: 1 when lanes may have saved traversals to resume
     budget: u32,        // stage `pair_query`: node-pair steps of one lane in one dispatch, at most
     pad0: u32,

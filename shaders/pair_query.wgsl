@@ -133,12 +133,14 @@ fn code_of_distance(d: f32, thr: f32) -> u32 {
     return c;
 }
 
+// `poses` holds only the batch's window of each chain (`gpu::pair_query::batches`): A's poses
+// from `ia0`, B's inverses from `ib0`.
 fn relative(ia: u32, ib: u32) -> Pose {
-    return pose_mul(poses[P.pose_b_inv + ib], poses[P.pose_a + ia]);
+    return pose_mul(poses[P.pose_b_inv + ib - P.ib0], poses[P.pose_a + ia - P.ia0]);
 }
 
 fn slack_of(ia: u32, ib: u32) -> f32 {
-    return pose_slack(poses[P.pose_a + ia].t.xyz, poses[P.pose_b_inv + ib].t.xyz);
+    return pose_slack(poses[P.pose_a + ia - P.ia0].t.xyz, poses[P.pose_b_inv + ib - P.ib0].t.xyz);
 }
 
 fn put_stats(overflow: bool, high_water: u32, steps: u32) {

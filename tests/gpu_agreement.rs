@@ -150,9 +150,9 @@ fn compare(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usize) {
 /// Every batch of every pair against the CPU twin of the kernel, and the block stage's
 /// survivors against brute force: every configuration the twin's traversal finds near (a
 /// code, or clearance below the cap) must be a survivor (what is left out is stored free and
-/// saturated). Returns how many pairs
-/// had interleaved joints (scattered tables) and shared chain prefixes (reduced tables).
-fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usize) {
+/// saturated). Returns how many pairs had interleaved joints (scattered tables) and shared
+/// chain prefixes (reduced tables), and how many batches their pose windows cut.
+fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usize, usize) {
     let opts = BuildOptions {
         clearance,
         certified: false,
@@ -164,7 +164,7 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
     } else {
         Mode::Threshold
     };
-    let (mut scattered, mut reduced) = (0, 0);
+    let (mut scattered, mut reduced, mut windowed) = (0, 0, 0);
     let prep = cpu::Prepared::with_leaf(scene, confmap::gpu::GPU_LEAF_SIZE);
     let pack = ScenePack::new(&prep);
     let max = pair_query::max_tile(ctx, mode);
@@ -202,7 +202,9 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
             );
         }
         let k = PairKernel::new(ctx, &bufs, &plan, mode).unwrap();
-        for batch in pair_query::batches(&surv, max) {
+        windowed +=
+            k.batches(&surv).len() - pair_query::batches(&surv, max, plan.nb, usize::MAX).len();
+        for batch in k.batches(&surv) {
             let g = k.run_survivors(batch, &mut |_| {}).unwrap();
             let tw = twin_pair_query::run_survivors(&prep.trees, &plan, &plan.params, batch, mode);
             assert_eq!(g.survivors, tw.survivors);
@@ -221,7 +223,7 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
             }
         }
     }
-    (scattered, reduced)
+    (scattered, reduced, windowed)
 }
 
 #[test]
@@ -266,16 +268,19 @@ fn gpu_matches_cpu_on_bundled_and_random_scenes() {
                 total += n;
             }
         }
-        // Tiny batches and dispatch rows: many batches, each a 2-D dispatch.
+        // Tiny batches, pose windows and dispatch rows: many batches, each a 2-D dispatch
+        // reading a window of its chains' poses.
         ctx.tile_configs = 1000;
+        ctx.pose_window = 40;
         ctx.max_groups_x = 3;
-        let (mut scattered, mut reduced, mut colliding) = (0, 0, 0);
+        let (mut scattered, mut reduced, mut colliding, mut windowed) = (0, 0, 0, 0);
         for s in &random {
             for clearance in [false, true] {
                 let (b, n) = compare(&ctx, s, clearance);
-                let (sc, re) = compare_twin(&ctx, s, clearance);
+                let (sc, re, wi) = compare_twin(&ctx, s, clearance);
                 scattered += sc;
                 reduced += re;
+                windowed += wi;
                 colliding += engine::build_cpu(
                     s,
                     &BuildOptions {
@@ -290,10 +295,10 @@ fn gpu_matches_cpu_on_bundled_and_random_scenes() {
                 total += n;
             }
         }
-        eprintln!("{name}: random scenes: {scattered} pair tables with interleaved joints, {reduced} with shared chain prefixes, {colliding} colliding configurations");
+        eprintln!("{name}: random scenes: {scattered} pair tables with interleaved joints, {reduced} with shared chain prefixes, {colliding} colliding configurations, {windowed} more batches cut by their pose windows");
         if random.len() >= 6 {
             assert!(
-                scattered > 0 && reduced > 0 && colliding > 0,
+                scattered > 0 && reduced > 0 && colliding > 0 && windowed > 0,
                 "random scenes too tame"
             );
         }

@@ -439,8 +439,8 @@ fn gpu_backend(
         }
         Err(msg) => return Err(Error::runtime(format!("--backend gpu: {msg}"))),
     };
-    // The gpu backend holds every pair plan at once: auto checked the cpu's estimate, and
-    // takes the GPU only where the gpu's fits too.
+    // The gpu backend's peak differs (its pair plans and batch buffers): auto checked the
+    // cpu's estimate, and takes the GPU only where the gpu's fits too.
     if auto {
         let need = engine::memory_needed_for(scene, opts, MemoryFor::Gpu).saturating_add(held);
         if let Some(b) = crate::resources::budget().filter(|b| need > b.bytes) {

@@ -129,8 +129,8 @@ const GPU_FIXED: f64 = (160u64 << 20) as f64;
 /// +65 MiB (5° double turret).
 const GPU_PROBE: f64 = (96u64 << 20) as f64;
 
-/// Which backend a memory estimate is for: their peaks differ (the gpu backend builds every
-/// pair plan before its first tile, the cpu backend one pair's poses at a time).
+/// Which backend a memory estimate is for: their peaks differ (the gpu backend's pair plans
+/// and batch buffers against the cpu backend's per-job transients).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MemoryFor {
     /// The `cpu` backend (and `reference`, which holds less).
@@ -152,8 +152,9 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
 ///   while one `cpu` job runs it also holds its chains' poses, centres, capsules and offsets
 ///   (120 B per chain-A configuration, 184 B per chain-B one) and, on the per-configuration
 ///   path, row copies (5 B) or for chains sharing joints a result list (8 B); the `gpu`
-///   backend builds every pair plan (192 / 327 B per chain configuration) up front and holds
-///   its tile buffers (16 B per configuration of the longest tile, 24 B with clearance);
+///   backend builds one pair plan at a time (184 / 248 B per chain configuration while it is
+///   built, less after, its pose window included) and holds its batch buffers and block-stage
+///   survivors;
 /// - the fold ([`fold_bits`]) writes the bits (1/8 B per configuration) and the f16 clearance
 ///   (2 B) while the tables are still held, its code bytes only in per-thread chunks;
 /// - writing streams the file from them (nothing more).
@@ -182,8 +183,8 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
     };
     // cpu: tables held until the fold, one job's transients at a time.
     let (mut held, mut peak) = (0.0f64, 0.0f64);
-    // gpu: every pair plan (poses, GPU copies, offsets) is built before the first tile runs.
-    let (mut plans_gpu, mut tile_gpu, mut surv_gpu) = (0.0f64, 0.0f64, 0.0f64);
+    // gpu: the largest pair plan (one is held at a time), batch buffers, survivors.
+    let (mut plan_gpu, mut tile_gpu, mut surv_gpu) = (0.0f64, 0.0f64, 0.0f64);
     for job in jobs_for(scene, opts) {
         let m = job.grid(scene).len() as f64;
         let (na, nb) = (chain_len(job.a), chain_len(job.b));
@@ -203,16 +204,17 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
             peak = peak.max(held + table * m + cpu_transient + device);
         }
         held += table * m;
-        // f32 poses and GPU poses for A, B and B's inverse (128 B each), offsets 16 B, and
-        // stage cull's world points (48 B per pose, 27 · 16 B per B-block of 64), over each
-        // chain less the joints both share (`gpu::pack::PairPlan`).
+        // `gpu::pack::PairPlan::new`, over each chain less the joints both share: chain poses
+        // (64 B; B's and their inverses, 128 B), the f32 pose list (64 B), the bounds' world
+        // points (48 B) and table offsets (8 B) per configuration; once built only the last
+        // three are held, beside the batch's pose window (at most 64 B per configuration).
         let own = |c: &[usize], other: &[usize]| -> f64 {
             c.iter()
                 .filter(|j| !other.contains(j))
                 .map(|&j| scene.joints[j].axis.count as f64)
                 .product()
         };
-        plans_gpu += 192.0 * own(&ca, &cb) + 327.0 * own(&cb, &ca);
+        plan_gpu = plan_gpu.max(184.0 * own(&ca, &cb) + 248.0 * own(&cb, &ca));
         tile_gpu = tile_gpu.max(m.min(GPU_TILE));
         // The block stage's survivors on the host (`gpu::build`): pending, fewer than an
         // eighth of a batch plus a piece (4 B each), and the batch's local copy (4 B), plus a
@@ -235,7 +237,7 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
         // a batch) all four are host memory, on GPUs (2²³) only the staging copies: the larger
         // of the two is 4 B · (1 + c) · 2²³. The lanes' save slots (issue 20) are 1.2 MiB on
         // software adapters, in the fixed part.
-        peak = plans_gpu + held + tile_gpu * (4.0 + 4.0 * c) + surv_gpu + GPU_FIXED;
+        peak = plan_gpu + held + tile_gpu * (4.0 + 4.0 * c) + surv_gpu + GPU_FIXED;
     }
     // The fold: the result beside the tables (the device still open).
     peak = peak.max(held + n / 8.0 + 2.0 * c * n + device);

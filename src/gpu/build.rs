@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::scene::Scene;
 
 use super::context::GpuContext;
-use super::pack::{PairPlan, ScenePack};
+use super::pack::{own_lens, PairPlan, ScenePack};
 use super::pair_query::{self, Buffers, Mode, PairKernel, TileOut};
 
 /// Build with the `gpu` backend on `ctx`.
@@ -56,31 +56,37 @@ pub fn pair_tables_stats(
         Mode::Threshold
     };
     let jobs = engine::jobs_for(scene, opts);
-    let plans: Vec<PairPlan> = jobs
+    // Plans are built one pair at a time, below: the host holds one pair's poses and bounds'
+    // points (a 3-axis arm at 1°: 1.3 GB for each link over the table), not every pair's.
+    let lens: Vec<usize> = jobs
         .iter()
-        .map(|j| PairPlan::new(scene, &prep, &pack, j, cap))
+        .map(|j| {
+            let (na, nb) = own_lens(scene, j);
+            na * nb
+        })
         .collect();
     let t_plans = Instant::now();
     // Batch buffers no longer than the longest pair table needs: a small scene on a GPU would
     // otherwise hold buffers for 2²³ survivors.
-    let longest = plans.iter().map(|p| p.len()).max().unwrap_or(0);
+    let longest = lens.iter().copied().max().unwrap_or(0);
     let max_tile = pair_query::max_tile(ctx, mode).min(longest.next_multiple_of(64).max(64));
     let bufs = Buffers::new(ctx, &pack, max_tile, mode)?;
     if engine::trace() {
         eprintln!(
-            "trace: gpu setup: trees and plans {:.3} s, batch buffers {:.3} s",
+            "trace: gpu setup: trees {:.3} s, batch buffers {:.3} s",
             (t_plans - t_setup).as_secs_f64(),
             t_plans.elapsed().as_secs_f64()
         );
     }
-    let pb = crate::progress::bar(plans.iter().map(|p| p.len() as u64).sum(), "gpu tiles");
+    let pb = crate::progress::bar(lens.iter().map(|&n| n as u64).sum(), "gpu tiles");
     if !opts.progress {
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
-    let mut tables = Vec::with_capacity(plans.len());
+    let mut tables = Vec::with_capacity(jobs.len());
     let mut total = pair_query::Stats::default();
-    for (plan, job) in plans.iter().zip(&jobs) {
+    for job in &jobs {
         let t1 = Instant::now();
+        let plan = &PairPlan::new(scene, &prep, &pack, job, cap);
         let mut kernel = PairKernel::new(ctx, &bufs, plan, mode)?;
         kernel.debug = debug;
         let n = plan.len();
@@ -116,7 +122,7 @@ pub fn pair_tables_stats(
             stats.blocks_s += t.elapsed().as_secs_f64();
             pending.extend(s);
             if pending.len() >= max_tile / block::PIECE_OF_TILE || r0 + rows >= n0 {
-                for batch in pair_query::batches(&pending, max_tile) {
+                for batch in kernel.batches(&pending) {
                     let out = kernel.run_survivors(batch, &mut |k| pb.inc(k))?;
                     stats.merge(&out.stats);
                     scatter(plan, &out, &mut table);

@@ -150,6 +150,9 @@ pub struct GpuContext {
     pub max_groups_x: u32,
     /// Configurations per tile at most; tests lower it to exercise tiling.
     pub tile_configs: usize,
+    /// Poses one batch's window holds at most (`max_binding` of them; `pair_query::batches`);
+    /// tests lower it so batches are cut by their windows.
+    pub pose_window: usize,
     /// Node-pair steps a persistent lane of stage `pair_query` runs per dispatch
     /// (`pair_query::SOFTWARE_BUDGET`, `HARDWARE_BUDGET`), and lanes per round (`None`: by
     /// adapter kind); tests lower the first so traversals are saved and resumed over many
@@ -291,6 +294,8 @@ impl GpuContext {
             threshold_pipeline,
             min_distance_pipeline,
             max_binding,
+            pose_window: (max_binding / std::mem::size_of::<super::structs::GpuPose>() as u64)
+                as usize,
             tile_configs: if software {
                 SOFTWARE_TILE
             } else {

@@ -49,7 +49,8 @@ pub struct PairPlan {
     pub b: usize,
     /// Joints of the table the kernel fills (sorted): both chains minus their shared prefix.
     pub joints: Vec<usize>,
-    /// Poses: chain A (`na`), then chain B (`nb`), then B's inverses (`nb`).
+    /// Poses: chain A (`na`), then B's inverses (`nb`); the kernel gets each batch's window
+    /// of them (`pair_query::batches`).
     pub poses: Vec<GpuPose>,
     pub na: usize,
     pub nb: usize,
@@ -65,6 +66,19 @@ pub struct PairPlan {
     pub na_axes: usize,
     /// Everything but the batch fields (`start`, `len`, `row_pitch`, `resume`, `budget`).
     pub params: PairParams,
+}
+
+/// Configurations of chains A and B of `job` less the joints both chains share: the plan's
+/// `na` and `nb`, without building it.
+pub fn own_lens(scene: &Scene, job: &PairJob) -> (usize, usize) {
+    let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
+    let own = |c: &[usize], other: &[usize]| -> usize {
+        c.iter()
+            .filter(|j| !other.contains(j))
+            .map(|&j| scene.joints[j].axis.count)
+            .product()
+    };
+    (own(&ca, &cb), own(&cb, &ca))
 }
 
 /// The bounds' inputs for chains A (poses `pa`) and B (`pb`): per pose of A then B, the world
@@ -103,12 +117,8 @@ impl PairPlan {
         let pb = prep.chain_poses(scene, &sb);
         let pb_inv: Vec<Iso> = pb.iter().map(|t| t.inverse()).collect();
         let (na, nb) = (pa.len(), pb.len());
-        let poses: Vec<GpuPose> = pa
-            .iter()
-            .chain(&pb)
-            .chain(&pb_inv)
-            .map(GpuPose::from_iso)
-            .collect();
+        let poses: Vec<GpuPose> = pa.iter().chain(&pb_inv).map(GpuPose::from_iso).collect();
+        drop(pb_inv);
         let off_a = embed_offsets(scene, &sa, &joints);
         let off_b = embed_offsets(scene, &sb, &joints);
         let contiguous = off_b.iter().enumerate().all(|(i, &o)| o == i)
@@ -124,8 +134,7 @@ impl PairPlan {
             node_b: pack.node_offset[job.b],
             point_b: pack.point_offset[job.b],
             pose_a: 0,
-            pose_b: na as u32,
-            pose_b_inv: (na + nb) as u32,
+            pose_b_inv: na as u32,
             thr,
             cap: cap.unwrap_or(f32::INFINITY),
             reach,

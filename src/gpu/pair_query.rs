@@ -146,18 +146,48 @@ impl Stats {
     }
 }
 
-/// Batches of a sorted survivor list: each at most `max` survivors, all within `2^LOCAL_BITS`
-/// of the batch's first (list entries hold `k − first` in their low bits).
-pub fn batches(survivors: &[u32], max: usize) -> Vec<&[u32]> {
+/// Batches of a sorted survivor list (kernel indices `k = ia·nb + ib`): each at most `max`
+/// survivors, all within `2^LOCAL_BITS` of the batch's first (list entries hold `k − first` in
+/// their low bits), and with a pose window ([`window`]) of at most `poses` poses, so no chain's
+/// pose list is ever bound whole (a 3-axis arm at 1°: 11 M poses, 728 MB, where a binding
+/// holds 128 MiB).
+pub fn batches(survivors: &[u32], max: usize, nb: usize, poses: usize) -> Vec<&[u32]> {
+    let nb = nb.max(1) as u64;
+    let (max, poses) = (max.max(1), poses.max(2) as u64);
     let mut out = Vec::new();
     let mut rest = survivors;
     while let Some(&first) = rest.first() {
-        let span = rest.partition_point(|&k| ((k - first) as u64) < 1 << LOCAL_BITS);
-        let (b, r) = rest.split_at(span.min(max.max(1)));
+        let (ia0, ib_first) = (first as u64 / nb, first as u64 % nb);
+        let (mut lo, mut hi) = (ib_first, ib_first);
+        let mut len = 1;
+        for &k in &rest[1..rest.len().min(max)] {
+            let (ia, ib) = (k as u64 / nb, k as u64 % nb);
+            let (l, h) = (lo.min(ib), hi.max(ib));
+            if (k - first) as u64 >= 1 << LOCAL_BITS || (ia - ia0 + 1) + (h - l + 1) > poses {
+                break;
+            }
+            (lo, hi, len) = (l, h, len + 1);
+        }
+        let (b, r) = rest.split_at(len);
         out.push(b);
         rest = r;
     }
     out
+}
+
+/// The pose window of a sorted batch: `(ia0, wa, ib0, wb)`, chain A's configurations
+/// `ia0..ia0 + wa` and chain B's `ib0..ib0 + wb` that its survivors use.
+pub fn window(batch: &[u32], nb: usize) -> (usize, usize, usize, usize) {
+    let nb = nb.max(1);
+    let (Some(&first), Some(&last)) = (batch.first(), batch.last()) else {
+        return (0, 0, 0, 0);
+    };
+    let (lo, hi) = batch.iter().fold((usize::MAX, 0), |(l, h), &k| {
+        let ib = k as usize % nb;
+        (l.min(ib), h.max(ib))
+    });
+    let ia0 = first as usize / nb;
+    (ia0, last as usize / nb - ia0 + 1, lo, hi - lo + 1)
 }
 
 /// The most survivors in one batch the context allows (the same in both modes).
@@ -262,7 +292,11 @@ pub struct PairKernel<'a> {
     mode: Mode,
     query_group: wgpu::BindGroup,
     query_pipeline: wgpu::ComputePipeline,
-    _poses: wgpu::Buffer,
+    /// The batch's pose window (`batches`), `pose_cap` poses at most, and the window it
+    /// holds now (not uploaded again for the next batch when that uses the same).
+    poses: wgpu::Buffer,
+    pose_cap: usize,
+    held: std::cell::Cell<Option<(usize, usize, usize, usize)>>,
     /// Count steps, lanes and stack high-water marks (slower: atomics per invocation).
     pub debug: bool,
 }
@@ -280,7 +314,14 @@ impl<'a> PairKernel<'a> {
                 plan.len()
             )));
         }
-        let poses = ctx.upload("poses", bytemuck::cast_slice(&plan.poses))?;
+        // Room for the largest window a batch may have: every pose, or as many as a binding
+        // holds (`batches` cuts the batches to fit).
+        let pose_cap = ctx.pose_window.max(2).min(plan.na + plan.nb);
+        let poses = ctx.buffer(
+            "poses",
+            (pose_cap * std::mem::size_of::<super::structs::GpuPose>()) as u64,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        )?;
         let pipeline = match mode {
             Mode::Threshold => &ctx.threshold_pipeline,
             Mode::MinDistance => &ctx.min_distance_pipeline,
@@ -309,9 +350,41 @@ impl<'a> PairKernel<'a> {
             mode,
             query_group,
             query_pipeline: pipeline.clone(),
-            _poses: poses,
+            poses,
+            pose_cap,
+            held: std::cell::Cell::new(None),
             debug: crate::engine::trace(),
         })
+    }
+
+    /// [`batches`] of a sorted survivor list that this kernel's buffers hold.
+    pub fn batches<'l>(&self, list: &'l [u32]) -> Vec<&'l [u32]> {
+        batches(list, self.bufs.max_batch, self.plan.nb, self.pose_cap)
+    }
+
+    /// Upload the pose window of `list` (unless held already); returns the params' window
+    /// fields `(pose_a, pose_b_inv, ia0, ib0)`.
+    fn upload_window(&self, list: &[u32]) -> Result<(u32, u32, u32, u32)> {
+        let plan = self.plan;
+        let w @ (ia0, wa, ib0, wb) = window(list, plan.nb);
+        if wa + wb > self.pose_cap {
+            return Err(Error::runtime(format!(
+                "GPU {}: a batch's pose window of {} poses does not fit the buffer made for {}",
+                self.ctx.describe(),
+                wa + wb,
+                self.pose_cap
+            )));
+        }
+        if self.held.get() != Some(w) {
+            let q = &self.ctx.queue;
+            let size = std::mem::size_of::<super::structs::GpuPose>();
+            let a = &plan.poses[ia0..ia0 + wa];
+            let b = &plan.poses[plan.na + ib0..plan.na + ib0 + wb];
+            q.write_buffer(&self.poses, 0, bytemuck::cast_slice(a));
+            q.write_buffer(&self.poses, (wa * size) as u64, bytemuck::cast_slice(b));
+            self.held.set(Some(w));
+        }
+        Ok((0, wa as u32, ia0 as u32, ib0 as u32))
     }
 
     /// Submit `rounds` dispatches of `n` invocations with the same `params` in one command
@@ -385,6 +458,7 @@ impl<'a> PairKernel<'a> {
                 self.bufs.max_batch
             )));
         }
+        let (pose_a, pose_b_inv, ia0, ib0) = self.upload_window(list)?;
         let mut stats = Stats::default();
         let mut longest = 0f64;
         let (mut rounds, mut saves) = (0u64, 0u64);
@@ -417,6 +491,10 @@ impl<'a> PairKernel<'a> {
                     // The first round finds every slot empty.
                     resume: (rounds > 0) as u32,
                     budget,
+                    pose_a,
+                    pose_b_inv,
+                    ia0,
+                    ib0,
                     ..self.plan.params
                 };
                 let (pipeline, group) = (&self.query_pipeline, &self.query_group);
@@ -533,20 +611,36 @@ mod tests {
     #[test]
     fn batches_cover_and_fit() {
         let far = 1u32 << LOCAL_BITS;
-        for (list, max) in [
-            (vec![], 4usize),
-            (vec![0u32, 1, 2, 3, 4], 2),
-            (vec![5, far + 4, far + 5, 3 * far], 100),
-            (vec![7], 1),
+        for (list, max, nb, poses) in [
+            (vec![], 4usize, 1usize, 8usize),
+            (vec![0u32, 1, 2, 3, 4], 2, 1, 100),
+            (vec![5, far + 4, far + 5, 3 * far], 100, 7, 1 << 30),
+            (vec![7], 1, 3, 2),
+            // Windows: nb = 10, at most 4 poses.
+            (vec![0, 1, 2, 13, 14, 25, 99], 100, 10, 4),
+            (vec![3, 12, 21, 30], 100, 10, 2),
         ] {
             let mut seen = Vec::new();
-            for b in batches(&list, max) {
+            for b in batches(&list, max, nb, poses) {
                 assert!(!b.is_empty() && b.len() <= max);
                 assert!(b.iter().all(|&k| ((k - b[0]) as u64) < 1 << LOCAL_BITS));
+                let (ia0, wa, ib0, wb) = window(b, nb);
+                assert!(wa + wb <= poses.max(2), "{b:?}: window {wa} + {wb}");
+                for &k in b {
+                    let (ia, ib) = (k as usize / nb, k as usize % nb);
+                    assert!((ia0..ia0 + wa).contains(&ia) && (ib0..ib0 + wb).contains(&ib));
+                }
                 seen.extend_from_slice(b);
             }
             assert_eq!(seen, list);
         }
+        // Greedy: [0, 1, 2] (window 1 + 3), [13, 14] (1 + 2), then [25] and [99] apart
+        // (with 25, 99's window would be 8 + 2).
+        let lens: Vec<usize> = batches(&[0, 1, 2, 13, 14, 25, 99], 100, 10, 4)
+            .iter()
+            .map(|b| b.len())
+            .collect();
+        assert_eq!(lens, [3, 2, 1, 1]);
     }
 
     #[test]

@@ -54,10 +54,12 @@ pub struct PairParams {
     pub point_a: u32,
     pub node_b: u32,
     pub point_b: u32,
-    /// First pose of chain A, of chain B, and of B's inverses in the `poses` buffer.
+    /// The batch's pose window (`pair_query::batches`): the slot in `poses` of chain A's
+    /// pose `ia0` and of chain B's inverse pose `ib0`; the kernel reads A's pose `ia` at
+    /// `pose_a + ia − ia0`. A plan's own params describe its whole host list (`ia0 = ib0 = 0`).
     pub pose_a: u32,
-    pub pose_b: u32,
     pub pose_b_inv: u32,
+    pub ia0: u32,
     /// Invocations per dispatch row (`groups_x * WORKGROUP`), for 2-D dispatch.
     pub row_pitch: u32,
     /// Collision threshold [mm].
@@ -72,8 +74,10 @@ pub struct PairParams {
     pub cap_b: Capsule,
     /// 1: count traversal steps and the stack high-water mark into the stats words.
     pub debug: u32,
-    /// Unused (were the former stage `cull`'s); the struct keeps its size.
-    pub _unused: [u32; 2],
+    /// See `ia0`.
+    pub ib0: u32,
+    /// Unused (was the former stage `cull`'s); the struct keeps its size.
+    pub _unused: u32,
     /// Stage `pair_query`: 1 when lanes may have traversals saved by the previous round to
     /// resume first. Queue item `q` is survivor `q`; the queue's counter runs on over a tile's
     /// rounds.

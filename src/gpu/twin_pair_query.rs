@@ -28,8 +28,9 @@ pub fn run_survivors(
     let pose = |i: u32| plan.poses[i as usize].to_iso();
     for &k in list {
         let (ia, ib) = (k / p.nb, k % p.nb);
-        let pa = pose(p.pose_a + ia);
-        let pbi = pose(p.pose_b_inv + ib);
+        // The kernel's window arithmetic (a plan's own params: its whole list).
+        let pa = pose(p.pose_a + ia - p.ia0);
+        let pbi = pose(p.pose_b_inv + ib - p.ib0);
         let t = pbi * pa;
         let slack = query::pose_slack(pa.translation, pbi.translation);
         let mut hint = [0u32; 2];
