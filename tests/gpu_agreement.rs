@@ -329,6 +329,30 @@ fn allocation_failure_is_a_runtime_error() {
     }
 }
 
+/// Trees past one storage binding are refused with a clear error (the kernels bind them
+/// whole), before wgpu's own validation error at bind-group creation.
+#[test]
+fn trees_past_one_binding_are_refused() {
+    let scene = Scene::load(Path::new("meshes/double_turret/scene_5deg.toml")).unwrap();
+    let prep = cpu::Prepared::with_leaf(&scene, confmap::gpu::GPU_LEAF_SIZE);
+    let pack = ScenePack::new(&prep);
+    for &(name, backends) in common::BACKENDS {
+        let Some(mut ctx) = common::context(name, backends) else {
+            continue;
+        };
+        ctx.max_binding = (pack.points.len() * 16 - 16) as u64;
+        let Err(e) = Buffers::new(&ctx, &pack, 1024, Mode::Threshold) else {
+            panic!("{name}: trees one point past the binding were accepted");
+        };
+        let msg = e.to_string();
+        assert!(
+            msg.contains("exceed one storage binding") && msg.contains("--backend cpu"),
+            "{msg}"
+        );
+        ctx.check().unwrap();
+    }
+}
+
 /// Resumable traversals (issue 20): with one workgroup of lanes and a budget of a few steps
 /// per dispatch, nearly every traversal is saved and resumed over many rounds; the tables must
 /// equal the `cpu` backend's all the same, on both kernels. With no budget at all, Mesa's loop

@@ -255,6 +255,24 @@ impl Buffers {
         } else {
             16
         };
+        // The trees are bound whole (every pair's kernel reads them at the pack's offsets):
+        // past one binding wgpu would refuse the bind group with a validation error.
+        let (node_bytes, point_bytes) = (
+            std::mem::size_of_val(&pack.nodes[..]) as u64,
+            std::mem::size_of_val(&pack.points[..]) as u64,
+        );
+        if node_bytes.max(point_bytes) > ctx.max_binding {
+            return Err(Error::runtime(format!(
+                "GPU {}: the scene's sphere trees ({} sample points: {} of points, {} of nodes) \
+                 exceed one storage binding ({}), and the kernels bind them whole; use a larger \
+                 `point_spacing` or --backend cpu",
+                ctx.describe(),
+                pack.points.len(),
+                crate::resources::human(point_bytes),
+                crate::resources::human(node_bytes),
+                crate::resources::human(ctx.max_binding)
+            )));
+        }
         Ok(Buffers {
             max_batch: max_tile,
             nodes: ctx.upload("nodes", bytemuck::cast_slice(&pack.nodes))?,
