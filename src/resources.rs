@@ -193,14 +193,24 @@ pub fn check_memory(what: &str, estimate: u64) -> Result<()> {
 pub fn check_memory_or(what: &str, estimate: u64, hint: impl FnOnce(u64) -> String) -> Result<()> {
     limit_from_env()?;
     match budget() {
-        Some(b) if estimate > b.bytes => Err(Error::input(format!(
-            "{what} needs about {} of memory, {} are available ({}; refused before \
-             allocating; set {LIMIT_ENV} to change the budget){}",
-            human(estimate),
-            human(b.bytes),
-            b.what,
-            hint(b.bytes)
-        ))),
+        Some(b) if estimate > b.bytes => {
+            // A saturated estimate (its count stopped past the budget) has no size to show.
+            let need = if estimate == u64::MAX {
+                format!("more than the {} of memory available", human(b.bytes))
+            } else {
+                format!(
+                    "about {} of memory, {} are available",
+                    human(estimate),
+                    human(b.bytes)
+                )
+            };
+            Err(Error::input(format!(
+                "{what} needs {need} ({}; refused before allocating; set {LIMIT_ENV} to change \
+                 the budget){}",
+                b.what,
+                hint(b.bytes)
+            )))
+        }
         _ => Ok(()),
     }
 }

@@ -224,6 +224,18 @@ translate = [0.0, 0.0, 25.0]"#,
     .replace("point_spacing = 2.0", "point_spacing = 5.0")
     .replace("safe_distance = 2.0", "safe_distance = 5.0");
     build_refused(&s, &scene, &["sampling", "GiB"]);
+    // Counting stops past the budget: the refusal says so, not a saturated size
+    // ("needs about 17179869184.0 GiB").
+    s.write("scene.toml", &scene);
+    s.refused(
+        &["build", "scene.toml", "--backend", "cpu"],
+        &[("CONFMAP_MEMORY_LIMIT", "1M")],
+        &[
+            "sampling",
+            "more than the budget holds",
+            "needs more than the 1.0 MiB of memory available",
+        ],
+    );
 }
 
 #[test]

@@ -345,7 +345,7 @@ fn build_scene(
             if points_est.is_finite() {
                 format!("about {points_est:.3e}")
             } else {
-                "more than memory holds".into()
+                "more than the budget holds".into()
             }
         ),
         est_bytes,
