@@ -98,9 +98,9 @@ pub fn pair_tables_stats(
         };
         // The block stage (issue 19 item 3): whole blocks settled by bounds, the survivors
         // left for the kernel, in pieces of first-axis values of at most a PIECE_OF_TILE-th
-        // of a batch in configurations (or one value), the survivors sent whenever an eighth of a batch is pending: the host
-        // holds a bounded list however large the table. The bar advances as blocks settle,
-        // then per round.
+        // of a batch in configurations (or one value), the survivors sent whenever an eighth
+        // of a batch is pending: the host holds a bounded list however large the table. The
+        // bar advances as blocks settle, then per round.
         let geo = plan.block_geometry(scene, &prep, job);
         let free_at = block::free_level(plan.params.thr, cap);
         let far = |k: usize, level: f32| plan.far(k, level);

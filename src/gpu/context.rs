@@ -148,7 +148,8 @@ pub struct GpuContext {
     /// Workgroups per dispatch dimension (65535 on every adapter); tests lower it to exercise
     /// the 2-D dispatch on small grids.
     pub max_groups_x: u32,
-    /// Configurations per tile at most; tests lower it to exercise tiling.
+    /// Survivors per batch at most (`pair_query::max_tile`); tests lower it to exercise
+    /// batching.
     pub tile_configs: usize,
     /// Poses one batch's window holds at most (`max_binding` of them; `pair_query::batches`);
     /// tests lower it so batches are cut by their windows.
