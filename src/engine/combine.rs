@@ -112,7 +112,26 @@ pub fn fold(scene: &Scene, tables: Vec<PairTable>, all: &[usize], cap: Option<f3
 
 /// Merge tables on identical joint sets, then fold each into its smallest proper superset:
 /// what is left are the tables on maximal joint sets, the only ones the full-grid pass reads.
-pub fn reduce(scene: &Scene, mut tables: Vec<PairTable>) -> Vec<PairTable> {
+pub fn reduce(scene: &Scene, tables: Vec<PairTable>) -> Vec<PairTable> {
+    reduce_into(scene, tables, |_| true)
+}
+
+/// [`reduce`], except that nothing is folded into a table over every joint of the scene: the
+/// fold into bits ([`super::fold_bits`]) reads such sources chunk by chunk, where broadcasting
+/// them into the full-grid table first costs a pass over all of it and the first touch of
+/// every page it had left untouched (W1: two passes over the 42 MB gun–gun table, most of it
+/// settled free by blocks and never written: 55–60 ms of the 70 ms fold).
+pub fn reduce_below_full(scene: &Scene, tables: Vec<PairTable>) -> Vec<PairTable> {
+    let dims = scene.joints.len();
+    reduce_into(scene, tables, |t| t.joints.len() < dims)
+}
+
+/// [`reduce`] folding only into supersets `absorbs` accepts.
+fn reduce_into(
+    scene: &Scene,
+    mut tables: Vec<PairTable>,
+    absorbs: impl Fn(&PairTable) -> bool,
+) -> Vec<PairTable> {
     tables.sort_by(|a, b| a.joints.cmp(&b.joints));
     let mut merged: Vec<PairTable> = Vec::new();
     for t in tables {
@@ -136,10 +155,11 @@ pub fn reduce(scene: &Scene, mut tables: Vec<PairTable>) -> Vec<PairTable> {
     while i < merged.len() {
         let sup = (i + 1..merged.len())
             .filter(|&k| {
-                merged[i]
-                    .joints
-                    .iter()
-                    .all(|j| merged[k].joints.contains(j))
+                absorbs(&merged[k])
+                    && merged[i]
+                        .joints
+                        .iter()
+                        .all(|j| merged[k].joints.contains(j))
             })
             .min_by_key(|&k| merged[k].codes.len());
         match sup {

@@ -6,7 +6,8 @@
 //!
 //! The grid is cut into chunks of whole rows (a row = the last axis) whose size is a multiple of
 //! 64 configurations, so each chunk owns whole words of the bitmap and the chunks run in
-//! parallel. In a chunk every maximal table is broadcast row by row as in
+//! parallel. In a chunk every maximal table (and every table a full-grid one would absorb:
+//! [`super::combine::reduce_below_full`]) is broadcast row by row as in
 //! [`super::combine::broadcast_into`] (a run of the table when it has the last axis, else one
 //! value repeated), its row offsets stepped by an odometer instead of a division per row; then
 //! the codes are packed eight at a time.
@@ -14,7 +15,7 @@
 use half::f16;
 use rayon::prelude::*;
 
-use super::combine::reduce;
+use super::combine::reduce_below_full;
 use super::pairs::sub_grid;
 use super::{PairTable, CODE_BAND, CODE_COLLIDE, CODE_DEEP};
 use crate::cspace::Bitmap;
@@ -60,7 +61,7 @@ pub fn fold_bits_chunked(
 ) -> Folded {
     let dims = scene.joints.len();
     assert!(dims >= 1, "scenes have joints");
-    let maximal = reduce(scene, tables);
+    let maximal = reduce_below_full(scene, tables);
     // A row is the longest run of trailing axes (at most CHUNK configurations) that every table
     // has all or none of: in a table that has them they are its last axes, so a row is one
     // contiguous run of it (the 6-D grid: rows of t3 × e3 = 1080, not 15).
