@@ -116,10 +116,11 @@ pub fn always_colliding(tables: &[PairTable]) -> Option<Vec<(usize, usize)>> {
 const GPU_TILE: f64 = (1u64 << 23) as f64;
 
 /// The gpu backend's own fixed memory: device, driver and shader compiler. Measured peak RSS of
-/// the smallest bundled scene (dual-arm cell, `--backend gpu`, `tests/cli_build.rs`): 131.6 MiB
-/// on Vulkan/lavapipe, 135.5 MiB on GL/llvmpipe, where the cpu backend peaks at 25 MiB
-/// (2026-12-23; it was 231 and 248 MiB while software adapters had tiles of 2²³
-/// configurations and three lists per tile, issue 20).
+/// the smallest bundled scene (dual-arm cell, `--backend gpu`, `tests/cli_build.rs`, which
+/// compiles the shaders cold: Mesa's disk cache off): 149.4 MiB on Vulkan/lavapipe, 149.1 MiB
+/// on GL/llvmpipe, where the cpu backend peaks at 25 MiB (2026-12-23; 108–110 MiB from a warm
+/// cache; it was 231 and 248 MiB while software adapters had tiles of 2²³ configurations and
+/// three lists per tile, issue 20).
 const GPU_FIXED: f64 = (160u64 << 20) as f64;
 
 /// What `--backend auto` costs on top of the cpu backend when it finds no hardware GPU:
