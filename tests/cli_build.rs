@@ -473,9 +473,9 @@ fn memory_estimates_hold_on_bundled_scenes() {
             a
         };
         // Shaders compiled cold (Mesa's disk cache off): the estimate's fixed part covers the
-        // driver's compiler, which a warm cache skips (the dual-arm cell: 142 MiB peak cold,
-        // 108 MiB warm, 2026-12-23), so a warm run would measure the tightness against less
-        // than the estimate is for.
+        // driver's compiler, which a warm cache skips (the dual-arm cell under /usr/bin/time:
+        // 142 MiB peak cold, 108 MiB warm, 2026-12-23), so a warm run would measure the
+        // tightness against less than the estimate is for.
         let env = vec![
             ("WGPU_BACKEND", *name),
             ("MESA_SHADER_CACHE_DISABLE", "true"),
