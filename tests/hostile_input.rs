@@ -232,8 +232,7 @@ translate = [0.0, 0.0, 25.0]"#,
         &[("CONFMAP_MEMORY_LIMIT", "1M")],
         &[
             "sampling",
-            "more than the budget holds",
-            "needs more than the 1.0 MiB of memory available",
+            "(more points than the budget holds) needs more than the 1.0 MiB of memory available",
         ],
     );
 }

@@ -340,12 +340,12 @@ fn build_scene(
     };
     crate::resources::check_memory(
         &format!(
-            "{f}: sampling the meshes at `point_spacing` = {} mm ({} points)",
+            "{f}: sampling the meshes at `point_spacing` = {} mm ({})",
             raw.point_spacing.unwrap_or(0.0),
             if points_est.is_finite() {
-                format!("about {points_est:.3e}")
+                format!("about {points_est:.3e} points")
             } else {
-                "more than the budget holds".into()
+                "more points than the budget holds".into()
             }
         ),
         est_bytes,
