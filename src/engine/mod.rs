@@ -209,13 +209,8 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
         // (64 B; B's and their inverses, 128 B), the f32 pose list (64 B), the bounds' world
         // points (48 B) and table offsets (8 B) per configuration; once built only the last
         // three are held, beside the batch's pose window (at most 64 B per configuration).
-        let own = |c: &[usize], other: &[usize]| -> f64 {
-            c.iter()
-                .filter(|j| !other.contains(j))
-                .map(|&j| scene.joints[j].axis.count as f64)
-                .product()
-        };
-        plan_gpu = plan_gpu.max(184.0 * own(&ca, &cb) + 248.0 * own(&cb, &ca));
+        let (own_a, own_b) = job.own_lens(scene);
+        plan_gpu = plan_gpu.max(184.0 * own_a as f64 + 248.0 * own_b as f64);
         tile_gpu = tile_gpu.max(m.min(GPU_TILE));
         // The block stage's survivors on the host (`gpu::build`): pending, fewer than an
         // eighth of a batch plus a piece (4 B each), and the batch's local copy (4 B), plus a

@@ -22,6 +22,19 @@ impl PairJob {
     pub fn grid(&self, scene: &Scene) -> Grid {
         sub_grid(scene, &self.joints)
     }
+
+    /// Configurations of chain A and of chain B less the joints both chains share (the gpu
+    /// backend's `PairPlan::na`, `nb`; their product is its table's length). Saturating: the
+    /// memory estimate calls it on grids too large to build, which it must refuse, not wrap.
+    pub fn own_lens(&self, scene: &Scene) -> (usize, usize) {
+        let (ca, cb) = (scene.chain(self.a), scene.chain(self.b));
+        let own = |c: &[usize], other: &[usize]| -> usize {
+            c.iter()
+                .filter(|j| !other.contains(j))
+                .fold(1usize, |p, &j| p.saturating_mul(scene.joints[j].axis.count))
+        };
+        (own(&ca, &cb), own(&cb, &ca))
+    }
 }
 
 /// Jobs for every checked pair of `scene`, with thresholds `δ + margin(a) + margin(b)`.

@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::scene::Scene;
 
 use super::context::GpuContext;
-use super::pack::{own_lens, PairPlan, ScenePack};
+use super::pack::{PairPlan, ScenePack};
 use super::pair_query::{self, Buffers, Mode, PairKernel, TileOut};
 
 /// Build with the `gpu` backend on `ctx`.
@@ -61,8 +61,8 @@ pub fn pair_tables_stats(
     let lens: Vec<usize> = jobs
         .iter()
         .map(|j| {
-            let (na, nb) = own_lens(scene, j);
-            na * nb
+            let (na, nb) = j.own_lens(scene);
+            na.saturating_mul(nb)
         })
         .collect();
     let t_plans = Instant::now();

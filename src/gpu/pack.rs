@@ -68,19 +68,6 @@ pub struct PairPlan {
     pub params: PairParams,
 }
 
-/// Configurations of chains A and B of `job` less the joints both chains share: the plan's
-/// `na` and `nb`, without building it.
-pub fn own_lens(scene: &Scene, job: &PairJob) -> (usize, usize) {
-    let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
-    let own = |c: &[usize], other: &[usize]| -> usize {
-        c.iter()
-            .filter(|j| !other.contains(j))
-            .map(|&j| scene.joints[j].axis.count)
-            .product()
-    };
-    (own(&ca, &cb), own(&cb, &ca))
-}
-
 /// The bounds' inputs for chains A (poses `pa`) and B (`pb`): per pose of A then B, the world
 /// root centre with the root radius in `w`, then the world capsule end points — the points the
 /// `cpu` backend's bounds use (`cpu::eval_pair`: `transform_point3a` of the root centre,
