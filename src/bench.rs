@@ -115,11 +115,13 @@ fn timed_cpu(
     let slabs = engine::slab::SlabMode::Auto.rows(scene, opts);
     for _ in 0..runs {
         let (out, st) = match slabs {
-            // Past 2³² configurations, in slabs as `confmap build` does (no block figures).
+            // Past 2³² configurations, in slabs as `confmap build` does.
             Some(rows) => {
-                let mut eval = engine::slab::cpu_eval_with(scene, opts, method);
+                let stats = std::rc::Rc::default();
+                let mut eval =
+                    engine::slab::cpu_eval_counted(scene, opts, method, std::rc::Rc::clone(&stats));
                 let out = engine::slab::build_slabbed(scene, opts, rows, &mut eval)?;
-                (out, engine::block::BlockStats::default())
+                (out, stats.get())
             }
             None => engine::build_cpu_with(scene, opts, method),
         };

@@ -10,10 +10,13 @@
 //! and its clearance copied there. The slab's axis values are the unsharded grid's `f64`s
 //! (checked), so the bits equal an unsliced build's (`tests/slabs.rs`).
 
+use std::cell::Cell;
+use std::rc::Rc;
 use std::time::Instant;
 
 use half::f16;
 
+use super::block::BlockStats;
 use super::shard::{first_inexact, range_axis};
 use super::{cpu, BuildOptions, BuildOutput, PairTable};
 use crate::cspace::Bitmap;
@@ -231,10 +234,33 @@ pub fn cpu_eval_with(
     opts: &BuildOptions,
     method: super::CpuMethod,
 ) -> impl FnMut(&Scene, &BuildOptions) -> Result<BuildOutput> {
+    cpu_eval_counted(scene, opts, method, Rc::default())
+}
+
+/// [`cpu_eval_with`] that also adds what the block stage did to `stats`: the pairs without
+/// the first joint once, the others in every slab (so the sums equal an unsliced build's,
+/// whose tables are the same; the per-configuration method adds nothing).
+pub fn cpu_eval_counted(
+    scene: &Scene,
+    opts: &BuildOptions,
+    method: super::CpuMethod,
+    stats: Rc<Cell<BlockStats>>,
+) -> impl FnMut(&Scene, &BuildOptions) -> Result<BuildOutput> {
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
-    let eval = move |s: &Scene, prep: &cpu::Prepared, j: &super::pairs::PairJob| match method {
-        super::CpuMethod::Blocks => cpu::eval_pair(s, prep, j, cap),
-        super::CpuMethod::PerConfig => cpu::eval_pair_per_config(s, prep, j, cap),
+    let eval = move |s: &Scene, prep: &cpu::Prepared, j: &super::pairs::PairJob| {
+        let (t, st) = match method {
+            super::CpuMethod::Blocks => {
+                super::block::eval_pair(s, prep, j, cap, &indicatif::ProgressBar::hidden())
+            }
+            super::CpuMethod::PerConfig => (
+                cpu::eval_pair_per_config(s, prep, j, cap),
+                BlockStats::default(),
+            ),
+        };
+        let mut sum = stats.get();
+        sum.merge(&st);
+        stats.set(sum);
+        t
     };
     let prep = cpu::Prepared::new(scene);
     let fixed: Vec<PairTable> = super::jobs_for(scene, opts)
