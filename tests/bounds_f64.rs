@@ -284,3 +284,89 @@ fn node_bound_is_conservative_under_composed_f32_poses() {
         );
     }
 }
+
+/// Part capsules (`capsule::parts`, the bound between the root capsules and the trees): every
+/// point lies in some part's capsule, and `parts_beyond` never claims two bodies farther than
+/// their f64 point distance under a relative pose composed in f32 as the backends compose it.
+#[test]
+fn part_bound_is_conservative_under_composed_f32_poses() {
+    let n = cases(50_000);
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    let mut tight = 0usize;
+    for i in 0..n {
+        let reach = [10.0, 500.0, 1e4][i % 3];
+        let far = if i % 4 == 0 { 1e4 } else { 300.0 };
+        // Barrel-like clouds: points near a segment, a blob at one end (what parts are for).
+        let cloud = |rng: &mut ChaCha8Rng| {
+            let c = unit(rng) * rng.random_range(0.0..far);
+            let (dir, len) = (unit(rng), rng.random_range(1.0..400.0));
+            let r = rng.random_range(0.0..20.0);
+            let m = rng.random_range(2..48);
+            (0..m)
+                .map(|k| {
+                    let along = if k % 5 == 0 {
+                        0.0
+                    } else {
+                        rng.random_range(0.0..len)
+                    };
+                    let rad = if k % 5 == 0 { 3.0 * r } else { r };
+                    (c + dir * along + unit(rng) * rad).as_vec3()
+                })
+                .collect::<Vec<Vec3>>()
+        };
+        let (a, b) = (
+            SphereTree::build(&cloud(&mut rng)),
+            SphereTree::build(&cloud(&mut rng)),
+        );
+        let (qa, qb) = (capsule::parts(&a), capsule::parts(&b));
+        for (tree, parts) in [(&a, &qa), (&b, &qb)] {
+            for p in &tree.points {
+                let inside = parts.iter().any(|c| {
+                    let (s0, s1) = (
+                        DVec3::from(c.p0.map(f64::from)),
+                        DVec3::from(c.p1.map(f64::from)),
+                    );
+                    let (ab, ap) = (s1 - s0, p.as_dvec3() - s0);
+                    let t = if ab.length_squared() > 0.0 {
+                        (ap.dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    (s0 + ab * t - p.as_dvec3()).length() <= c.radius as f64
+                });
+                assert!(inside, "case {i}: a point outside every part capsule");
+            }
+        }
+        let (pa, pb) = (random_pose(&mut rng, reach), random_pose(&mut rng, reach));
+        let (fa, fb) = (to_f32(&pa), to_f32(&pb));
+        let fbi = fb.inverse();
+        let t = fbi * fa;
+        let slack = pose_slack(fa.translation, fbi.translation);
+        let rel = pb.inverse() * pa;
+        let mut exact = f64::INFINITY;
+        for p in &a.points {
+            for q in &b.points {
+                exact = exact.min((rel.transform_point3(p.as_dvec3()) - q.as_dvec3()).length());
+            }
+        }
+        // The level as an f32 at or above the exact distance: "beyond" there would be wrong.
+        let level = {
+            let l = exact as f32;
+            if (l as f64) < exact {
+                l.next_up()
+            } else {
+                l
+            }
+        };
+        assert!(
+            !capsule::parts_beyond(&qa, &qb, &t, slack, level),
+            "case {i}: parts claim farther than the exact point distance {exact}"
+        );
+        tight += capsule::parts_beyond(&qa, &qb, &t, slack, (exact * 0.9 - 1.0) as f32) as usize;
+    }
+    eprintln!("{n} part-capsule pairs: beyond 90 % of the exact distance less 1 mm in {tight}");
+    assert!(
+        tight > 0,
+        "the part bound never settled anything: a test that cannot fail"
+    );
+}

@@ -21,8 +21,8 @@
 //!
 //! **The rules** (`m` = [`SETTLE_MARGIN`]: the representative's query and each
 //! configuration's own query are each exact within [`BAND_MM`], contract §3):
-//! - every sample pair at `c₀` is proven farther than `free + D` (root spheres or capsules,
-//!   else the threshold query at that level), `free = thr + m` (occupancy) or
+//! - every sample pair at `c₀` is proven farther than `free + D` (root spheres, capsules or
+//!   part capsules, else the threshold query at that level), `free = thr + m` (occupancy) or
 //!   `max(cap, thr + 2·band) + m` (clearance): every configuration's distance is then
 //!   `≥ free`, so its own query says free (and saturated at the cap): the block is settled
 //!   without a write (the table starts free and saturated);
@@ -53,9 +53,10 @@ pub const SETTLE_MARGIN: f32 = 4.0 * BAND_MM;
 /// (W1 at 2° and 1°, `CONFMAP_TRACE=1`: 16 beat 1, 4, 32, 64 and 256 on the gun–gun table).
 pub const LEAF_CONFIGS: usize = 16;
 
-/// A block that root spheres and capsules cannot settle gets a tree query when it has at most
-/// this many configurations, or when its bound `D` is at most [`TREE_REACH`] times the level
-/// it must clear; larger ones are split first (a tree query there rarely settles anything).
+/// A block that the bounds (root spheres, capsules, part capsules) cannot settle gets a tree
+/// query when it has at most this many configurations, or when its bound `D` is at most
+/// [`TREE_REACH`] times the level it must clear; larger ones are split first (a tree query
+/// there rarely settles anything).
 pub const TREE_CONFIGS: usize = 16;
 pub const TREE_REACH: f32 = 2.0;
 
@@ -320,9 +321,9 @@ impl Task<'_, '_> {
             let d_block = self.geo.representative(&lo, &hi, &mut rep);
             st.blocks_tested += 1;
             let free_level = self.free_at + d_block;
-            // Root spheres and capsules first (nanoseconds); a tree query only where it can
-            // pay for itself: a small block, or one whose bound is within reach of the
-            // threshold (a large far block that the bounds cannot settle is split instead).
+            // Root spheres, capsules and part capsules first (no tree); a tree query only
+            // where it can pay for itself: a small block, or one whose bound is within reach
+            // of the threshold (a large far block that the bounds cannot settle is split).
             let settled_free = if self.ev.beyond_by_bounds(&rep, free_level) {
                 true
             } else if len <= TREE_CONFIGS || d_block <= TREE_REACH * self.free_at {
@@ -414,10 +415,11 @@ impl Task<'_, '_> {
 
 /// The gpu backend's block stage (issue 19 item 3) over the first-axis values `rows` (the gpu
 /// backend goes through a table in such pieces, so the survivors it holds stay bounded): the
-/// same blocks, bound `D` and free rule as [`eval_pair`], by bounds alone (root spheres and capsules: `far(k, level)` proves every
-/// sample pair of configuration `k` farther than `level`), and the configurations of leaf
-/// blocks the rule leaves, each tested by `far` at `reach` (the kernels' cull radius): those
-/// that fail are the survivors, returned sorted, for the traversal kernel. `geo.strides` give
+/// same blocks, bound `D` and free rule as [`eval_pair`], by bounds alone (root spheres,
+/// capsules and part capsules: `far(k, level)` proves every sample pair of configuration `k`
+/// farther than `level`), and the configurations of leaf blocks the rule leaves, each tested
+/// by `far` at `reach` (the kernels' cull radius): those that fail are the survivors,
+/// returned sorted, for the traversal kernel. `geo.strides` give
 /// each axis' step of the linear index `k`. The survivors' exact queries run on the GPU; the
 /// rest are free and saturated (the kernel's table starts so).
 ///
@@ -426,7 +428,8 @@ impl Task<'_, '_> {
 /// one-axis B-blocks of the former `cull.wgsl`), while a GPU pass per level of the recursion
 /// would cost a round trip each. The traversals, the expensive part, stay on the
 /// GPU. Why bounds alone: on W1 every configuration that fails the per-configuration bounds
-/// lies in a block the tree queries do not settle either (179 567 of 179 567), and a tree
+/// lies in a block the tree queries do not settle either (179 567 of 179 567, before part
+/// capsules), and a tree
 /// query on the host is the work the GPU is there for.
 pub fn bound_survivors(
     geo: &BlockGeometry,

@@ -196,6 +196,56 @@ pub fn sphere_lower_bound(ca: Vec3A, ra: f32, cb: Vec3A, rb: f32) -> f32 {
     d * (1.0 - SEG_ABS_SLACK) - SEG_ABS_SLACK * (ca.length() + cb.length()) - ra - rb
 }
 
+/// Depth of the sphere-tree nodes that are a body's parts (up to 2^depth of them). One level
+/// (the root's two halves) measured best: W1 occupancy 0.18–0.20 s against 0.20–0.23 s without
+/// parts, the 0.5° gun–gun slab 2.18 s against 2.46 s; depth 2 settled 16 % more
+/// configurations there but cost more than it saved (2.78 s), depth 3 6.4 s.
+pub const PART_DEPTH: usize = 1;
+
+/// Capsules of the point sets of `tree`'s nodes at depth [`PART_DEPTH`] (a leaf above it is a
+/// part of its own), each fitted as the body's capsule is ([`Capsule::fit`]). A subtree's
+/// points are contiguous in `tree.points` (the build splits in place), so the parts partition
+/// the cloud: two bodies whose every part pair is farther than a level are farther than it.
+pub fn parts(tree: &super::sphere_tree::SphereTree) -> Vec<Capsule> {
+    let mut out = Vec::new();
+    let mut stack = vec![(0u32, 0usize)];
+    while let Some((i, depth)) = stack.pop() {
+        let n = &tree.nodes[i as usize];
+        if n.is_leaf() || depth == PART_DEPTH {
+            // From the subtree's first leaf (left links) to its last (right links).
+            let (mut lo, mut hi) = (i as usize, i as usize);
+            while !tree.nodes[lo].is_leaf() {
+                lo += 1;
+            }
+            while !tree.nodes[hi].is_leaf() {
+                hi = tree.nodes[hi].right_or_first as usize;
+            }
+            let first = tree.nodes[lo].right_or_first as usize;
+            let end = tree.nodes[hi].right_or_first as usize + tree.nodes[hi].count as usize;
+            out.push(Capsule::fit(&tree.points[first..end]));
+        } else {
+            stack.push((n.right_or_first, depth + 1));
+            stack.push((i + 1, depth + 1));
+        }
+    }
+    out
+}
+
+/// True when every pair of parts is proven farther than `level`: A's parts moved by `t` (A's
+/// frame → B's, composed in f32 with rounding slack `slack` as for `query::lower_bound`), B's
+/// where they are. [`lower_bound`] covers the move by `t` and the segments' own rounding; the
+/// composition's rounding is `slack`, as in the trees' node bounds.
+#[inline]
+pub fn parts_beyond(pa: &[Capsule], pb: &[Capsule], t: &Iso, slack: f32, level: f32) -> bool {
+    pa.iter().all(|ca| {
+        let a = ca.transformed(t);
+        pb.iter().all(|cb| {
+            let b = (Vec3A::from_array(cb.p0), Vec3A::from_array(cb.p1));
+            lower_bound(a, ca.radius, b, cb.radius) - slack > level
+        })
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -20,6 +20,8 @@ use crate::scene::Scene;
 pub struct Prepared {
     pub trees: Vec<SphereTree>,
     pub capsules: Vec<Capsule>,
+    /// Per body, capsules of the parts of its cloud ([`super::capsule::parts`]).
+    pub parts: Vec<Vec<Capsule>>,
     /// Per joint, the rotation `R(θ)` for every grid value (f64), conjugated by the shift:
     /// `Tr(−origin) · R(θ) · Tr(origin)`, so chains compose as before.
     pub tables: Vec<Vec<DIso>>,
@@ -49,11 +51,13 @@ impl Prepared {
             DIso::from_translation(-origin),
             DIso::from_translation(origin),
         );
+        let trees: Vec<SphereTree> = shifted
+            .par_iter()
+            .map(|p| SphereTree::build_with_leaf(p, leaf))
+            .collect();
         Prepared {
-            trees: shifted
-                .par_iter()
-                .map(|p| SphereTree::build_with_leaf(p, leaf))
-                .collect(),
+            parts: trees.iter().map(super::capsule::parts).collect(),
+            trees,
             capsules: shifted.iter().map(|p| Capsule::fit(p)).collect(),
             tables: scene
                 .joints
@@ -164,6 +168,8 @@ pub fn eval_pair_per_config(
 pub struct PairEval<'a> {
     pub ta: &'a SphereTree,
     pub tb: &'a SphereTree,
+    pub parts_a: &'a [Capsule],
+    pub parts_b: &'a [Capsule],
     pub thr: f32,
     pub cap: Option<f32>,
     /// Cull radius: beyond it the pair is free and saturated.
@@ -280,6 +286,8 @@ impl<'a> PairEval<'a> {
         PairEval {
             ta,
             tb,
+            parts_a: &prep.parts[job.a],
+            parts_b: &prep.parts[job.b],
             thr,
             cap,
             reach,
@@ -318,8 +326,8 @@ impl<'a> PairEval<'a> {
     }
 
     /// The relative pose `B⁻¹·A` of disjoint chains' configurations `ia`, `ib` and its
-    /// rounding slack, or `None` when root spheres or capsules prove every pair farther than
-    /// `level` (cheapest first).
+    /// rounding slack, or `None` when root spheres, capsules or part capsules prove every pair
+    /// farther than `level` (cheapest first).
     #[inline]
     fn pose_ab(&self, ia: usize, ib: usize, level: f32) -> Option<(Iso, f32)> {
         let Chains::Disjoint {
@@ -343,14 +351,16 @@ impl<'a> PairEval<'a> {
         {
             return None;
         }
-        Some((
-            pb_inv[ib] * pa[ia],
-            query::pose_slack(pa[ia].translation, pb_inv[ib].translation),
-        ))
+        let t = pb_inv[ib] * pa[ia];
+        let slack = query::pose_slack(pa[ia].translation, pb_inv[ib].translation);
+        if capsule::parts_beyond(self.parts_a, self.parts_b, &t, slack, level) {
+            return None;
+        }
+        Some((t, slack))
     }
 
     /// Code and clearance of one configuration of disjoint chains (`ia`, `ib`): root spheres,
-    /// then capsules, then the trees — the per-configuration path.
+    /// then capsules, part capsules, then the trees — the per-configuration path.
     #[inline]
     pub fn eval_ab(&self, ia: usize, ib: usize, hint: &mut query::Hint) -> (u8, f32) {
         match self.pose_ab(ia, ib, self.reach) {
@@ -372,7 +382,8 @@ impl<'a> PairEval<'a> {
     }
 
     /// The relative pose `B⁻¹·A` at `idx` and its rounding slack, or `None` when the root
-    /// spheres or capsules (disjoint chains) already prove every pair farther than `level`.
+    /// spheres or capsules (disjoint chains) or the root nodes (shared chains), then the part
+    /// capsules, already prove every pair farther than `level`.
     fn pose_unless_beyond(&self, idx: &[usize], level: f32) -> Option<(Iso, f32)> {
         match &self.chains {
             Chains::Disjoint {
@@ -389,13 +400,15 @@ impl<'a> PairEval<'a> {
             } => {
                 let (t, slack) = Self::shared_pose(tables_a, tables_b, pos_a, pos_b, idx);
                 let lb = query::lower_bound(&t, self.ta.root(), self.tb.root(), slack);
-                (lb <= level).then_some((t, slack))
+                (lb <= level
+                    && !capsule::parts_beyond(self.parts_a, self.parts_b, &t, slack, level))
+                .then_some((t, slack))
             }
         }
     }
 
-    /// True when root spheres or capsules alone prove every sample pair at `idx` farther than
-    /// `level` (cheap: no tree is walked).
+    /// True when root spheres, capsules or part capsules alone prove every sample pair at
+    /// `idx` farther than `level` (cheap: no tree is walked).
     pub fn beyond_by_bounds(&self, idx: &[usize], level: f32) -> bool {
         self.pose_unless_beyond(idx, level).is_none()
     }

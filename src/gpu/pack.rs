@@ -64,6 +64,9 @@ pub struct PairPlan {
     /// A's (row-major in this order) then B's; the first `na_axes` are A's.
     pub axes: Vec<usize>,
     pub na_axes: usize,
+    /// The bodies' part capsules (`Prepared::parts`) for the block stage's bound.
+    pub parts_a: Vec<crate::engine::capsule::Capsule>,
+    pub parts_b: Vec<crate::engine::capsule::Capsule>,
     /// Everything but the batch fields (`start`, `len`, `row_pitch`, `resume`, `budget`).
     pub params: PairParams,
 }
@@ -141,25 +144,35 @@ impl PairPlan {
             cull: cull_data(prep, job.a, job.b, &pa, &pb),
             axes: sa.iter().chain(&sb).copied().collect(),
             na_axes: sa.len(),
+            parts_a: prep.parts[job.a].clone(),
+            parts_b: prep.parts[job.b].clone(),
             params,
         }
     }
 
-    /// True when root spheres or capsules prove every sample pair of kernel configuration `k`
-    /// farther than `level` (the `cpu` backend's `beyond_by_bounds`, on the same f32 points).
+    /// True when root spheres, capsules or part capsules prove every sample pair of kernel
+    /// configuration `k` farther than `level` (the `cpu` backend's `beyond_by_bounds`, on the
+    /// same f32 points and poses).
     pub fn far(&self, k: usize, level: f32) -> bool {
-        use crate::engine::capsule;
+        use crate::engine::{capsule, query};
         use crate::math::Vec3A;
         let c = &self.cull;
-        let (a, b) = (3 * (k / self.nb), 3 * (self.na + k % self.nb));
+        let (ia, ib) = (k / self.nb, k % self.nb);
+        let (a, b) = (3 * ia, 3 * (self.na + ib));
         let v = |i: usize| Vec3A::new(c[i][0], c[i][1], c[i][2]);
-        capsule::sphere_lower_bound(v(a), c[a][3], v(b), c[b][3]) > level
+        if capsule::sphere_lower_bound(v(a), c[a][3], v(b), c[b][3]) > level
             || capsule::lower_bound(
                 (v(a + 1), v(a + 2)),
                 self.params.cap_a.radius,
                 (v(b + 1), v(b + 2)),
                 self.params.cap_b.radius,
             ) > level
+        {
+            return true;
+        }
+        let (pa, pbi) = (self.poses[ia].to_iso(), self.poses[self.na + ib].to_iso());
+        let slack = query::pose_slack(pa.translation, pbi.translation);
+        capsule::parts_beyond(&self.parts_a, &self.parts_b, &(pbi * pa), slack, level)
     }
 
     /// The block stage over the whole table at once (`gpu::build` goes in pieces of the first
