@@ -419,18 +419,17 @@ impl Task<'_, '_> {
 /// capsules and part capsules: `far(k, level)` proves every sample pair of configuration `k`
 /// farther than `level`), and the configurations of leaf blocks the rule leaves, each tested
 /// by `far` at `reach` (the kernels' cull radius): those that fail are the survivors,
-/// returned sorted, for the traversal kernel. `geo.strides` give
-/// each axis' step of the linear index `k`. The survivors' exact queries run on the GPU; the
-/// rest are free and saturated (the kernel's table starts so).
+/// returned sorted, for the traversal kernel. `geo.strides` give each axis' step of the
+/// linear index `k`. The survivors' exact queries run on the GPU; the rest are free and
+/// saturated (the kernel's table starts so).
 ///
 /// Why on the host: the recursion is adaptive and branchy, and its work follows the boundary
 /// of the C-obstacle (W1's gun–gun table: see `docs/gpu.md` for the counts against the
 /// one-axis B-blocks of the former `cull.wgsl`), while a GPU pass per level of the recursion
-/// would cost a round trip each. The traversals, the expensive part, stay on the
-/// GPU. Why bounds alone: on W1 every configuration that fails the per-configuration bounds
-/// lies in a block the tree queries do not settle either (179 567 of 179 567, before part
-/// capsules), and a tree
-/// query on the host is the work the GPU is there for.
+/// would cost a round trip each. The traversals, the expensive part, stay on the GPU. Why
+/// bounds alone: on W1 every configuration that fails the per-configuration bounds lies in a
+/// block the tree queries do not settle either (179 567 of 179 567, before part capsules),
+/// and a tree query on the host is the work the GPU is there for.
 pub fn bound_survivors(
     geo: &BlockGeometry,
     rows: std::ops::Range<usize>,
