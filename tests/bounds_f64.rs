@@ -8,7 +8,7 @@
 //! by up to 1.2 mm at 10⁴ mm and 0.03 mm at 300 mm: that is the missed-collision defect.
 
 use confmap::engine::capsule::{self, seg_seg_dist, seg_seg_lower_bound, sphere_lower_bound};
-use confmap::engine::query::{lower_bound as node_lower_bound, pose_slack};
+use confmap::engine::query::{leaf_skip_radius, lower_bound as node_lower_bound, pose_slack};
 use confmap::engine::sphere_tree::SphereTree;
 use confmap::math::{DIso, DMat3, DVec3, Iso, Vec3, Vec3A};
 use rand::{Rng, SeedableRng};
@@ -368,5 +368,84 @@ fn part_bound_is_conservative_under_composed_f32_poses() {
     assert!(
         tight > 0,
         "the part bound never settled anything: a test that cannot fail"
+    );
+}
+
+/// The leaf pair's skip test on A's unmoved points (`query::leaf_skip_radius`: B's leaf centre
+/// moved into A's frame by `t⁻¹`) under relative poses composed in f32 from chains of f32
+/// poses: wherever it skips a point, the per-point test on the moved point skips it too, and
+/// every point of B's leaf is at least the bound from the moved point (f64). Bounds are put at
+/// the largest value the test still skips at, so a margin too small fails here.
+#[test]
+fn leaf_skip_on_unmoved_points_is_conservative_under_composed_f32_poses() {
+    let n = cases(100_000);
+    let mut rng = ChaCha8Rng::seed_from_u64(37);
+    let mut skipped = 0usize;
+    for i in 0..n {
+        let reach = [10.0, 500.0, 1e4][i % 3];
+        let far = if i % 4 == 0 { 1e4 } else { 300.0 };
+        let leaf = |rng: &mut ChaCha8Rng| {
+            let c = unit(rng) * rng.random_range(0.0..far);
+            let r = rng.random_range(0.0..30.0);
+            let m = rng.random_range(1..=16);
+            (0..m)
+                .map(|_| (c + unit(rng) * rng.random_range(0.0..r)).as_vec3())
+                .collect::<Vec<Vec3>>()
+        };
+        let (a, b) = (
+            SphereTree::build(&leaf(&mut rng)),
+            SphereTree::build(&leaf(&mut rng)),
+        );
+        let (na, nb) = (a.root(), b.root());
+        assert!(na.is_leaf() && nb.is_leaf());
+        // Chains of three f32 poses on each side, composed in f32 as forward kinematics does.
+        let chain = |rng: &mut ChaCha8Rng| {
+            (0..3).fold(Iso::IDENTITY, |acc, _| {
+                acc * to_f32(&random_pose(rng, reach))
+            })
+        };
+        let (fa, fb) = (chain(&mut rng), chain(&mut rng));
+        let fbi = fb.inverse();
+        let t = fbi * fa;
+        let slack = pose_slack(fa.translation, fbi.translation);
+        let t_inv = t.inverse();
+        let cb = Vec3A::from_array(nb.center);
+        let c = t_inv.transform_point3a(cb);
+        let base = leaf_skip_radius(&t, na, nb, c, 0.0, slack);
+        for p in &a.points {
+            let p = Vec3A::from(*p);
+            let dd = p - c;
+            let d2 = dd.x * dd.x + dd.y * dd.y + dd.z * dd.z;
+            // The largest bound the test skips at (`d2 < r²` false), found by stepping down.
+            let mut bound = d2.sqrt() - base;
+            while {
+                let r = leaf_skip_radius(&t, na, nb, c, bound, slack);
+                d2 < r * r
+            } {
+                bound = bound.next_down();
+            }
+            if bound <= 0.0 {
+                continue;
+            }
+            skipped += 1;
+            let moved = t.transform_point3a(p);
+            let per_point = (moved - cb).length() - nb.radius - slack;
+            assert!(
+                per_point >= bound,
+                "case {i}: skipped on unmoved points at bound {bound}, the moved point's test gives {per_point}"
+            );
+            for q in &b.points {
+                let e = (d(moved) - q.as_dvec3()).length();
+                assert!(
+                    e >= bound as f64,
+                    "case {i}: skipped at bound {bound}, a point of B is {e} from the moved point"
+                );
+            }
+        }
+    }
+    eprintln!("{n} leaf pairs under composed f32 poses: {skipped} points skipped at the edge");
+    assert!(
+        skipped > n,
+        "the skip test hardly ever fired: a test that cannot fail"
     );
 }

@@ -42,7 +42,7 @@ use rayon::prelude::*;
 
 use super::cpu::{PairEval, Prepared};
 use super::pairs::PairJob;
-use super::query::BAND_MM;
+use super::query::{self, BAND_MM};
 use super::{PairTable, CODE_COLLIDE, CODE_DEEP};
 use crate::scene::Scene;
 
@@ -308,12 +308,14 @@ impl Task<'_, '_> {
         let k = lo.len();
         let mut st = BlockStats::default();
         let mut hint = [0u32; 2];
+        let mut cut = query::Cut::default();
         let mut rep = vec![0usize; k];
         let mut stack = vec![(lo, hi)];
         while let Some((lo, hi)) = stack.pop() {
             let len: usize = lo.iter().zip(&hi).map(|(l, h)| h - l).product();
             if len <= LEAF_CONFIGS {
-                self.exact(&lo, &hi, out_c, out_d.as_deref_mut(), &mut hint);
+                cut.reset();
+                self.exact(&lo, &hi, out_c, out_d.as_deref_mut(), &mut hint, &mut cut);
                 st.exact_configs += len as u64;
                 progress.inc(len as u64);
                 continue;
@@ -356,7 +358,10 @@ impl Task<'_, '_> {
     }
 
     /// Every configuration of the block by the per-configuration query, in table order (the
-    /// witness hint then comes from the neighbour just done).
+    /// witness hint then comes from the neighbour just done, and each clearance query starts
+    /// from the cut the one before ended on: `cut` comes in reset, as the configurations of
+    /// one leaf block are neighbours; a cut kept across blocks only grows, and measured twice
+    /// as slow).
     fn exact(
         &self,
         lo: &[usize],
@@ -364,10 +369,11 @@ impl Task<'_, '_> {
         out_c: &mut [u8],
         mut out_d: Option<&mut [f32]>,
         hint: &mut [u32; 2],
+        cut: &mut query::Cut,
     ) {
         let mut idx = lo.to_vec();
         loop {
-            let (c, d) = self.ev.eval(&idx, hint);
+            let (c, d) = self.ev.eval_from(&idx, hint, Some(cut));
             let i = self.local(&idx);
             out_c[i] = c;
             if let Some(o) = out_d.as_deref_mut() {

@@ -108,6 +108,7 @@ pub fn to_f32(t: &DIso) -> Iso {
 
 /// Classify one relative pose: code bits and clearance.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn classify(
     ta: &SphereTree,
     tb: &SphereTree,
@@ -116,6 +117,7 @@ fn classify(
     thr: f32,
     cap: Option<f32>,
     hint: &mut query::Hint,
+    cut: Option<&mut query::Cut>,
 ) -> (u8, f32) {
     match cap {
         None => match query::threshold(ta, tb, t, slack, thr, hint) {
@@ -124,7 +126,11 @@ fn classify(
             Contact::Hit => (CODE_COLLIDE | CODE_DEEP, 0.0),
         },
         Some(cap) => {
-            let d = query::min_distance(ta, tb, t, slack, cap.max(thr + 2.0 * BAND_MM), hint);
+            let cap = cap.max(thr + 2.0 * BAND_MM);
+            let d = match cut {
+                Some(cut) => query::min_distance_cut(ta, tb, t, slack, cap, hint, cut),
+                None => query::min_distance(ta, tb, t, slack, cap, hint),
+            };
             (code_of_distance(d, thr), d.min(cap))
         }
     }
@@ -362,20 +368,40 @@ impl<'a> PairEval<'a> {
     /// Code and clearance of one configuration of disjoint chains (`ia`, `ib`): root spheres,
     /// then capsules, part capsules, then the trees — the per-configuration path.
     #[inline]
-    pub fn eval_ab(&self, ia: usize, ib: usize, hint: &mut query::Hint) -> (u8, f32) {
+    pub fn eval_ab(
+        &self,
+        ia: usize,
+        ib: usize,
+        hint: &mut query::Hint,
+        cut: Option<&mut query::Cut>,
+    ) -> (u8, f32) {
         match self.pose_ab(ia, ib, self.reach) {
             None => (0, self.cap.unwrap_or(f32::INFINITY)),
-            Some((t, slack)) => classify(self.ta, self.tb, &t, slack, self.thr, self.cap, hint),
+            Some((t, slack)) => {
+                classify(self.ta, self.tb, &t, slack, self.thr, self.cap, hint, cut)
+            }
         }
     }
 
     /// Code and clearance (saturated at the cap) of the configuration at table multi-index
     /// `idx`: the per-configuration path (bounds first, then the trees).
     pub fn eval(&self, idx: &[usize], hint: &mut query::Hint) -> (u8, f32) {
+        self.eval_from(idx, hint, None)
+    }
+
+    /// [`Self::eval`], a clearance query started from `cut` (see [`query::Cut`]) when given
+    /// (occupancy queries ignore it: started from a cut they measured no faster, W1 0.33 s
+    /// against 0.30 s).
+    pub fn eval_from(
+        &self,
+        idx: &[usize],
+        hint: &mut query::Hint,
+        cut: Option<&mut query::Cut>,
+    ) -> (u8, f32) {
         match self.pose_unless_beyond(idx, self.reach) {
             None => (0, self.cap.unwrap_or(f32::INFINITY)),
             Some((t, slack)) => {
-                let (c, d) = classify(self.ta, self.tb, &t, slack, self.thr, self.cap, hint);
+                let (c, d) = classify(self.ta, self.tb, &t, slack, self.thr, self.cap, hint, cut);
                 (c, self.cap.map_or(d, |cp| d.min(cp)))
             }
         }
@@ -459,8 +485,13 @@ pub fn eval_pair_progress(
             let nb = pb_inv.len();
             let eval_row = |ia: usize, out_c: &mut [u8], mut out_d: Option<&mut [f32]>| {
                 let mut hint = [0u32; 2];
+                let mut cut = query::Cut::default();
                 for ib in 0..nb {
-                    let (c, d) = ev.eval_ab(ia, ib, &mut hint);
+                    // A fresh cut every leaf block's worth of neighbours, as the block stage.
+                    if ib % super::block::LEAF_CONFIGS == 0 {
+                        cut.reset();
+                    }
+                    let (c, d) = ev.eval_ab(ia, ib, &mut hint, Some(&mut cut));
                     out_c[ib] = c;
                     if let Some(o) = out_d.as_deref_mut() {
                         o[ib] = d;

@@ -1,9 +1,12 @@
 //! Exact proximity queries between two sphere trees under a rigid transform `T` (A's frame →
 //! B's frame): "is any pair within a threshold?" and "minimum distance, capped".
 //!
-//! Both are the CPU twins of `shaders/pair_query.wgsl` (same stack, same descent rule, same
-//! leaf loop). They implement the collision rule of thesis Eq. 2.16 exactly over the sample
-//! points: spheres only prune pairs that are provably farther than the threshold.
+//! Both are the CPU twins of `shaders/pair_query.wgsl` (same stack, same descent rule, the
+//! same minimum over each leaf pair's points). They implement the collision rule of thesis
+//! Eq. 2.16 exactly over the sample points: spheres only prune pairs that are provably farther
+//! than the threshold. What the CPU does beyond the kernel only skips work whose result it
+//! proves: the witness hint, the per-point skip in a leaf pair (made on A's unmoved points),
+//! and clearance queries started from the previous configuration's cut ([`Cut`]).
 
 use super::sphere_tree::{Node, SphereTree, LEAF_SIZE};
 use crate::math::{Iso, Vec3A};
@@ -74,17 +77,58 @@ fn hint_d2(a: &SphereTree, b: &SphereTree, t: &Iso, h: &Hint) -> f32 {
     (p - Vec3A::from(b.points[h[1] as usize])).length_squared()
 }
 
+/// Relative margin of [`leaf_skip_radius`]: the rounding of `t⁻¹`, of moving B's leaf centre
+/// by it and of moving A's points by `t`, and `t`'s distance from a rigid motion (its rotation is
+/// a product of f32 rotations), each a few tens of u = 2⁻²⁴ of the coordinates' size; 1e-5 is
+/// about 170u.
+pub const SKIP_REL: f32 = 1e-5;
+
+/// The radius around B's leaf centre `c_in_a` (moved into A's frame by `t⁻¹`) outside which an
+/// A point of leaf `na`, once moved by `t`, is farther than `bound + slack` from B's leaf
+/// sphere `nb`: the test of [`leaf_pair_min`]'s per-point skip, made before A's points are
+/// moved.
+///
+/// Proof. Let `T = (R, τ)` be the f32 pose as an exact affine map and `c* = T⁻¹·c_b` exactly, so
+/// `|R·p + τ − c_b| = |R·(p − c*)| ≥ σ_min(R)·|p − c*|`. The moved point `p'` differs from
+/// `R·p + τ` by ≤ 4u·(|p| + |τ|), the computed `c_in_a` from `c*` by ≤ 12u·(|c_b| + |τ|), and
+/// `1 − σ_min(R) ≤ 32u` for a product of a few f32 rotations. With `|p| ≤ |c_a| + r_a` and
+/// `|p − c*| ≤ |p| + |c_in_a| + 12u·(…)`, all three are below `SKIP_REL·S`, where
+/// `S = |c_a| + r_a + |c_in_a| + |c_b| + |τ|`. So `|p − c_in_a| ≥ bound + r_b + slack + SKIP_REL·S`
+/// gives `|p' − c_b| − r_b − slack ≥ bound`: the per-point test would skip `p` too. Checked
+/// against f64 in `tests/bounds_f64.rs`.
+#[inline]
+pub fn leaf_skip_radius(
+    t: &Iso,
+    na: &Node,
+    nb: &Node,
+    c_in_a: Vec3A,
+    bound: f32,
+    slack: f32,
+) -> f32 {
+    let s = Vec3A::from_array(na.center).length()
+        + na.radius
+        + c_in_a.length()
+        + Vec3A::from_array(nb.center).length()
+        + t.translation.length();
+    bound + nb.radius + slack + SKIP_REL * s
+}
+
 /// Smallest squared distance between the points of leaves `ia` (of A, moved by `t`) and `ib`
 /// (of B), with the offsets of that pair inside the two leaves. Loops over B's lanes are
 /// fixed-length so they vectorise; padding lanes never win.
-#[inline]
 ///
 /// A point of A whose distance to B's leaf sphere is at least `bound` cannot give a distance
-/// below `bound`, so its lane loop is skipped (the result is then exact below `bound`).
+/// below `bound`, so its lane loop is skipped (the result is then exact below `bound`). Most
+/// points are skipped (W1's gun–gun table with clearance: 84 % of them), so the test is made
+/// first on A's unmoved points against B's leaf centre moved into A's frame by `t_inv`
+/// ([`leaf_skip_radius`], one pass over A's lanes), and only the points it keeps are moved.
+#[inline]
+#[allow(clippy::too_many_arguments)]
 fn leaf_pair_min(
     a: &SphereTree,
     b: &SphereTree,
     t: &Iso,
+    t_inv: &Iso,
     ia: u32,
     ib: u32,
     bound: f32,
@@ -94,17 +138,33 @@ fn leaf_pair_min(
     let nb = &b.nodes[ib as usize];
     let (cb, rb) = (Vec3A::from_array(nb.center), nb.radius);
     let lb = &b.lanes[b.leaf_slot[ib as usize] as usize];
+    let la = &a.lanes[a.leaf_slot[ia as usize] as usize];
+    let c = t_inv.transform_point3a(cb);
+    let r = leaf_skip_radius(t, na, nb, c, bound, slack);
+    let r2 = r * r;
+    // Which of A's points are near enough to B's leaf to look at (padding lanes never are).
+    let mut keep = [false; LEAF_SIZE];
+    #[allow(clippy::needless_range_loop)] // fixed trip count: vectorises
+    for k in 0..LEAF_SIZE {
+        let (dx, dy, dz) = (la.x[k] - c.x, la.y[k] - c.y, la.z[k] - c.z);
+        keep[k] = dx * dx + dy * dy + dz * dz < r2;
+    }
+    // Lane-wise running minimum over A's kept points (vectorises to packed min), then locate it.
     let first = na.right_or_first as usize;
-    // Lane-wise running minimum over A's points (vectorises to packed min), then locate it.
     let pts = &a.points[first..first + na.count as usize];
     let mut m = [f32::INFINITY; LEAF_SIZE];
-    let mut moved = [Vec3A::ZERO; LEAF_SIZE];
+    let mut moved = [(Vec3A::ZERO, 0u32); LEAF_SIZE];
+    let mut n = 0;
     for (jp, p) in pts.iter().enumerate() {
+        if !keep[jp] {
+            continue;
+        }
         let p = t.transform_point3a(Vec3A::from(*p));
-        moved[jp] = p;
         if (p - cb).length() - rb - slack >= bound {
             continue;
         }
+        moved[n] = (p, jp as u32);
+        n += 1;
         let (px, py, pz) = (p.x, p.y, p.z);
         #[allow(clippy::needless_range_loop)] // fixed trip count: vectorises
         for k in 0..LEAF_SIZE {
@@ -122,11 +182,11 @@ fn leaf_pair_min(
         }
     }
     let q = Vec3A::new(lb.x[jq], lb.y[jq], lb.z[jq]);
-    let jp = moved[..pts.len()]
+    let jp = moved[..n]
         .iter()
-        .position(|p| (*p - q).length_squared() == best)
-        .unwrap_or(0);
-    (best, jp as u32, jq as u32)
+        .find(|(p, _)| (*p - q).length_squared() == best)
+        .map_or(0, |&(_, j)| j);
+    (best, jp, jq as u32)
 }
 
 /// Threshold query: is any pair `|T·p − q| ≤ thr`? Reports pairs within the band as `Near`.
@@ -144,6 +204,7 @@ pub fn threshold(
     if hint_d2(a, b, t, hint) < lo2 {
         return Contact::Hit;
     }
+    let t_inv = t.inverse();
     let mut near = f32::INFINITY;
     let mut stack = [(0u32, 0u32); STACK];
     let mut sp = 1usize;
@@ -155,7 +216,7 @@ pub fn threshold(
             continue;
         }
         if na.is_leaf() && nb.is_leaf() {
-            let (d2, jp, jq) = leaf_pair_min(a, b, t, ia, ib, hi, slack);
+            let (d2, jp, jq) = leaf_pair_min(a, b, t, &t_inv, ia, ib, hi, slack);
             if d2 <= hi2 {
                 if d2 < lo2 {
                     *hint = [na.right_or_first + jp, nb.right_or_first + jq];
@@ -181,6 +242,43 @@ pub fn threshold(
     }
 }
 
+/// The two child pairs of node pair `(ia, ib)` (split as [`split_a`] says) with their lower
+/// bounds, the nearer first, so a traversal visits it first and its bound tightens early.
+/// Splitting B keeps A's node, so its moved centre is computed once for both children.
+#[inline]
+fn children(
+    t: &Iso,
+    a: &SphereTree,
+    b: &SphereTree,
+    ia: u32,
+    ib: u32,
+    slack: f32,
+) -> [((u32, u32), f32); 2] {
+    let (na, nb) = (&a.nodes[ia as usize], &b.nodes[ib as usize]);
+    let (c0, c1, d0, d1) = if split_a(na, nb) {
+        let (c0, c1) = ((ia + 1, ib), (na.right_or_first, ib));
+        let d0 = lower_bound(t, &a.nodes[c0.0 as usize], nb, slack);
+        let d1 = lower_bound(t, &a.nodes[c1.0 as usize], nb, slack);
+        (c0, c1, d0, d1)
+    } else {
+        let (c0, c1) = ((ia, ib + 1), (ia, nb.right_or_first));
+        let ca = t.transform_point3a(Vec3A::from_array(na.center));
+        let bound =
+            |n: &Node| (ca - Vec3A::from_array(n.center)).length() - na.radius - n.radius - slack;
+        (
+            c0,
+            c1,
+            bound(&b.nodes[c0.1 as usize]),
+            bound(&b.nodes[c1.1 as usize]),
+        )
+    };
+    if d0 <= d1 {
+        [(c0, d0), (c1, d1)]
+    } else {
+        [(c1, d1), (c0, d0)]
+    }
+}
+
 /// Minimum pair distance, saturated at `cap` (branch and bound).
 pub fn min_distance(
     a: &SphereTree,
@@ -190,61 +288,236 @@ pub fn min_distance(
     cap: f32,
     hint: &mut Hint,
 ) -> f32 {
-    let mut best2 = (cap * cap).min(hint_d2(a, b, t, hint));
-    let mut best = best2.sqrt();
-    // Entries carry their bound, computed once when pushed.
-    let mut stack = [(0u32, 0u32, 0f32); STACK];
-    stack[0].2 = lower_bound(t, &a.nodes[0], &b.nodes[0], slack);
-    let mut sp = 1usize;
-    while sp > 0 {
-        sp -= 1;
-        let (ia, ib, lb) = stack[sp];
-        if lb >= best {
-            continue;
-        }
-        let (na, nb) = (&a.nodes[ia as usize], &b.nodes[ib as usize]);
-        if na.is_leaf() && nb.is_leaf() {
-            let (d2, jp, jq) = leaf_pair_min(a, b, t, ia, ib, best, slack);
-            if d2 < best2 {
-                best2 = d2;
-                *hint = [na.right_or_first + jp, nb.right_or_first + jq];
-                best = best2.sqrt();
-            }
-            continue;
-        }
-        // Visit the nearer child pair first so the bound tightens early. Splitting B keeps A's
-        // node, so its moved centre is computed once for both children.
-        let (c0, c1, d0, d1) = if split_a(na, nb) {
-            let (c0, c1) = ((ia + 1, ib), (na.right_or_first, ib));
-            let d0 = lower_bound(t, &a.nodes[c0.0 as usize], nb, slack);
-            let d1 = lower_bound(t, &a.nodes[c1.0 as usize], nb, slack);
-            (c0, c1, d0, d1)
-        } else {
-            let (c0, c1) = ((ia, ib + 1), (ia, nb.right_or_first));
-            let ca = t.transform_point3a(Vec3A::from_array(na.center));
-            let bound = |n: &Node| {
-                (ca - Vec3A::from_array(n.center)).length() - na.radius - n.radius - slack
-            };
-            (
-                c0,
-                c1,
-                bound(&b.nodes[c0.1 as usize]),
-                bound(&b.nodes[c1.1 as usize]),
-            )
-        };
-        let (near, far) = if d0 <= d1 {
-            ((c0, d0), (c1, d1))
-        } else {
-            ((c1, d1), (c0, d0))
-        };
-        if far.1 < best {
-            stack[sp] = (far.0 .0, far.0 .1, far.1);
-            sp += 1;
-        }
-        if near.1 < best {
-            stack[sp] = (near.0 .0, near.0 .1, near.1);
-            sp += 1;
+    let mut q = MinQuery::new(a, b, t, slack, cap, hint);
+    let root = lower_bound(t, &a.nodes[0], &b.nodes[0], slack);
+    q.descend((0, 0, root), hint, |_| {});
+    q.best
+}
+
+/// The state of one branch and bound of [`min_distance`]: the best squared distance so far
+/// (and its square root), the pose and its inverse, the stack.
+struct MinQuery<'t> {
+    a: &'t SphereTree,
+    b: &'t SphereTree,
+    t: &'t Iso,
+    t_inv: Iso,
+    slack: f32,
+    best2: f32,
+    best: f32,
+    /// Entries carry their bound, computed once when pushed (one stack per query: a cut
+    /// descends from each of its node pairs).
+    stack: [(u32, u32, f32); STACK],
+}
+
+impl<'t> MinQuery<'t> {
+    fn new(
+        a: &'t SphereTree,
+        b: &'t SphereTree,
+        t: &'t Iso,
+        slack: f32,
+        cap: f32,
+        hint: &Hint,
+    ) -> Self {
+        let best2 = (cap * cap).min(hint_d2(a, b, t, hint));
+        MinQuery {
+            a,
+            b,
+            t,
+            t_inv: t.inverse(),
+            slack,
+            best2,
+            best: best2.sqrt(),
+            stack: [(0, 0, 0.0); STACK],
         }
     }
-    best
+
+    /// Branch and bound below one node pair (with its bound), tightening the best distance
+    /// and `hint`; `left` gets every node pair it leaves unexpanded (pruned, or a leaf pair
+    /// evaluated): together they cover the pair's point pairs.
+    #[inline(always)]
+    fn descend(
+        &mut self,
+        root: (u32, u32, f32),
+        hint: &mut Hint,
+        mut left: impl FnMut((u32, u32)),
+    ) {
+        let (a, b, t, t_inv, slack) = (self.a, self.b, self.t, &self.t_inv, self.slack);
+        // In locals for the loop (kept in registers), written back at the end.
+        let (mut best2, mut best) = (self.best2, self.best);
+        let stack = &mut self.stack;
+        stack[0] = root;
+        let mut sp = 1usize;
+        while sp > 0 {
+            sp -= 1;
+            let (ia, ib, lb) = stack[sp];
+            if lb >= best {
+                left((ia, ib));
+                continue;
+            }
+            let (na, nb) = (&a.nodes[ia as usize], &b.nodes[ib as usize]);
+            if na.is_leaf() && nb.is_leaf() {
+                left((ia, ib));
+                let (d2, jp, jq) = leaf_pair_min(a, b, t, t_inv, ia, ib, best, slack);
+                if d2 < best2 {
+                    best2 = d2;
+                    *hint = [na.right_or_first + jp, nb.right_or_first + jq];
+                    best = best2.sqrt();
+                }
+                continue;
+            }
+            // The farther child below, so the nearer is visited first.
+            let [(near, dn), (far, df)] = children(t, a, b, ia, ib, slack);
+            if df < best {
+                stack[sp] = (far.0, far.1, df);
+                sp += 1;
+            } else {
+                left(far);
+            }
+            if dn < best {
+                stack[sp] = (near.0, near.1, dn);
+                sp += 1;
+            } else {
+                left(near);
+            }
+        }
+        (self.best2, self.best) = (best2, best);
+    }
+}
+
+/// A cut of the node-pair tree of A × B: node pairs whose point pairs together are every point
+/// pair exactly once (the root pair is one). [`min_distance_cut`] starts from the cut its
+/// previous query ended on instead of the root, so a query for a configuration next to the
+/// last one does not descend again through the node pairs above it: any cut is a valid start
+/// whatever the pose, only its bounds are computed again. (Skipping those whose bound less the
+/// motion since the last query still prunes saved one in ten and measured no faster at 2°.)
+#[derive(Default)]
+pub struct Cut {
+    pairs: Vec<(u32, u32)>,
+    next: Vec<(u32, u32)>,
+}
+
+/// A cut past this many node pairs is dropped for the root (it only grows: refining where
+/// the previous configurations needed it). W1's gun–gun table with clearance: 168 node pairs
+/// a query on average, dropped 4 940 times in 1.19 M queries.
+pub const CUT_MAX: usize = 1024;
+
+impl Cut {
+    /// Start the next query from the root pair (keeping the buffers).
+    pub fn reset(&mut self) {
+        self.pairs.clear();
+    }
+}
+
+/// [`min_distance`] started from `cut` (the root when empty), leaving in it the cut this
+/// query ended on: every node pair it pruned and every leaf pair it evaluated. The result is
+/// the same f32 value as [`min_distance`]'s: the minimum over every point pair (each pruned
+/// node pair is provably no nearer than the best found), whatever the order of the pairs.
+pub fn min_distance_cut(
+    a: &SphereTree,
+    b: &SphereTree,
+    t: &Iso,
+    slack: f32,
+    cap: f32,
+    hint: &mut Hint,
+    cut: &mut Cut,
+) -> f32 {
+    let mut q = MinQuery::new(a, b, t, slack, cap, hint);
+    if cut.pairs.is_empty() {
+        cut.pairs.push((0, 0));
+    }
+    let mut next = std::mem::take(&mut cut.next);
+    next.clear();
+    for &(ia, ib) in &cut.pairs {
+        let lb = lower_bound(t, &a.nodes[ia as usize], &b.nodes[ib as usize], slack);
+        q.descend((ia, ib, lb), hint, |p| next.push(p));
+    }
+    if next.len() > CUT_MAX {
+        next.clear();
+    }
+    cut.next = std::mem::replace(&mut cut.pairs, next);
+    q.best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Vec3;
+    use glam::{Mat3, Quat};
+    use rand::{Rng, SeedableRng};
+
+    fn cloud(rng: &mut rand_chacha::ChaCha8Rng, n: usize, scale: f32) -> Vec<Vec3> {
+        // Barrel-like: points near a segment, so many leaf pairs lie near the minimum.
+        (0..n)
+            .map(|_| {
+                Vec3::new(
+                    rng.random_range(0.0..400.0),
+                    rng.random_range(-15.0..15.0),
+                    rng.random_range(-15.0..15.0),
+                ) * scale
+            })
+            .collect()
+    }
+
+    fn brute(a: &SphereTree, b: &SphereTree, t: &Iso) -> f32 {
+        let mut m = f32::INFINITY;
+        for p in &a.points {
+            let p = t.transform_point3a(Vec3A::from(*p));
+            for q in &b.points {
+                m = m.min((p - Vec3A::from(*q)).length());
+            }
+        }
+        m
+    }
+
+    /// The cut-started query gives exactly `min_distance`'s value along walks of nearby poses
+    /// with jumps (the cut then no longer fits the pose), for every cap, and both agree with
+    /// brute force up to f32 rounding.
+    #[test]
+    fn min_distance_from_a_cut_equals_from_the_root() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(41);
+        let mut reused = 0usize;
+        for case in 0..40 {
+            let (na, nb) = (rng.random_range(1..600), rng.random_range(1..600));
+            // Fine clouds too (leaves of a few tenths of a mm), where a pruning error of
+            // a fraction of a millimetre changes the minimum.
+            let sc = [1.0, 0.05][(case / 4) % 2];
+            let a = SphereTree::build(&cloud(&mut rng, na, sc));
+            let b = SphereTree::build(&cloud(&mut rng, nb, sc));
+            let cap = [5.0, 30.0, 100.0, 1e4][case % 4] * sc;
+            let (mut ang, mut off) = (rng.random_range(-0.5..0.5f32), 40.0f32);
+            let mut cut = Cut::default();
+            let (mut h1, mut h2) = ([0u32; 2], [0u32; 2]);
+            for step in 0..60 {
+                if step % 17 == 16 {
+                    ang = rng.random_range(-3.0..3.0);
+                    off = rng.random_range(0.0..120.0);
+                } else {
+                    ang += rng.random_range(-0.03..0.03);
+                    off += rng.random_range(-3.0..3.0);
+                }
+                let r = Mat3::from_quat(Quat::from_rotation_z(ang) * Quat::from_rotation_x(0.2));
+                let t = Iso::from_mat3_translation(r, Vec3::new(0.0, off, 5.0) * sc);
+                let slack = pose_slack(t.translation, Vec3A::ZERO);
+                let plain = min_distance(&a, &b, &t, slack, cap, &mut h1);
+                reused += (!cut.pairs.is_empty()) as usize;
+                // Every other query without the neighbour's witness, so the cut's own pruning
+                // must find the minimum (the witness alone often settles it).
+                if step % 2 == 0 {
+                    h2 = [0, 0];
+                }
+                let from_cut = min_distance_cut(&a, &b, &t, slack, cap, &mut h2, &mut cut);
+                assert_eq!(
+                    plain.to_bits(),
+                    from_cut.to_bits(),
+                    "case {case} step {step}: {plain} from the root, {from_cut} from the cut"
+                );
+                let exact = brute(&a, &b, &t).min(cap);
+                assert!(
+                    (plain - exact).abs() <= 1e-4 * (1.0 + exact),
+                    "case {case} step {step}: {plain} against brute force {exact}"
+                );
+            }
+        }
+        assert!(reused > 1000, "the cut was hardly ever reused ({reused})");
+    }
 }
