@@ -32,7 +32,7 @@ fn main() {
         ];
         let mut cnt = vec![0u64; edges.len()];
         let mut tim = vec![0f64; edges.len()];
-        let mut hint = [0u32; 2];
+        let mut hint = confmap::engine::query::NO_HINT;
         let mut i = 0;
         while i < g.len() {
             let idx = g.unindex(i);

@@ -316,7 +316,7 @@ fn dual_arm_never_pairs_hold_at_random_configurations() {
             };
             let t = to_f32(&(pose(e.b).inverse() * pose(e.a)));
             let slack = query::pose_slack(t.translation, Vec3A::ZERO);
-            let mut hint = [0u32; 2];
+            let mut hint = query::NO_HINT;
             let d = query::min_distance(
                 &prep.trees[e.a],
                 &prep.trees[e.b],

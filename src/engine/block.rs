@@ -226,7 +226,7 @@ pub fn eval_pair(
     let mut stats = BlockStats::default();
     if geo.dims.is_empty() {
         // Two fixed bodies: one configuration.
-        let (c, d) = ev.eval(&[], &mut [0; 2]);
+        let (c, d) = ev.eval(&[], &mut { query::NO_HINT });
         codes[0] = c;
         if let Some(cl) = clr.as_mut() {
             cl[0] = d;
@@ -307,7 +307,7 @@ impl Task<'_, '_> {
     ) -> BlockStats {
         let k = lo.len();
         let mut st = BlockStats::default();
-        let mut hint = [0u32; 2];
+        let mut hint = query::NO_HINT;
         let mut cut = query::Cut::default();
         let mut rep = vec![0usize; k];
         let mut stack = vec![(lo, hi)];
@@ -368,7 +368,7 @@ impl Task<'_, '_> {
         hi: &[usize],
         out_c: &mut [u8],
         mut out_d: Option<&mut [f32]>,
-        hint: &mut [u32; 2],
+        hint: &mut query::Hint,
         cut: &mut query::Cut,
     ) {
         let mut idx = lo.to_vec();

@@ -2,6 +2,7 @@
 //! (`query`), all cores (rayon). Exact over the sample points (thesis Eq. 2.16).
 
 use rayon::prelude::*;
+use std::sync::{Arc, Mutex};
 
 use super::capsule::{self, Capsule};
 use super::pairs::{embed_offsets, PairJob};
@@ -27,7 +28,15 @@ pub struct Prepared {
     pub tables: Vec<Vec<DIso>>,
     /// World point that became the origin [mm].
     pub origin: crate::math::DVec3,
+    /// The last large chain's poses ([`Prepared::pair_poses`]), for the next pair on it.
+    held_poses: Mutex<Option<HeldPoses>>,
 }
+
+/// A chain (its joints) and its poses over its sub-grid.
+type HeldPoses = (Vec<usize>, Arc<Vec<Iso>>);
+
+/// Chains of fewer configurations are composed again each time (cheap), never held.
+const HOLD_POSES_MIN: usize = 4096;
 
 impl Prepared {
     pub fn new(scene: &Scene) -> Prepared {
@@ -65,23 +74,71 @@ impl Prepared {
                 .map(|j| j.table_f64().iter().map(|r| to * *r * back).collect())
                 .collect(),
             origin,
+            held_poses: Mutex::new(None),
         }
     }
 
+    /// The poses of chains `ca` and `cb` ([`Prepared::chain_poses`]) for one pair. Pairs come
+    /// one after another and most share a chain (a 7-axis arm's 25 pair tables of links on the
+    /// same three axes against the table and the base), so the larger chain's poses are held
+    /// for the next pair. Only one chain is held, and it is let go before another is composed:
+    /// a build never holds more poses than one pair's own. Same bits as composing them again.
+    pub fn pair_poses(
+        &self,
+        scene: &Scene,
+        ca: &[usize],
+        cb: &[usize],
+    ) -> (Arc<Vec<Iso>>, Arc<Vec<Iso>>) {
+        // Not locked while composing (rayon may run another pair on this thread meanwhile).
+        let held = || self.held_poses.lock().unwrap_or_else(|e| e.into_inner());
+        let kept = held().take().filter(|(c, _)| c == ca || c == cb);
+        let poses = |chain: &[usize]| match &kept {
+            Some((c, p)) if c == chain => Arc::clone(p),
+            _ => Arc::new(self.chain_poses(scene, chain)),
+        };
+        let (pa, pb) = (poses(ca), poses(cb));
+        let (chain, big) = if pa.len() >= pb.len() {
+            (ca, &pa)
+        } else {
+            (cb, &pb)
+        };
+        if big.len() >= HOLD_POSES_MIN {
+            *held() = Some((chain.to_vec(), Arc::clone(big)));
+        }
+        (pa, pb)
+    }
+
+    /// Let go of the chain poses held for the next pair ([`Prepared::pair_poses`]): before a
+    /// pair that composes its poses otherwise, and when the pairs are done.
+    pub fn release_poses(&self) {
+        *self.held_poses.lock().unwrap_or_else(|e| e.into_inner()) = None;
+    }
+
     /// Poses of a chain over its own sub-grid (row-major over the chain's joints), composed
-    /// in f64, stored f32.
+    /// in f64 root first, stored f32. A row's product of all but the last joint is composed
+    /// once for the row (the same products in the same order as one configuration at a time,
+    /// so the same bits), rows in parallel: a 7-axis arm's 3-axis chain at 2.5° (743 337
+    /// poses) was composed 25 times a build, one pose at a time, and took half its time.
     pub fn chain_poses(&self, scene: &Scene, chain: &[usize]) -> Vec<Iso> {
+        let Some((&last, outer)) = chain.split_last() else {
+            return vec![to_f32(&DIso::IDENTITY)];
+        };
         let g = super::pairs::sub_grid(scene, chain);
-        (0..g.len())
-            .map(|i| {
-                let idx = g.unindex(i);
+        let run = &self.tables[last];
+        let mut out = vec![Iso::IDENTITY; g.len()];
+        out.par_chunks_mut(run.len().max(1))
+            .enumerate()
+            .for_each(|(r, row)| {
+                let idx = g.unindex(r * run.len());
                 let mut t = DIso::IDENTITY;
-                for (k, &j) in chain.iter().enumerate() {
+                for (k, &j) in outer.iter().enumerate() {
                     t *= self.tables[j][idx[k]];
                 }
-                to_f32(&t)
-            })
-            .collect()
+                for (o, m) in row.iter_mut().zip(run) {
+                    *o = to_f32(&(t * *m));
+                }
+            });
+        out
     }
 }
 
@@ -188,7 +245,7 @@ pub enum Chains {
     /// No joint in common: f32 poses of each chain over its own sub-grid, composed per
     /// configuration as `B⁻¹·A` (root spheres and capsules moved once per chain pose).
     Disjoint {
-        pa: Vec<Iso>,
+        pa: Arc<Vec<Iso>>,
         pb_inv: Vec<Iso>,
         wa: Vec<Vec3A>,
         wb: Vec<Vec3A>,
@@ -239,20 +296,19 @@ impl<'a> PairEval<'a> {
         let reach = cap.map_or(thr + BAND_MM, |c| c.max(thr + 2.0 * BAND_MM));
         let disjoint = ca.iter().all(|j| !cb.contains(j));
         let chains = if disjoint && tabulate {
-            let pa = prep.chain_poses(scene, &ca);
-            let pb = prep.chain_poses(scene, &cb);
-            let pb_inv: Vec<Iso> = pb.iter().map(|t| t.inverse()).collect();
+            let (pa, pb) = prep.pair_poses(scene, &ca, &cb);
+            let pb_inv: Vec<Iso> = pb.par_iter().map(|t| t.inverse()).collect();
             let wa = pa
-                .iter()
+                .par_iter()
                 .map(|t| t.transform_point3a(ta.root().center().into()))
                 .collect();
             let wb = pb
-                .iter()
+                .par_iter()
                 .map(|t| t.transform_point3a(tb.root().center().into()))
                 .collect();
             let (cap_a, cap_b) = (&prep.capsules[job.a], &prep.capsules[job.b]);
-            let sa = pa.iter().map(|t| cap_a.transformed(t)).collect();
-            let sb = pb.iter().map(|t| cap_b.transformed(t)).collect();
+            let sa = pa.par_iter().map(|t| cap_a.transformed(t)).collect();
+            let sb = pb.par_iter().map(|t| cap_b.transformed(t)).collect();
             let stride_in = |chain: &[usize]| -> Vec<usize> {
                 let g = super::pairs::sub_grid(scene, chain);
                 job.joints
@@ -275,6 +331,7 @@ impl<'a> PairEval<'a> {
                 stride_b: stride_in(&cb),
             }
         } else {
+            prep.release_poses();
             let pos = |chain: &[usize]| -> Vec<usize> {
                 chain
                     .iter()
@@ -484,7 +541,7 @@ pub fn eval_pair_progress(
             let off_b = embed_offsets(scene, &cb, &job.joints);
             let nb = pb_inv.len();
             let eval_row = |ia: usize, out_c: &mut [u8], mut out_d: Option<&mut [f32]>| {
-                let mut hint = [0u32; 2];
+                let mut hint = query::NO_HINT;
                 let mut cut = query::Cut::default();
                 for ib in 0..nb {
                     // A fresh cut every leaf block's worth of neighbours, as the block stage.
@@ -538,7 +595,7 @@ pub fn eval_pair_progress(
             let g = job.grid(scene);
             let results: Vec<(u8, f32)> = (0..n)
                 .into_par_iter()
-                .map_init(|| [0u32; 2], |hint, i| ev.eval(&g.unindex(i), hint))
+                .map_init(|| query::NO_HINT, |hint, i| ev.eval(&g.unindex(i), hint))
                 .collect();
             for (i, (c, d)) in results.into_iter().enumerate() {
                 codes[i] = c;

@@ -446,6 +446,7 @@ pub fn build_cpu_with(
         })
         .collect();
     pb.finish_and_clear();
+    drop(prep); // the chain poses it held for the next pair go before the fold
     (finish(scene, tables, cap, t0, "cpu", None), total)
 }
 

@@ -1,12 +1,13 @@
 //! Exact proximity queries between two sphere trees under a rigid transform `T` (A's frame →
 //! B's frame): "is any pair within a threshold?" and "minimum distance, capped".
 //!
-//! Both are the CPU twins of `shaders/pair_query.wgsl` (same stack, same descent rule, the
-//! same minimum over each leaf pair's points). They implement the collision rule of thesis
+//! Both are the CPU twins of `shaders/pair_query.wgsl` (same bounds, same pruning, the same
+//! minimum over each leaf pair's points). They implement the collision rule of thesis
 //! Eq. 2.16 exactly over the sample points: spheres only prune pairs that are provably farther
-//! than the threshold. What the CPU does beyond the kernel only skips work whose result it
-//! proves: the witness hint, the per-point skip in a leaf pair (made on A's unmoved points),
-//! and clearance queries started from the previous configuration's cut ([`Cut`]).
+//! than the threshold. What the CPU does beyond the kernel only changes the order of the work
+//! or skips work whose result it proves: the witness leaf pair, the threshold walk's nearer
+//! child first, the per-point skip in a leaf pair (made on A's unmoved points), and clearance
+//! queries started from the previous configuration's cut ([`Cut`]).
 
 use super::sphere_tree::{Node, SphereTree, LEAF_SIZE};
 use crate::math::{Iso, Vec3A};
@@ -66,15 +67,36 @@ fn split_a(na: &Node, nb: &Node) -> bool {
     !na.is_leaf() && (nb.is_leaf() || na.radius >= nb.radius)
 }
 
-/// A witness pair `[index in a.points, index in b.points]` from a neighbouring configuration.
-/// Checking it first settles most colliding configurations at once and tightens the bound of
+/// A witness leaf pair `[node of a, node of b]` from a neighbouring configuration: the leaf
+/// pair that held its hit or its minimum. Its leaf-pair minimum is checked first; it settles
+/// many colliding configurations at once (the 0.5° shard 7/40 of the double turret: 1.78 M of
+/// 1.97 M hits, against 0.91 M for the single point pair it replaced) and tightens the bound of
 /// [`min_distance`]; it never changes a result, only how fast it is found.
 pub type Hint = [u32; 2];
 
+/// No witness yet (any node pair that is not two leaves is ignored as well).
+pub const NO_HINT: Hint = [u32::MAX; 2];
+
+/// The witness leaf pair's smallest squared distance under `t` (exact below `bound`; infinite
+/// without a witness). It is the distance of a real point pair, so an upper bound of the
+/// minimum: a threshold query below it has a hit, a branch and bound starts from it.
 #[inline]
-fn hint_d2(a: &SphereTree, b: &SphereTree, t: &Iso, h: &Hint) -> f32 {
-    let p = t.transform_point3a(Vec3A::from(a.points[h[0] as usize]));
-    (p - Vec3A::from(b.points[h[1] as usize])).length_squared()
+#[allow(clippy::too_many_arguments)]
+fn hint_d2(
+    a: &SphereTree,
+    b: &SphereTree,
+    t: &Iso,
+    t_inv: &Iso,
+    h: &Hint,
+    bound: f32,
+    slack: f32,
+) -> f32 {
+    let leaf = |tree: &SphereTree, i: u32| tree.nodes.get(i as usize).is_some_and(Node::is_leaf);
+    if leaf(a, h[0]) && leaf(b, h[1]) {
+        leaf_pair_min(a, b, t, t_inv, h[0], h[1], bound, slack)
+    } else {
+        f32::INFINITY
+    }
 }
 
 /// Relative margin of [`leaf_skip_radius`]: the rounding of `t⁻¹`, of moving B's leaf centre
@@ -114,8 +136,7 @@ pub fn leaf_skip_radius(
 }
 
 /// Smallest squared distance between the points of leaves `ia` (of A, moved by `t`) and `ib`
-/// (of B), with the offsets of that pair inside the two leaves. Loops over B's lanes are
-/// fixed-length so they vectorise; padding lanes never win.
+/// (of B). Loops over B's lanes are fixed-length so they vectorise; padding lanes never win.
 ///
 /// A point of A whose distance to B's leaf sphere is at least `bound` cannot give a distance
 /// below `bound`, so its lane loop is skipped (the result is then exact below `bound`). Most
@@ -133,7 +154,7 @@ fn leaf_pair_min(
     ib: u32,
     bound: f32,
     slack: f32,
-) -> (f32, u32, u32) {
+) -> f32 {
     let na = &a.nodes[ia as usize];
     let nb = &b.nodes[ib as usize];
     let (cb, rb) = (Vec3A::from_array(nb.center), nb.radius);
@@ -149,12 +170,10 @@ fn leaf_pair_min(
         let (dx, dy, dz) = (la.x[k] - c.x, la.y[k] - c.y, la.z[k] - c.z);
         keep[k] = dx * dx + dy * dy + dz * dz < r2;
     }
-    // Lane-wise running minimum over A's kept points (vectorises to packed min), then locate it.
+    // Lane-wise running minimum over A's kept points (vectorises to packed min).
     let first = na.right_or_first as usize;
     let pts = &a.points[first..first + na.count as usize];
     let mut m = [f32::INFINITY; LEAF_SIZE];
-    let mut moved = [(Vec3A::ZERO, 0u32); LEAF_SIZE];
-    let mut n = 0;
     for (jp, p) in pts.iter().enumerate() {
         if !keep[jp] {
             continue;
@@ -163,8 +182,6 @@ fn leaf_pair_min(
         if (p - cb).length() - rb - slack >= bound {
             continue;
         }
-        moved[n] = (p, jp as u32);
-        n += 1;
         let (px, py, pz) = (p.x, p.y, p.z);
         #[allow(clippy::needless_range_loop)] // fixed trip count: vectorises
         for k in 0..LEAF_SIZE {
@@ -173,20 +190,8 @@ fn leaf_pair_min(
             m[k] = if d2 < m[k] { d2 } else { m[k] };
         }
     }
-    let mut best = m[0];
-    let mut jq = 0;
-    for (k, &v) in m.iter().enumerate().skip(1) {
-        if v < best {
-            best = v;
-            jq = k;
-        }
-    }
-    let q = Vec3A::new(lb.x[jq], lb.y[jq], lb.z[jq]);
-    let jp = moved[..n]
-        .iter()
-        .find(|(p, _)| (*p - q).length_squared() == best)
-        .map_or(0, |&(_, j)| j);
-    (best, jp, jq as u32)
+    m.iter()
+        .fold(f32::INFINITY, |x, &v| if v < x { v } else { x })
 }
 
 /// Threshold query: is any pair `|T·p − q| ≤ thr`? Reports pairs within the band as `Near`.
@@ -199,12 +204,17 @@ pub fn threshold(
     hint: &mut Hint,
 ) -> Contact {
     let hi = thr + BAND_MM;
-    let lo2 = (thr - BAND_MM).max(0.0).powi(2);
-    let hi2 = hi * hi;
-    if hint_d2(a, b, t, hint) < lo2 {
+    let lo = (thr - BAND_MM).max(0.0);
+    let (lo2, hi2) = (lo * lo, hi * hi);
+    let t_inv = t.inverse();
+    if hint_d2(a, b, t, &t_inv, hint, lo, slack) < lo2 {
         return Contact::Hit;
     }
-    let t_inv = t.inverse();
+    if lower_bound(t, &a.nodes[0], &b.nodes[0], slack) > hi {
+        return Contact::Free;
+    }
+    // Depth first, the nearer child first (a hit is found sooner: the 0.5° shard of the double
+    // turret took 24 node pairs a hit against 69 in tree order), pruned when pushed.
     let mut near = f32::INFINITY;
     let mut stack = [(0u32, 0u32); STACK];
     let mut sp = 1usize;
@@ -212,28 +222,26 @@ pub fn threshold(
         sp -= 1;
         let (ia, ib) = stack[sp];
         let (na, nb) = (&a.nodes[ia as usize], &b.nodes[ib as usize]);
-        if lower_bound(t, na, nb, slack) > hi {
-            continue;
-        }
         if na.is_leaf() && nb.is_leaf() {
-            let (d2, jp, jq) = leaf_pair_min(a, b, t, &t_inv, ia, ib, hi, slack);
+            let d2 = leaf_pair_min(a, b, t, &t_inv, ia, ib, hi, slack);
             if d2 <= hi2 {
                 if d2 < lo2 {
-                    *hint = [na.right_or_first + jp, nb.right_or_first + jq];
+                    *hint = [ia, ib];
                     return Contact::Hit;
                 }
                 near = near.min(d2);
             }
             continue;
         }
-        if split_a(na, nb) {
-            stack[sp] = (na.right_or_first, ib);
-            stack[sp + 1] = (ia + 1, ib);
-        } else {
-            stack[sp] = (ia, nb.right_or_first);
-            stack[sp + 1] = (ia, ib + 1);
+        let [(nc, dn), (fc, df)] = children(t, a, b, ia, ib, slack);
+        if df <= hi {
+            stack[sp] = fc;
+            sp += 1;
         }
-        sp += 2;
+        if dn <= hi {
+            stack[sp] = nc;
+            sp += 1;
+        }
     }
     if near.is_finite() {
         Contact::Near(near.sqrt())
@@ -245,7 +253,7 @@ pub fn threshold(
 /// The two child pairs of node pair `(ia, ib)` (split as [`split_a`] says) with their lower
 /// bounds, the nearer first, so a traversal visits it first and its bound tightens early.
 /// Splitting B keeps A's node, so its moved centre is computed once for both children.
-#[inline]
+#[inline(always)]
 fn children(
     t: &Iso,
     a: &SphereTree,
@@ -318,12 +326,13 @@ impl<'t> MinQuery<'t> {
         cap: f32,
         hint: &Hint,
     ) -> Self {
-        let best2 = (cap * cap).min(hint_d2(a, b, t, hint));
+        let t_inv = t.inverse();
+        let best2 = (cap * cap).min(hint_d2(a, b, t, &t_inv, hint, cap, slack));
         MinQuery {
             a,
             b,
             t,
-            t_inv: t.inverse(),
+            t_inv,
             slack,
             best2,
             best: best2.sqrt(),
@@ -357,10 +366,10 @@ impl<'t> MinQuery<'t> {
             let (na, nb) = (&a.nodes[ia as usize], &b.nodes[ib as usize]);
             if na.is_leaf() && nb.is_leaf() {
                 left((ia, ib));
-                let (d2, jp, jq) = leaf_pair_min(a, b, t, t_inv, ia, ib, best, slack);
+                let d2 = leaf_pair_min(a, b, t, t_inv, ia, ib, best, slack);
                 if d2 < best2 {
                     best2 = d2;
-                    *hint = [na.right_or_first + jp, nb.right_or_first + jq];
+                    *hint = [ia, ib];
                     best = best2.sqrt();
                 }
                 continue;
@@ -486,7 +495,7 @@ mod tests {
             let cap = [5.0, 30.0, 100.0, 1e4][case % 4] * sc;
             let (mut ang, mut off) = (rng.random_range(-0.5..0.5f32), 40.0f32);
             let mut cut = Cut::default();
-            let (mut h1, mut h2) = ([0u32; 2], [0u32; 2]);
+            let (mut h1, mut h2) = (NO_HINT, NO_HINT);
             for step in 0..60 {
                 if step % 17 == 16 {
                     ang = rng.random_range(-3.0..3.0);
@@ -503,7 +512,7 @@ mod tests {
                 // Every other query without the neighbour's witness, so the cut's own pruning
                 // must find the minimum (the witness alone often settles it).
                 if step % 2 == 0 {
-                    h2 = [0, 0];
+                    h2 = NO_HINT;
                 }
                 let from_cut = min_distance_cut(&a, &b, &t, slack, cap, &mut h2, &mut cut);
                 assert_eq!(

@@ -268,6 +268,7 @@ pub fn cpu_eval_counted(
         .filter(|j| !j.joints.contains(&0))
         .map(|j| eval(scene, &prep, j))
         .collect();
+    drop(prep);
     move |sub: &Scene, o: &BuildOptions| {
         let t0 = Instant::now();
         let prep = cpu::Prepared::new(sub);
@@ -276,6 +277,7 @@ pub fn cpu_eval_counted(
             .filter(|j| j.joints.contains(&0))
             .map(|j| eval(sub, &prep, j))
             .collect();
+        drop(prep); // with the chain poses it held for the next pair, before the fold
         tables.extend(fixed.iter().cloned());
         Ok(super::finish(sub, tables, cap, t0, "cpu", None))
     }

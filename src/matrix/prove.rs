@@ -38,6 +38,7 @@ use std::collections::BinaryHeap;
 use crate::engine::block::{BlockGeometry, SETTLE_MARGIN, TREE_REACH};
 use crate::engine::cpu::{PairEval, Prepared};
 use crate::engine::pairs::PairJob;
+use crate::engine::query;
 use crate::engine::CODE_COLLIDE;
 use crate::scene::Scene;
 
@@ -137,7 +138,7 @@ pub fn prove(scene: &Scene, prep: &Prepared, job: &PairJob, cover: f64, max_boxe
         joints: relative.iter().map(|&i| job.joints[i]).collect(),
         ..Proof::default()
     };
-    let mut hint = [0u32; 2];
+    let mut hint = query::NO_HINT;
     let mut rep = vec![0usize; k];
     let mut excl = vec![0usize; k];
     let mut heap = BinaryHeap::new();
@@ -216,7 +217,7 @@ fn unsettled(
     rep: &[usize],
     vol: f64,
     p: &mut Proof,
-    hint: &mut [u32; 2],
+    hint: &mut query::Hint,
     angles: &impl Fn(&[usize]) -> Vec<(usize, f64)>,
 ) {
     p.unsettled += vol;
