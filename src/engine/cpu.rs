@@ -423,20 +423,28 @@ impl<'a> PairEval<'a> {
     }
 
     /// Code and clearance of one configuration of disjoint chains (`ia`, `ib`): root spheres,
-    /// then capsules, part capsules, then the trees — the per-configuration path.
+    /// then capsules, part capsules, then the trees — the per-configuration path. A clearance
+    /// query starts from `cut` (see [`query::Cut`]).
     #[inline]
     pub fn eval_ab(
         &self,
         ia: usize,
         ib: usize,
         hint: &mut query::Hint,
-        cut: Option<&mut query::Cut>,
+        cut: &mut query::Cut,
     ) -> (u8, f32) {
         match self.pose_ab(ia, ib, self.reach) {
             None => (0, self.cap.unwrap_or(f32::INFINITY)),
-            Some((t, slack)) => {
-                classify(self.ta, self.tb, &t, slack, self.thr, self.cap, hint, cut)
-            }
+            Some((t, slack)) => classify(
+                self.ta,
+                self.tb,
+                &t,
+                slack,
+                self.thr,
+                self.cap,
+                hint,
+                Some(cut),
+            ),
         }
     }
 
@@ -548,7 +556,7 @@ pub fn eval_pair_progress(
                     if ib % super::block::LEAF_CONFIGS == 0 {
                         cut.reset();
                     }
-                    let (c, d) = ev.eval_ab(ia, ib, &mut hint, Some(&mut cut));
+                    let (c, d) = ev.eval_ab(ia, ib, &mut hint, &mut cut);
                     out_c[ib] = c;
                     if let Some(o) = out_d.as_deref_mut() {
                         o[ib] = d;
