@@ -16,19 +16,24 @@ use confmap::math::{DIso, DVec3};
 use confmap::scene::Scene;
 use rand::{Rng, SeedableRng};
 
-/// f64 world points (engine's shifted frame) of `body` at table multi-index `idx`.
+/// f64 world points (engine's shifted frame) of `body` at table multi-index `idx`; a joint of
+/// its chain that is not a table axis (one both chains share) at index `shared[j]`.
 fn world_points(
     scene: &Scene,
     prep: &Prepared,
     body: usize,
     joints: &[usize],
     idx: &[usize],
+    shared: &[usize],
     pick: &[usize],
 ) -> Vec<DVec3> {
     let mut t = DIso::IDENTITY;
     for j in scene.chain(body) {
-        let k = joints.iter().position(|x| *x == j).unwrap();
-        t *= prep.tables[j][idx[k]];
+        let i = joints
+            .iter()
+            .position(|x| *x == j)
+            .map_or(shared[j], |k| idx[k]);
+        t *= prep.tables[j][i];
     }
     pick.iter()
         .map(|&i| t.transform_point3(prep.trees[body].points[i].as_dvec3()))
@@ -73,13 +78,21 @@ fn block_bound_holds_against_brute_force() {
                 }
                 let mut rep = vec![0; lo.len()];
                 let d_block = geo.representative(&lo, &hi, &mut rep) as f64;
-                let at = |idx: &[usize]| {
+                // The joints both chains share are not table axes (they move both bodies
+                // alike): each configuration below gets its own random values of them, so the
+                // bound is checked against that claim too.
+                let at = |idx: &[usize], rng: &mut rand_chacha::ChaCha8Rng| {
+                    let sh: Vec<usize> = scene
+                        .joints
+                        .iter()
+                        .map(|j| rng.random_range(0..j.axis.count))
+                        .collect();
                     (
-                        world_points(&scene, &prep, job.a, &job.joints, idx, &pa),
-                        world_points(&scene, &prep, job.b, &job.joints, idx, &pb),
+                        world_points(&scene, &prep, job.a, &job.joints, idx, &sh, &pa),
+                        world_points(&scene, &prep, job.b, &job.joints, idx, &sh, &pb),
                     )
                 };
-                let (a0, b0) = at(&rep);
+                let (a0, b0) = at(&rep, &mut rng);
                 let min_of = |a: &[DVec3], b: &[DVec3]| {
                     a.iter()
                         .flat_map(|p| b.iter().map(move |q| (*p - *q).length()))
@@ -99,7 +112,7 @@ fn block_bound_holds_against_brute_force() {
                     configs.push((0..k).map(|a| rng.random_range(lo[a]..hi[a])).collect());
                 }
                 for c in configs {
-                    let (a1, b1) = at(&c);
+                    let (a1, b1) = at(&c, &mut rng);
                     let mut worst = 0.0f64;
                     for (i, p) in a1.iter().enumerate() {
                         for (j, q) in b1.iter().enumerate() {
@@ -232,12 +245,7 @@ fn blocks_equal_per_configuration_on_random_scenes() {
     let (mut total, mut band, mut st) = (0, 0, BlockStats::default());
     for seed in 0..common::cases(30) as u64 {
         let dir = tempfile::tempdir().unwrap();
-        let steps: &[f64] = if seed % 2 == 0 {
-            &[1.0, 2.0, 4.0, 5.0]
-        } else {
-            &[20.0, 30.0, 40.0, 45.0]
-        };
-        let scene = Scene::load(&common::random_scene_steps(dir.path(), seed, steps, 10)).unwrap();
+        let scene = common::random_block_scene(dir.path(), seed);
         let (t, b, s) = compare_all_modes(&scene, true);
         total += t;
         band += b;

@@ -173,7 +173,9 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
     for job in engine::jobs_for(scene, &opts) {
         let plan = PairPlan::new(scene, &prep, &pack, &job, cap);
         scattered += plan.scatter.is_some() as usize;
-        reduced += (plan.joints != job.joints) as usize;
+        // Chains that share a prefix: the table lives on the rest (`pairs::own_chains`).
+        let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
+        reduced += ca.iter().any(|j| cb.contains(j)) as usize;
         let (surv, st) = plan.survivors(scene, &prep, &job, cap, &hidden);
         assert_eq!(
             st.configs(),

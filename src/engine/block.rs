@@ -41,6 +41,7 @@
 use rayon::prelude::*;
 
 use super::cpu::{PairEval, Prepared};
+use super::known::{Known, CODE_KNOWN};
 use super::pairs::PairJob;
 use super::query::{self, BAND_MM};
 use super::{PairTable, CODE_COLLIDE, CODE_DEEP};
@@ -84,6 +85,9 @@ pub struct BlockStats {
     pub hit_configs: u64,
     /// Configurations left to the per-configuration query.
     pub exact_configs: u64,
+    /// Configurations of leaf blocks not queried: deep in an earlier pair's table
+    /// ([`super::known`], occupancy builds).
+    pub known_configs: u64,
 }
 
 impl BlockStats {
@@ -94,11 +98,12 @@ impl BlockStats {
         self.hit_blocks += o.hit_blocks;
         self.hit_configs += o.hit_configs;
         self.exact_configs += o.exact_configs;
+        self.known_configs += o.known_configs;
     }
 
     /// Configurations accounted for.
     pub fn configs(&self) -> u64 {
-        self.free_configs + self.hit_configs + self.exact_configs
+        self.free_configs + self.hit_configs + self.exact_configs + self.known_configs
     }
 }
 
@@ -218,6 +223,20 @@ pub fn eval_pair(
     cap: Option<f32>,
     progress: &indicatif::ProgressBar,
 ) -> (PairTable, BlockStats) {
+    eval_pair_known(scene, prep, job, cap, None, progress)
+}
+
+/// [`eval_pair`] given what earlier tables settled ([`super::known`]): occupancy leaves the
+/// configurations `known` says deep unqueried, code [`CODE_KNOWN`]; clearance proves each
+/// distance only up to the least clearance an earlier table stores there.
+pub fn eval_pair_known(
+    scene: &Scene,
+    prep: &Prepared,
+    job: &PairJob,
+    cap: Option<f32>,
+    known: Option<&Known>,
+    progress: &indicatif::ProgressBar,
+) -> (PairTable, BlockStats) {
     let ev = PairEval::new(scene, prep, job, cap);
     let geo = BlockGeometry::new(scene, prep, job);
     let n: usize = geo.dims.iter().product();
@@ -248,6 +267,7 @@ pub fn eval_pair(
                 base: lo0 * geo.strides[0],
                 free_at,
                 hit_at,
+                known,
             };
             let mut lo = vec![0; geo.dims.len()];
             let mut hi = geo.dims.clone();
@@ -294,6 +314,7 @@ struct Task<'a, 'b> {
     base: usize,
     free_at: f32,
     hit_at: Option<f32>,
+    known: Option<&'a Known<'a>>,
 }
 
 impl Task<'_, '_> {
@@ -315,8 +336,9 @@ impl Task<'_, '_> {
             let len: usize = lo.iter().zip(&hi).map(|(l, h)| h - l).product();
             if len <= LEAF_CONFIGS {
                 cut.reset();
-                self.exact(&lo, &hi, out_c, out_d.as_deref_mut(), &mut hint, &mut cut);
-                st.exact_configs += len as u64;
+                let known = self.exact(&lo, &hi, out_c, out_d.as_deref_mut(), &mut hint, &mut cut);
+                st.exact_configs += (len - known) as u64;
+                st.known_configs += known as u64;
                 progress.inc(len as u64);
                 continue;
             }
@@ -361,7 +383,9 @@ impl Task<'_, '_> {
     /// witness hint then comes from the neighbour just done, and each clearance query starts
     /// from the cut the one before ended on: `cut` comes in reset, as the configurations of
     /// one leaf block are neighbours; a cut kept across blocks only grows, and measured twice
-    /// as slow).
+    /// as slow). Occupancy: those an earlier pair settled deep ([`Known`]) are skipped, code
+    /// [`CODE_KNOWN`]; returns how many. Clearance: each proven up to what the earlier pairs
+    /// store there ([`PairEval::eval_below`]).
     fn exact(
         &self,
         lo: &[usize],
@@ -370,17 +394,24 @@ impl Task<'_, '_> {
         mut out_d: Option<&mut [f32]>,
         hint: &mut query::Hint,
         cut: &mut query::Cut,
-    ) {
+    ) -> usize {
         let mut idx = lo.to_vec();
+        let mut skipped = 0;
         loop {
-            let (c, d) = self.ev.eval_from(&idx, hint, Some(cut));
             let i = self.local(&idx);
-            out_c[i] = c;
-            if let Some(o) = out_d.as_deref_mut() {
-                o[i] = d;
+            match (self.known, out_d.as_deref_mut()) {
+                (Some(k), None) if k.deep(&idx) => {
+                    out_c[i] = CODE_KNOWN;
+                    skipped += 1;
+                }
+                (_, None) => out_c[i] = self.ev.eval_from(&idx, hint, Some(cut)).0,
+                (k, Some(o)) => {
+                    let below = k.map_or(f32::INFINITY, |k| k.ceiling(&idx));
+                    (out_c[i], o[i]) = self.ev.eval_below(&idx, below, hint, cut);
+                }
             }
             if !odometer(&mut idx, lo, hi) {
-                break;
+                return skipped;
             }
         }
     }

@@ -242,7 +242,8 @@ pub struct PairEval<'a> {
 
 /// How a configuration's relative pose is formed.
 pub enum Chains {
-    /// No joint in common: f32 poses of each chain over its own sub-grid, composed per
+    /// The chains less the joints they share (`pairs::own_chains`, so no joint in common):
+    /// f32 poses of each chain over its own sub-grid, composed per
     /// configuration as `B⁻¹·A` (root spheres and capsules moved once per chain pose).
     Disjoint {
         pa: Arc<Vec<Iso>>,
@@ -259,9 +260,9 @@ pub enum Chains {
         stride_a: Vec<usize>,
         stride_b: Vec<usize>,
     },
-    /// Chains share joints (or [`PairEval::composed`] asked for it): both poses composed in
+    /// [`PairEval::composed`]: both chains' poses (less the joints they share) composed in
     /// f64 per configuration, rounded once; nothing is held per chain configuration.
-    Shared {
+    Composed {
         tables_a: Vec<Vec<DIso>>,
         tables_b: Vec<Vec<DIso>>,
         /// Per joint of A's (B's) chain, root first, its table axis.
@@ -276,7 +277,7 @@ impl<'a> PairEval<'a> {
     }
 
     /// Like [`PairEval::new`], but always composing each configuration's poses on the fly
-    /// ([`Chains::Shared`]), never tabulating a chain's poses over its whole sub-grid: for
+    /// ([`Chains::Composed`]), never tabulating a chain's poses over its whole sub-grid: for
     /// sub-grids far too large to hold (the collision matrix's full joint ranges, where only
     /// a few configurations are ever queried).
     pub fn composed(scene: &Scene, prep: &'a Prepared, job: &PairJob, cap: Option<f32>) -> Self {
@@ -290,12 +291,13 @@ impl<'a> PairEval<'a> {
         cap: Option<f32>,
         tabulate: bool,
     ) -> Self {
-        let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
+        // The joints both chains share move both bodies alike: the relative pose is formed
+        // from the rest (`pairs::own_chains`), which are disjoint.
+        let (ca, cb) = super::pairs::own_chains(scene, job.a, job.b);
         let (ta, tb) = (&prep.trees[job.a], &prep.trees[job.b]);
         let thr = job.thr;
         let reach = cap.map_or(thr + BAND_MM, |c| c.max(thr + 2.0 * BAND_MM));
-        let disjoint = ca.iter().all(|j| !cb.contains(j));
-        let chains = if disjoint && tabulate {
+        let chains = if tabulate {
             let (pa, pb) = prep.pair_poses(scene, &ca, &cb);
             let pb_inv: Vec<Iso> = pb.par_iter().map(|t| t.inverse()).collect();
             let wa = pa
@@ -339,7 +341,7 @@ impl<'a> PairEval<'a> {
                     .collect()
             };
             let tables = |chain: &[usize]| chain.iter().map(|&j| prep.tables[j].clone()).collect();
-            Chains::Shared {
+            Chains::Composed {
                 tables_a: tables(&ca),
                 tables_b: tables(&cb),
                 pos_a: pos(&ca),
@@ -369,8 +371,9 @@ impl<'a> PairEval<'a> {
         (ia, ib)
     }
 
-    /// Relative pose `B⁻¹·A` at a shared-chain configuration, and its rounding slack.
-    fn shared_pose(
+    /// Relative pose `B⁻¹·A` composed at a configuration ([`Chains::Composed`]), and its
+    /// rounding slack.
+    fn composed_pose(
         tables_a: &[Vec<DIso>],
         tables_b: &[Vec<DIso>],
         pos_a: &[usize],
@@ -407,7 +410,7 @@ impl<'a> PairEval<'a> {
             ..
         } = &self.chains
         else {
-            unreachable!("pose_ab on shared chains")
+            unreachable!("pose_ab on composed chains")
         };
         if capsule::sphere_lower_bound(wa[ia], *ra, wb[ib], *rb) > level
             || capsule::lower_bound(sa[ia], *rca, sb[ib], *rcb) > level
@@ -472,8 +475,43 @@ impl<'a> PairEval<'a> {
         }
     }
 
+    /// [`Self::eval_from`] in a clearance build where an earlier pair's table bounds the
+    /// full-grid clearance at `idx` by `below` ([`super::known`]): the distance is proven only
+    /// up to `level = max(min(cap, below), thr + 2·band)`. Below `level` the value is
+    /// `eval_from`'s (the minimum over the same point pairs); at or above it, some value in
+    /// `level ..= cap`, which the fold's minimum with that table makes no difference to. The
+    /// code is `eval_from`'s: `level` clears the band. Occupancy: `eval_from`.
+    pub fn eval_below(
+        &self,
+        idx: &[usize],
+        below: f32,
+        hint: &mut query::Hint,
+        cut: &mut query::Cut,
+    ) -> (u8, f32) {
+        let level = below.max(self.thr + 2.0 * BAND_MM);
+        match self.cap {
+            Some(cap) if level < self.reach => match self.pose_unless_beyond(idx, level) {
+                None => (0, cap),
+                Some((t, slack)) => {
+                    let (c, d) = classify(
+                        self.ta,
+                        self.tb,
+                        &t,
+                        slack,
+                        self.thr,
+                        Some(level),
+                        hint,
+                        Some(cut),
+                    );
+                    (c, d.min(cap))
+                }
+            },
+            _ => self.eval_from(idx, hint, Some(cut)),
+        }
+    }
+
     /// The relative pose `B⁻¹·A` at `idx` and its rounding slack, or `None` when the root
-    /// spheres or capsules (disjoint chains) or the root nodes (shared chains), then the part
+    /// spheres or capsules (tabulated chains) or the root nodes (composed ones), then the part
     /// capsules, already prove every pair farther than `level`.
     fn pose_unless_beyond(&self, idx: &[usize], level: f32) -> Option<(Iso, f32)> {
         match &self.chains {
@@ -483,13 +521,13 @@ impl<'a> PairEval<'a> {
                 let (ia, ib) = Self::chain_indices(stride_a, stride_b, idx);
                 self.pose_ab(ia, ib, level)
             }
-            Chains::Shared {
+            Chains::Composed {
                 tables_a,
                 tables_b,
                 pos_a,
                 pos_b,
             } => {
-                let (t, slack) = Self::shared_pose(tables_a, tables_b, pos_a, pos_b, idx);
+                let (t, slack) = Self::composed_pose(tables_a, tables_b, pos_a, pos_b, idx);
                 let lb = query::lower_bound(&t, self.ta.root(), self.tb.root(), slack);
                 (lb <= level
                     && !capsule::parts_beyond(self.parts_a, self.parts_b, &t, slack, level))
@@ -544,7 +582,7 @@ pub fn eval_pair_progress(
     let mut clr = cap.map(|c| vec![c; n]);
     match &ev.chains {
         Chains::Disjoint { pa, pb_inv, .. } => {
-            let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
+            let (ca, cb) = super::pairs::own_chains(scene, job.a, job.b);
             let off_a = embed_offsets(scene, &ca, &job.joints);
             let off_b = embed_offsets(scene, &cb, &job.joints);
             let nb = pb_inv.len();
@@ -599,7 +637,7 @@ pub fn eval_pair_progress(
                 }
             }
         }
-        Chains::Shared { .. } => {
+        Chains::Composed { .. } => {
             let g = job.grid(scene);
             let results: Vec<(u8, f32)> = (0..n)
                 .into_par_iter()

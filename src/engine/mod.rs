@@ -10,6 +10,7 @@ pub mod combine;
 pub mod cpu;
 pub mod cross_check;
 pub mod fold_bits;
+pub mod known;
 pub mod merge;
 pub mod pairs;
 pub mod query;
@@ -156,6 +157,8 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
 ///   backend builds one pair plan at a time (184 / 248 B per chain configuration while it is
 ///   built, less after, its pose window included) and holds its batch buffers and block-stage
 ///   survivors;
+/// - besides, for later pairs ([`known`]), a bit per configuration of each table (occupancy:
+///   where it is deep) or 2 B (clearance: its least clearance, in f16);
 /// - the fold ([`fold_bits`]) writes the bits (1/8 B per configuration) and the f16 clearance
 ///   (2 B) while the tables are still held, its code bytes only in per-thread chunks;
 /// - writing streams the file from them (nothing more).
@@ -169,10 +172,8 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
     let n: f64 = scene.axes().iter().map(|a| a.count as f64).product();
     let c = if opts.clearance { 1.0 } else { 0.0 };
     let table = 1.0 + 4.0 * c;
-    let chain_len = |b: usize| -> f64 {
-        scene
-            .chain(b)
-            .iter()
+    let chain_len = |c: &[usize]| -> f64 {
+        c.iter()
             .map(|&j| scene.joints[j].axis.count as f64)
             .product()
     };
@@ -188,23 +189,20 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
     let (mut plan_gpu, mut tile_gpu, mut surv_gpu) = (0.0f64, 0.0f64, 0.0f64);
     for job in jobs_for(scene, opts) {
         let m = job.grid(scene).len() as f64;
-        let (na, nb) = (chain_len(job.a), chain_len(job.b));
-        // Shared chains: a (u8, f32) result list (8 B); disjoint chains: pose 64 + root centre
-        // 16 + capsule ends 32 + offset 8 per chain configuration (B's inverse 64 more), and
-        // row copies (5 B) unless A's joints all precede B's (the table is then written in place).
-        let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
-        let disjoint = ca.iter().all(|j| !cb.contains(j));
-        let in_place =
-            disjoint && (ca.is_empty() || cb.is_empty() || ca.iter().max() < cb.iter().min());
-        let cpu_transient = if disjoint {
-            120.0 * na + 184.0 * nb + if in_place { 0.0 } else { 5.0 * m }
-        } else {
-            8.0 * m
-        };
+        // Each chain less the joints both share (`pairs::own_chains`, disjoint): pose 64 +
+        // root centre 16 + capsule ends 32 + offset 8 per chain configuration (B's inverse 64
+        // more), and row copies (5 B) unless A's joints all precede B's (the table is then
+        // written in place).
+        let (ca, cb) = pairs::own_chains(scene, job.a, job.b);
+        let (na, nb) = (chain_len(&ca), chain_len(&cb));
+        let in_place = ca.is_empty() || cb.is_empty() || ca.iter().max() < cb.iter().min();
+        let cpu_transient = 120.0 * na + 184.0 * nb + if in_place { 0.0 } else { 5.0 * m };
         if on != MemoryFor::Gpu {
             peak = peak.max(held + table * m + cpu_transient + device);
         }
-        held += table * m;
+        // What the tables so far settled for later pairs (`known`): a bit each (occupancy),
+        // an f16 clearance (clearance).
+        held += table * m + (1.0 - c) * m / 8.0 + 2.0 * c * m;
         // `gpu::pack::PairPlan::new`, over each chain less the joints both share: chain poses
         // (64 B; B's and their inverses, 128 B), the f32 pose list (64 B), the bounds' world
         // points (48 B) and table offsets (8 B) per configuration; once built only the last
@@ -216,10 +214,9 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
         // eighth of a batch plus a piece (4 B each), and the batch's local copy (4 B), plus a
         // piece's survivors twice while it is collected (8 B); a piece is an eighth of a batch
         // in configurations, or one value of the table's first axis.
-        let first = ca
-            .iter()
-            .chain(&cb)
-            .find(|j| !(ca.contains(j) && cb.contains(j)))
+        let first = job
+            .joints
+            .first()
             .map_or(1.0, |&j| scene.joints[j].axis.count as f64);
         let piece = (GPU_TILE / block::PIECE_OF_TILE as f64)
             .max(m / first)
@@ -413,38 +410,39 @@ pub fn build_cpu_with(
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
     let mut total = block::BlockStats::default();
-    let tables: Vec<PairTable> = jobs
-        .iter()
-        .map(|j| {
-            let t1 = Instant::now();
-            let before = pb.position();
-            let (t, st) = match method {
-                CpuMethod::Blocks => block::eval_pair(scene, &prep, j, cap, &pb),
-                CpuMethod::PerConfig => (
-                    cpu::eval_pair_progress(scene, &prep, j, cap, &pb),
-                    block::BlockStats::default(),
-                ),
-            };
-            pb.set_position(before + t.codes.len() as u64);
-            total.merge(&st);
-            if trace() {
-                eprintln!(
-                    "trace: pair {}-{} on {} configs: {:.3} s; blocks: {} tested, {} free ({} configs), {} colliding ({} configs), {} configs queried one by one",
-                    scene.bodies[j.a].name,
-                    scene.bodies[j.b].name,
-                    t.codes.len(),
-                    t1.elapsed().as_secs_f64(),
-                    st.blocks_tested,
-                    st.free_blocks,
-                    st.free_configs,
-                    st.hit_blocks,
-                    st.hit_configs,
-                    st.exact_configs,
-                );
-            }
-            t
-        })
-        .collect();
+    // By blocks, what earlier pairs settled is not queried again ([`known`]).
+    let skip = method == CpuMethod::Blocks;
+    let tables = known::eval_tables(scene, &jobs, &[], skip, |j, known| {
+        let t1 = Instant::now();
+        let before = pb.position();
+        let (t, st) = match method {
+            CpuMethod::Blocks => block::eval_pair_known(scene, &prep, j, cap, known, &pb),
+            CpuMethod::PerConfig => (
+                cpu::eval_pair_progress(scene, &prep, j, cap, &pb),
+                block::BlockStats::default(),
+            ),
+        };
+        pb.set_position(before + t.codes.len() as u64);
+        total.merge(&st);
+        if trace() {
+            eprintln!(
+                "trace: pair {}-{} on {} configs: {:.3} s; blocks: {} tested, {} free ({} configs), {} colliding ({} configs), {} configs queried one by one, {} settled by earlier pairs",
+                scene.bodies[j.a].name,
+                scene.bodies[j.b].name,
+                t.codes.len(),
+                t1.elapsed().as_secs_f64(),
+                st.blocks_tested,
+                st.free_blocks,
+                st.free_configs,
+                st.hit_blocks,
+                st.hit_configs,
+                st.exact_configs,
+                st.known_configs,
+            );
+        }
+        Ok::<_, std::convert::Infallible>(t)
+    });
+    let Ok(tables) = tables;
     pb.finish_and_clear();
     drop(prep); // the chain poses it held for the next pair go before the fold
     (finish(scene, tables, cap, t0, "cpu", None), total)

@@ -1,6 +1,14 @@
 //! Pair decomposition (issue 2 item 4a): each checked body pair depends only on the joints of
 //! its two chains, so its table lives on that sub-grid (hull-vs-obstacle on one axis, gun-vs-gun
 //! on four) and is computed once, then folded into the full C-space (see `combine`).
+//!
+//! Less the joints both chains share (issue 19): in a kinematic tree they are the chains'
+//! common prefix `P`, and `|P·A'(c)p − P·B'(c)q| = |A'(c)p − B'(c)q|` (rigid motions keep
+//! distances), so the pair's distance depends on the rest alone: an arm's link against a link
+//! further out is a table over the joints between them (the panda's link 2 against link 4: one
+//! axis of 73 values at 2.5°, not three axes of 743 337 configurations), broadcast by the fold
+//! over the prefix. Every backend forms the relative pose from those joints alone
+//! ([`own_chains`]).
 
 use crate::cspace::{Axis, Grid};
 use crate::scene::Scene;
@@ -11,7 +19,8 @@ pub struct PairJob {
     /// Body indices into `Scene::bodies`.
     pub a: usize,
     pub b: usize,
-    /// Sorted union of both chains: full-grid axis indices of the pair's sub-grid.
+    /// Sorted union of both chains less the joints both share ([`own_chains`]): full-grid
+    /// axis indices of the pair's sub-grid.
     pub joints: Vec<usize>,
     /// Collision threshold [mm]: δ, plus the cell margin when certified.
     pub thr: f32,
@@ -21,6 +30,15 @@ impl PairJob {
     /// The pair's sub-grid.
     pub fn grid(&self, scene: &Scene) -> Grid {
         sub_grid(scene, &self.joints)
+    }
+
+    /// The joints of chain A and of chain B less those both chains share, sorted: the pair's
+    /// table lives on them ([`jobs`] sets [`Self::joints`] so).
+    pub fn own_joints(&self, scene: &Scene) -> Vec<usize> {
+        let (ca, cb) = own_chains(scene, self.a, self.b);
+        let mut j: Vec<usize> = ca.into_iter().chain(cb).collect();
+        j.sort();
+        j
     }
 
     /// Configurations of chain A and of chain B less the joints both chains share (the gpu
@@ -43,19 +61,27 @@ pub fn jobs(scene: &Scene, margins: Option<&[f64]>) -> Vec<PairJob> {
         .pairs
         .iter()
         .map(|&(a, b)| {
-            let mut joints = scene.chain(a);
-            joints.extend(scene.chain(b));
-            joints.sort();
-            joints.dedup();
             let m = margins.map_or(0.0, |m| m[a] + m[b]);
-            PairJob {
+            let mut job = PairJob {
                 a,
                 b,
-                joints,
+                joints: Vec::new(),
                 thr: (scene.safe_distance + m) as f32,
-            }
+            };
+            job.joints = job.own_joints(scene);
+            job
         })
         .collect()
+}
+
+/// The chains of bodies `a` and `b` (root first) less the joints both share: their common
+/// prefix in a kinematic tree, which moves both bodies alike (see the module comment).
+pub fn own_chains(scene: &Scene, a: usize, b: usize) -> (Vec<usize>, Vec<usize>) {
+    let (ca, cb) = (scene.chain(a), scene.chain(b));
+    let own = |c: &[usize], other: &[usize]| -> Vec<usize> {
+        c.iter().copied().filter(|j| !other.contains(j)).collect()
+    };
+    (own(&ca, &cb), own(&cb, &ca))
 }
 
 /// Sub-grid axes of a joint list.

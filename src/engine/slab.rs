@@ -18,7 +18,7 @@ use half::f16;
 
 use super::block::BlockStats;
 use super::shard::{first_inexact, range_axis};
-use super::{cpu, BuildOptions, BuildOutput, PairTable};
+use super::{cpu, BuildOptions, BuildOutput};
 use crate::cspace::Bitmap;
 use crate::error::{Error, Result};
 use crate::scene::Scene;
@@ -247,11 +247,20 @@ pub fn cpu_eval_counted(
     stats: Rc<Cell<BlockStats>>,
 ) -> impl FnMut(&Scene, &BuildOptions) -> Result<BuildOutput> {
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
-    let eval = move |s: &Scene, prep: &cpu::Prepared, j: &super::pairs::PairJob| {
+    let skip = method == super::CpuMethod::Blocks;
+    let eval = move |s: &Scene,
+                     prep: &cpu::Prepared,
+                     j: &super::pairs::PairJob,
+                     known: Option<&super::known::Known>| {
         let (t, st) = match method {
-            super::CpuMethod::Blocks => {
-                super::block::eval_pair(s, prep, j, cap, &indicatif::ProgressBar::hidden())
-            }
+            super::CpuMethod::Blocks => super::block::eval_pair_known(
+                s,
+                prep,
+                j,
+                cap,
+                known,
+                &indicatif::ProgressBar::hidden(),
+            ),
             super::CpuMethod::PerConfig => (
                 cpu::eval_pair_per_config(s, prep, j, cap),
                 BlockStats::default(),
@@ -263,20 +272,23 @@ pub fn cpu_eval_counted(
         t
     };
     let prep = cpu::Prepared::new(scene);
-    let fixed: Vec<PairTable> = super::jobs_for(scene, opts)
-        .iter()
+    let fixed_jobs: Vec<_> = super::jobs_for(scene, opts)
+        .into_iter()
         .filter(|j| !j.joints.contains(&0))
-        .map(|j| eval(scene, &prep, j))
         .collect();
+    let Ok(fixed) = super::known::eval_tables(scene, &fixed_jobs, &[], skip, |j, k| {
+        Ok::<_, std::convert::Infallible>(eval(scene, &prep, j, k))
+    });
     drop(prep);
     move |sub: &Scene, o: &BuildOptions| {
         let t0 = Instant::now();
         let prep = cpu::Prepared::new(sub);
-        let mut tables: Vec<PairTable> = super::jobs_for(sub, o)
-            .iter()
+        let jobs: Vec<_> = super::jobs_for(sub, o)
+            .into_iter()
             .filter(|j| j.joints.contains(&0))
-            .map(|j| eval(sub, &prep, j))
             .collect();
+        let mut tables =
+            super::known::eval_tables(sub, &jobs, &fixed, skip, |j, k| Ok(eval(sub, &prep, j, k)))?;
         drop(prep); // with the chain poses it held for the next pair, before the fold
         tables.extend(fixed.iter().cloned());
         Ok(super::finish(sub, tables, cap, t0, "cpu", None))

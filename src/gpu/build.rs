@@ -6,6 +6,7 @@
 use std::time::Instant;
 
 use crate::engine::cpu::Prepared;
+use crate::engine::known::{self, CODE_KNOWN};
 use crate::engine::{self, block, BuildOptions, BuildOutput, PairTable};
 use crate::error::Result;
 use crate::scene::Scene;
@@ -27,13 +28,14 @@ pub fn build_gpu_stats(
     debug: bool,
 ) -> Result<(BuildOutput, pair_query::Stats)> {
     let t0 = Instant::now();
-    let (tables, stats) = pair_tables_stats(scene, opts, ctx, debug)?;
+    let (tables, stats) = pair_tables_with(scene, opts, ctx, debug, true)?;
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
     let out = engine::finish(scene, tables, cap, t0, "gpu", Some(ctx.adapter_json()));
     Ok((out, stats))
 }
 
-/// Every checked pair's table, computed on the GPU.
+/// Every checked pair's own table (nothing skipped: see [`pair_tables_with`]), computed on
+/// the GPU.
 pub fn pair_tables(scene: &Scene, opts: &BuildOptions, ctx: &GpuContext) -> Result<Vec<PairTable>> {
     Ok(pair_tables_stats(scene, opts, ctx, crate::engine::trace())?.0)
 }
@@ -45,6 +47,19 @@ pub fn pair_tables_stats(
     opts: &BuildOptions,
     ctx: &GpuContext,
     debug: bool,
+) -> Result<(Vec<PairTable>, pair_query::Stats)> {
+    pair_tables_with(scene, opts, ctx, debug, false)
+}
+
+/// [`pair_tables_stats`]; `skip_known` (occupancy builds): configurations an earlier pair's
+/// table says deep are not evaluated, code [`CODE_KNOWN`] (`engine::known`: the fold's bits
+/// and band are the same, a pair's own table is not).
+pub fn pair_tables_with(
+    scene: &Scene,
+    opts: &BuildOptions,
+    ctx: &GpuContext,
+    debug: bool,
+    skip_known: bool,
 ) -> Result<(Vec<PairTable>, pair_query::Stats)> {
     let t_setup = Instant::now();
     let prep = Prepared::with_leaf(scene, super::GPU_LEAF_SIZE);
@@ -82,9 +97,11 @@ pub fn pair_tables_stats(
     if !opts.progress {
         pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
-    let mut tables = Vec::with_capacity(jobs.len());
     let mut total = pair_query::Stats::default();
-    for job in &jobs {
+    // Occupancy: configurations an earlier pair settled deep are not sent (`engine::known`).
+    let skip = cap.is_none() && skip_known;
+    let own = |j: &engine::pairs::PairJob| j.own_joints(scene);
+    let tables = known::eval_tables_on(scene, &jobs, &[], skip, own, |job, known| {
         let t1 = Instant::now();
         let plan = &PairPlan::new(scene, &prep, &pack, job, cap);
         let mut kernel = PairKernel::new(ctx, &bufs, plan, mode)?;
@@ -120,7 +137,27 @@ pub fn pair_tables_stats(
                 block::bound_survivors(&geo, r0..r0 + rows, free_at, plan.params.reach, &far, &pb);
             stats.blocks.merge(&b);
             stats.blocks_s += t.elapsed().as_secs_f64();
-            pending.extend(s);
+            match known {
+                Some(kn) => {
+                    let dims: Vec<usize> = plan
+                        .joints
+                        .iter()
+                        .map(|&j| scene.joints[j].axis.count)
+                        .collect();
+                    let mut idx = vec![0; dims.len()];
+                    for k in s {
+                        let at = plan.table_index(k as usize);
+                        if kn.deep_at(at, &dims, &mut idx) {
+                            table.codes[at] = CODE_KNOWN;
+                            stats.blocks.exact_configs -= 1;
+                            stats.blocks.known_configs += 1;
+                        } else {
+                            pending.push(k);
+                        }
+                    }
+                }
+                None => pending.extend(s),
+            }
             if pending.len() >= max_tile / block::PIECE_OF_TILE || r0 + rows >= n0 {
                 for batch in kernel.batches(&pending) {
                     let out = kernel.run_survivors(batch, &mut |k| pb.inc(k))?;
@@ -133,7 +170,8 @@ pub fn pair_tables_stats(
         if engine::trace() {
             eprintln!(
                 "trace: gpu pair {}-{} on {} configs: {:.3} s; blocks {:.3} s: {} tested, {} \
-                 free ({} configs), {} configs by bounds one by one, {} survivors; traversal \
+                 free ({} configs), {} configs by bounds one by one, {} settled by earlier \
+                 pairs, {} survivors; traversal \
                  {:.3} s in {} rounds ({} traversals saved and resumed), {} steps (max {}, \
                  stack {}), active lanes {}; longest dispatch {:.1} ms",
                 scene.bodies[plan.a].name,
@@ -145,6 +183,7 @@ pub fn pair_tables_stats(
                 stats.blocks.free_blocks,
                 stats.blocks.free_configs,
                 stats.blocks.exact_configs,
+                stats.blocks.known_configs,
                 stats.survivors,
                 stats.query_s,
                 stats.rounds,
@@ -159,8 +198,8 @@ pub fn pair_tables_stats(
             );
         }
         total.merge(&stats);
-        tables.push(table);
-    }
+        Ok(table)
+    })?;
     pb.finish_and_clear();
     ctx.check()?;
     Ok((tables, total))

@@ -101,8 +101,7 @@ impl PairPlan {
         let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
         let sa: Vec<usize> = ca.iter().copied().filter(|j| !cb.contains(j)).collect();
         let sb: Vec<usize> = cb.iter().copied().filter(|j| !ca.contains(j)).collect();
-        let mut joints: Vec<usize> = sa.iter().chain(&sb).copied().collect();
-        joints.sort();
+        let joints = job.own_joints(scene);
         let pa = prep.chain_poses(scene, &sa);
         let pb = prep.chain_poses(scene, &sb);
         let pb_inv: Vec<Iso> = pb.iter().map(|t| t.inverse()).collect();

@@ -62,6 +62,17 @@ pub fn random_scene(dir: &Path, seed: u64) -> PathBuf {
     random_scene_steps(dir, seed, &[20.0, 30.0, 40.0, 45.0], 3)
 }
 
+/// The block tests' random scene `seed`: fine steps (1–5°, even seeds: blocks settle much)
+/// or coarse ones (20–45°), 10 steps either side of 0; loaded.
+pub fn random_block_scene(dir: &Path, seed: u64) -> confmap::scene::Scene {
+    let steps: &[f64] = if seed % 2 == 0 {
+        &[1.0, 2.0, 4.0, 5.0]
+    } else {
+        &[20.0, 30.0, 40.0, 45.0]
+    };
+    confmap::scene::Scene::load(&random_scene_steps(dir, seed, steps, 10)).unwrap()
+}
+
 /// [`random_scene`] with joint steps drawn from `steps` [deg] (each dividing 360) and
 /// `half` steps either side of 0 on the joints that do not wrap.
 pub fn random_scene_steps(dir: &Path, seed: u64, steps: &[f64], half: usize) -> PathBuf {

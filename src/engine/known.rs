@@ -1,0 +1,253 @@
+//! Configurations settled by another pair (issue 19, occupancy builds): the full grid's code is
+//! the OR of the pairs' codes, and a pair's deep code (closer than `thr − band`) overrides
+//! every band ([`super::CODE_DEEP`]). So where one pair's table already says deep, the
+//! full-grid configuration collides, deep, whatever any other pair says there, and the other
+//! pairs need not query it.
+//!
+//! **Which configurations.** A table on joints `T` says deep at a configuration `y` of its
+//! sub-grid; every configuration of the full grid whose projection onto `T` is `y` then
+//! collides deep. A later pair on joints `J ⊇ T` (its chains move at least `T`'s joints) may
+//! skip each of its configurations whose projection onto `T` is deep in that table: every
+//! full-grid configuration over it projects onto such a `y`. (A pair on joints that are not a
+//! superset of `T` cannot: some of its configurations extend to full-grid ones where `T` is
+//! not deep.)
+//!
+//! **Order.** Pairs are evaluated smallest sub-grid first, so the cheap tables (a gun against
+//! the obstacles, on two joints) settle configurations of the large ones (gun against gun, on
+//! four) before those run; tables on the same joints settle each other in scene order (a
+//! 7-axis arm's links against the table). The result is the same set of tables in scene order.
+//!
+//! **What a skipped configuration holds.** Code [`CODE_KNOWN`] alone: not evaluated, no
+//! collide, band or deep bit, so the fold (OR) gives the deep code the other pair provides,
+//! and the band count is unchanged. A table is one pair's only where nothing was skipped;
+//! [`eval_tables`] re-evaluates a pair whose every evaluated configuration collides (the
+//! "collides everywhere" diagnostic, [`super::always_colliding`], must see the pair's own
+//! codes), which a real scene meets about never.
+//!
+//! **Clearance builds** skip no configuration (each stores the minimum over all pairs), but
+//! the earlier tables bound it: where a table on `T ⊆ J` stores `c₁` (its distance, or the
+//! cap), the full-grid clearance is at most `c₁`, so a later pair on `J` need only prove its
+//! own distance `c₂` up to `level = max(min(cap, c₁'), thr + 2·band)` (`c₁'`: the minimum of
+//! those tables, rounded up to f16 to hold it in 2 B) instead of up to the cap. Below `level`
+//! the query returns the exact minimum, the same f32 value as with the cap (branch and bound
+//! prunes only what is proven farther than the best so far, and the best is the minimum over
+//! the same point pairs); at or above it, a value `r` with `level ≤ r ≤ cap`. The fold stores
+//! `min(c₁, c₂, cap)`: where `c₂ ≥ level ≥ min(cap, c₁)`, that is `min(c₁, cap)` and
+//! `min(c₁, r, cap)` is the same. Codes stay exact: `level ≥ thr + 2·band` decides them.
+
+use half::f16;
+
+use super::pairs::PairJob;
+use super::{PairTable, CODE_COLLIDE, CODE_DEEP};
+use crate::scene::Scene;
+
+/// Code of a configuration a pair did not evaluate: another pair's table is deep there.
+pub const CODE_KNOWN: u8 = 8;
+
+/// What the tables on one joint set settled: occupancy, one bit per configuration of its
+/// sub-grid, set where some table is deep (the OR); clearance, the least stored clearance,
+/// rounded up to f16.
+struct Settled {
+    joints: Vec<usize>,
+    deep: Vec<u64>,
+    ceiling: Vec<f16>,
+}
+
+/// One joint set as a later pair's table sees it: for each of the set's joints, its position
+/// among the pair's joints and its stride in the set's sub-grid.
+struct Lookup<'a> {
+    set: &'a Settled,
+    axes: Vec<(usize, usize)>,
+}
+
+impl Lookup<'_> {
+    #[inline]
+    fn at(&self, idx: &[usize]) -> usize {
+        self.axes.iter().map(|&(p, st)| idx[p] * st).sum()
+    }
+}
+
+/// What a pair may skip or need not prove: the earlier tables on subsets of its joints (see
+/// the module comment).
+pub struct Known<'a> {
+    sets: Vec<Lookup<'a>>,
+}
+
+impl Known<'_> {
+    /// Whether the pair's configuration `idx` (indices along its joints) is deep in some
+    /// earlier table (occupancy builds).
+    #[inline]
+    pub fn deep(&self, idx: &[usize]) -> bool {
+        self.sets.iter().any(|s| {
+            let i = s.at(idx);
+            s.set.deep[i / 64] >> (i % 64) & 1 != 0
+        })
+    }
+
+    /// At least the least clearance an earlier table stores over configuration `idx`
+    /// (clearance builds; infinite where none): the full-grid clearance there is at most it.
+    #[inline]
+    pub fn ceiling(&self, idx: &[usize]) -> f32 {
+        self.sets
+            .iter()
+            .map(|s| s.set.ceiling[s.at(idx)].to_f32())
+            .fold(f32::INFINITY, f32::min)
+    }
+
+    /// [`Self::deep`] at the linear index `i` of the pair's table, whose axes have `dims`
+    /// values (row-major).
+    pub fn deep_at(&self, mut i: usize, dims: &[usize], idx: &mut [usize]) -> bool {
+        for (x, &d) in idx.iter_mut().zip(dims).rev() {
+            *x = i % d;
+            i /= d;
+        }
+        self.deep(idx)
+    }
+}
+
+/// `x` rounded up to f16 (never below `x`; infinite past f16's range).
+fn f16_up(x: f32) -> f16 {
+    let h = f16::from_f32(x);
+    if h.to_f32() < x {
+        f16::from_bits(h.to_bits() + 1) // positive: the next f16 up
+    } else {
+        h
+    }
+}
+
+/// Evaluate every job, smallest sub-grid first, each given what the earlier tables settled
+/// (when `skip`: the cpu backend), by `eval(job, known)`; the tables come back in `jobs`'
+/// order. `seed`: tables evaluated before (a slab's pairs without the first joint), which
+/// settle configurations too. A table whose every evaluated configuration collides, some
+/// skipped, is evaluated again with nothing known (see the module comment).
+pub fn eval_tables<E>(
+    scene: &Scene,
+    jobs: &[PairJob],
+    seed: &[PairTable],
+    skip: bool,
+    eval: impl FnMut(&PairJob, Option<&Known>) -> Result<PairTable, E>,
+) -> Result<Vec<PairTable>, E> {
+    eval_tables_on(scene, jobs, seed, skip, |j| j.joints.clone(), eval)
+}
+
+/// [`eval_tables`] for tables on `joints_of(job)` (the gpu backend's: [`PairJob::own_joints`]),
+/// which `known` is over.
+pub fn eval_tables_on<E>(
+    scene: &Scene,
+    jobs: &[PairJob],
+    seed: &[PairTable],
+    skip: bool,
+    joints_of: impl Fn(&PairJob) -> Vec<usize>,
+    mut eval: impl FnMut(&PairJob, Option<&Known>) -> Result<PairTable, E>,
+) -> Result<Vec<PairTable>, E> {
+    let len = |j: &PairJob| j.grid(scene).len();
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by_key(|&k| len(&jobs[k])); // stable: scene order among equals
+    let mut sets: Vec<Settled> = Vec::new();
+    let mut out: Vec<Option<PairTable>> = vec![None; jobs.len()];
+    if skip {
+        for t in seed {
+            add_deep(scene, &mut sets, t, jobs.iter());
+        }
+    }
+    for (n, &k) in order.iter().enumerate() {
+        let job = &jobs[k];
+        let known = skip.then(|| known_for(scene, &sets, &joints_of(job)));
+        let known = known.filter(|k| !k.sets.is_empty());
+        let mut t = eval(job, known.as_ref())?;
+        let skipped = known.is_some() && t.codes.iter().any(|c| c & CODE_KNOWN != 0);
+        if skipped && t.codes.iter().all(|c| c & (CODE_COLLIDE | CODE_KNOWN) != 0) {
+            drop(t); // not two of this pair's tables at once (the memory estimate)
+            t = eval(job, None)?;
+        }
+        if skip {
+            add_deep(
+                scene,
+                &mut sets,
+                &t,
+                order[n + 1..].iter().map(|&k| &jobs[k]),
+            );
+        }
+        out[k] = Some(t);
+    }
+    Ok(out.into_iter().map(|t| t.expect("every job")).collect())
+}
+
+/// Add what `t` settled to the set on its joints, if some job of `later` has a superset of
+/// them (else nothing will look): its deep configurations (occupancy) or its clearance.
+fn add_deep<'a>(
+    scene: &Scene,
+    sets: &mut Vec<Settled>,
+    t: &PairTable,
+    mut later: impl Iterator<Item = &'a PairJob>,
+) {
+    let subset = |j: &PairJob| t.joints.iter().all(|x| j.joints.contains(x));
+    let settles = match &t.clearance {
+        Some(_) => true,
+        None => t.codes.iter().any(|c| c & CODE_DEEP != 0),
+    };
+    if !settles || !later.any(subset) {
+        return;
+    }
+    debug_assert_eq!(
+        t.codes.len(),
+        super::pairs::sub_grid(scene, &t.joints).len()
+    );
+    let s = match sets.iter().position(|s| s.joints == t.joints) {
+        Some(p) => &mut sets[p],
+        None => {
+            sets.push(Settled {
+                joints: t.joints.clone(),
+                deep: match t.clearance {
+                    Some(_) => Vec::new(),
+                    None => vec![0; t.codes.len().div_ceil(64)],
+                },
+                ceiling: match t.clearance {
+                    Some(_) => vec![f16::INFINITY; t.codes.len()],
+                    None => Vec::new(),
+                },
+            });
+            sets.last_mut().expect("pushed")
+        }
+    };
+    match &t.clearance {
+        Some(cl) => {
+            for (h, &d) in s.ceiling.iter_mut().zip(cl) {
+                if d < h.to_f32() {
+                    *h = f16_up(d);
+                }
+            }
+        }
+        None => {
+            for (w, c) in s.deep.iter_mut().zip(t.codes.chunks(64)) {
+                for (b, &x) in c.iter().enumerate() {
+                    *w |= ((x & CODE_DEEP != 0) as u64) << b;
+                }
+            }
+        }
+    }
+}
+
+/// The sets a pair on `joints` may use: those on subsets of them.
+fn known_for<'a>(scene: &Scene, sets: &'a [Settled], joints: &[usize]) -> Known<'a> {
+    let sets = sets
+        .iter()
+        .filter(|s| s.joints.iter().all(|x| joints.contains(x)))
+        .map(|s| {
+            let g = super::pairs::sub_grid(scene, &s.joints);
+            let axes = s
+                .joints
+                .iter()
+                .enumerate()
+                .map(|(k, j)| {
+                    (
+                        joints.iter().position(|x| x == j).expect("subset"),
+                        g.stride(k),
+                    )
+                })
+                .collect();
+            Lookup { set: s, axes }
+        })
+        .collect();
+    Known { sets }
+}
