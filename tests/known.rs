@@ -157,12 +157,14 @@ fn the_driver_offers_exactly_the_settled_configurations() {
                     }
                 })
                 .collect();
-            Ok::<_, std::convert::Infallible>(PairTable {
+            let skipped = codes.iter().filter(|&&c| c == CODE_KNOWN).count() as u64;
+            let t = PairTable {
                 joints: j.joints.clone(),
                 codes,
                 clearance: None,
                 pair: Some((j.a, j.b)),
-            })
+            };
+            Ok::<_, std::convert::Infallible>((t, skipped))
         });
         // Order: smallest first; only the superset pair is offered anything.
         let offered: Vec<(Vec<usize>, bool)> = calls.clone();

@@ -116,8 +116,8 @@ fn f16_up(x: f32) -> f16 {
 }
 
 /// Evaluate every job, smallest sub-grid first, each given what the earlier tables settled
-/// (when `skip`: the cpu backend), by `eval(job, known)`; the tables come back in `jobs`'
-/// order. `seed`: tables evaluated before (a slab's pairs without the first joint), which
+/// (when `skip`: the cpu backend), by `eval(job, known)`, which returns the table and how
+/// many configurations it skipped; the tables come back in `jobs`' order. `seed`: tables evaluated before (a slab's pairs without the first joint), which
 /// settle configurations too. A table whose every evaluated configuration collides, some
 /// skipped, is evaluated again with nothing known (see the module comment).
 pub fn eval_tables<E>(
@@ -125,7 +125,7 @@ pub fn eval_tables<E>(
     jobs: &[PairJob],
     seed: &[PairTable],
     skip: bool,
-    eval: impl FnMut(&PairJob, Option<&Known>) -> Result<PairTable, E>,
+    eval: impl FnMut(&PairJob, Option<&Known>) -> Result<(PairTable, u64), E>,
 ) -> Result<Vec<PairTable>, E> {
     eval_tables_on(scene, jobs, seed, skip, |j| j.joints.clone(), eval)
 }
@@ -138,7 +138,7 @@ pub fn eval_tables_on<E>(
     seed: &[PairTable],
     skip: bool,
     joints_of: impl Fn(&PairJob) -> Vec<usize>,
-    mut eval: impl FnMut(&PairJob, Option<&Known>) -> Result<PairTable, E>,
+    mut eval: impl FnMut(&PairJob, Option<&Known>) -> Result<(PairTable, u64), E>,
 ) -> Result<Vec<PairTable>, E> {
     let len = |j: &PairJob| j.grid(scene).len();
     let mut order: Vec<usize> = (0..jobs.len()).collect();
@@ -154,11 +154,11 @@ pub fn eval_tables_on<E>(
         let job = &jobs[k];
         let known = skip.then(|| known_for(scene, &sets, &joints_of(job)));
         let known = known.filter(|k| !k.sets.is_empty());
-        let mut t = eval(job, known.as_ref())?;
-        let skipped = known.is_some() && t.codes.iter().any(|c| c & CODE_KNOWN != 0);
-        if skipped && t.codes.iter().all(|c| c & (CODE_COLLIDE | CODE_KNOWN) != 0) {
+        let (mut t, skipped) = eval(job, known.as_ref())?;
+        // (`all` stops at the first free configuration: early in a real table.)
+        if skipped > 0 && t.codes.iter().all(|c| c & (CODE_COLLIDE | CODE_KNOWN) != 0) {
             drop(t); // not two of this pair's tables at once (the memory estimate)
-            t = eval(job, None)?;
+            t = eval(job, None)?.0;
         }
         if skip {
             add_deep(
@@ -182,12 +182,11 @@ fn add_deep<'a>(
     mut later: impl Iterator<Item = &'a PairJob>,
 ) {
     let subset = |j: &PairJob| t.joints.iter().all(|x| j.joints.contains(x));
-    let settles = match &t.clearance {
-        Some(_) => true,
-        None => t.codes.iter().any(|c| c & CODE_DEEP != 0),
-    };
-    if !settles || !later.any(subset) {
-        return;
+    if !later.any(subset) {
+        return; // before any pass over the table: the largest one is last
+    }
+    if t.clearance.is_none() && !t.codes.iter().any(|c| c & CODE_DEEP != 0) {
+        return; // nothing deep: nothing to look up
     }
     debug_assert_eq!(
         t.codes.len(),

@@ -440,7 +440,7 @@ pub fn build_cpu_with(
                 st.known_configs,
             );
         }
-        Ok::<_, std::convert::Infallible>(t)
+        Ok::<_, std::convert::Infallible>((t, st.known_configs))
     });
     let Ok(tables) = tables;
     pb.finish_and_clear();

@@ -269,7 +269,7 @@ pub fn cpu_eval_counted(
         let mut sum = stats.get();
         sum.merge(&st);
         stats.set(sum);
-        t
+        (t, st.known_configs)
     };
     let prep = cpu::Prepared::new(scene);
     let fixed_jobs: Vec<_> = super::jobs_for(scene, opts)

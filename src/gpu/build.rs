@@ -198,7 +198,7 @@ pub fn pair_tables_with(
             );
         }
         total.merge(&stats);
-        Ok(table)
+        Ok((table, stats.blocks.known_configs))
     })?;
     pb.finish_and_clear();
     ctx.check()?;
