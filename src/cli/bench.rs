@@ -379,17 +379,18 @@ fn print_blocks(v: &Value, json: bool) {
         };
         crate::cli::reportln!(
             json,
-            "  {mode:<10}: blocks median {:.3} s, per configuration {:.3} s: {:.1}× ({} of {} pair-table configurations queried one by one; same bits: {})",
+            "  {mode:<10}: blocks median {:.3} s, per configuration {:.3} s: {:.1}× ({} of {} pair-table configurations queried one by one, {} settled by earlier pairs; same bits: {})",
             f("/blocks/median_s"),
             f("/per_config/median_s"),
             f("/speedup"),
             v[mode]["blocks"]["blocks"]["exact_configs"],
             v[mode]["blocks"]["blocks"]
                 .as_object()
-                .map_or(0, |b| ["free_configs", "hit_configs", "exact_configs"]
+                .map_or(0, |b| ["free_configs", "hit_configs", "exact_configs", "known_configs"]
                     .iter()
                     .map(|k| b[*k].as_u64().unwrap_or(0))
                     .sum::<u64>()),
+            v[mode]["blocks"]["blocks"]["known_configs"],
             v[mode]["same_bits"]
         );
     }
@@ -398,12 +399,13 @@ fn print_blocks(v: &Value, json: bool) {
 fn print_growth(v: &Value, json: bool) {
     crate::cli::reportln!(
         json,
-        "  {:>6} {:>15} {:>13} {:>13} {:>13} {:>10} {:>10} {:>8}",
+        "  {:>6} {:>15} {:>13} {:>13} {:>13} {:>13} {:>10} {:>10} {:>8}",
         "step",
         "configs",
         "settled free",
         "colliding",
         "one by one",
+        "other pairs",
         "blocks s",
         "per-conf s",
         "ratio"
@@ -413,12 +415,13 @@ fn print_growth(v: &Value, json: bool) {
         let per = r["per_config"]["median_s"].as_f64();
         crate::cli::reportln!(
             json,
-            "  {:>5}° {:>15} {:>13} {:>13} {:>13} {:>10.3} {:>10} {:>8}",
+            "  {:>5}° {:>15} {:>13} {:>13} {:>13} {:>13} {:>10.3} {:>10} {:>8}",
             r["step_deg"],
             r["configs"],
             b["free_configs"],
             b["hit_configs"],
             b["exact_configs"],
+            b["known_configs"],
             r["blocks"]["median_s"].as_f64().unwrap_or(f64::NAN),
             per.map_or("—".into(), |p| format!("{p:.3}")),
             r["speedup"]

@@ -225,6 +225,10 @@ pub fn eval_pair_per_config(
     eval_pair_progress(scene, prep, job, cap, &indicatif::ProgressBar::hidden())
 }
 
+/// A chain's per-pose bounds (world root centres and capsule ends, B's inverse poses) are
+/// tabulated when the other chain has at least this many poses ([`Chains::Disjoint`]).
+pub const TABULATE_REUSE: usize = 8;
+
 /// Everything the per-configuration query of one pair needs, addressed by the pair table's
 /// multi-index (its axes are `job.joints`). Shared by the per-configuration path and by the
 /// block stage, so both query a configuration with the same f32 operations.
@@ -247,11 +251,22 @@ pub enum Chains {
     /// configuration as `B⁻¹·A` (root spheres and capsules moved once per chain pose).
     Disjoint {
         pa: Arc<Vec<Iso>>,
+        pb: Arc<Vec<Iso>>,
+        /// B's inverse poses, and each chain's world root centres and capsule ends per pose,
+        /// tabulated where the other chain has at least [`TABULATE_REUSE`] poses (each is then
+        /// used that often); else empty, and formed per configuration from the pose by the
+        /// same f32 operations, so the same values (a 3-axis arm over a table at 1°: 11.4 M
+        /// poses, each used once at most, 1.1 GB of tables a pair, built 25 times a build).
         pb_inv: Vec<Iso>,
         wa: Vec<Vec3A>,
         wb: Vec<Vec3A>,
         sa: Vec<(Vec3A, Vec3A)>,
         sb: Vec<(Vec3A, Vec3A)>,
+        /// The root centres and capsules those are formed from.
+        ca: Vec3A,
+        cb: Vec3A,
+        cap_a: Capsule,
+        cap_b: Capsule,
         ra: f32,
         rb: f32,
         rca: f32,
@@ -299,18 +314,23 @@ impl<'a> PairEval<'a> {
         let reach = cap.map_or(thr + BAND_MM, |c| c.max(thr + 2.0 * BAND_MM));
         let chains = if tabulate {
             let (pa, pb) = prep.pair_poses(scene, &ca, &cb);
-            let pb_inv: Vec<Iso> = pb.par_iter().map(|t| t.inverse()).collect();
-            let wa = pa
-                .par_iter()
-                .map(|t| t.transform_point3a(ta.root().center().into()))
-                .collect();
-            let wb = pb
-                .par_iter()
-                .map(|t| t.transform_point3a(tb.root().center().into()))
-                .collect();
-            let (cap_a, cap_b) = (&prep.capsules[job.a], &prep.capsules[job.b]);
-            let sa = pa.par_iter().map(|t| cap_a.transformed(t)).collect();
-            let sb = pb.par_iter().map(|t| cap_b.transformed(t)).collect();
+            let (tab_a, tab_b) = (pb.len() >= TABULATE_REUSE, pa.len() >= TABULATE_REUSE);
+            let pb_inv: Vec<Iso> = match tab_b {
+                true => pb.par_iter().map(|t| t.inverse()).collect(),
+                false => Vec::new(),
+            };
+            let (c_a, c_b): (Vec3A, Vec3A) = (ta.root().center().into(), tb.root().center().into());
+            let centres = |p: &[Iso], c: Vec3A, tab: bool| match tab {
+                true => p.par_iter().map(|t| t.transform_point3a(c)).collect(),
+                false => Vec::new(),
+            };
+            let (wa, wb) = (centres(&pa, c_a, tab_a), centres(&pb, c_b, tab_b));
+            let (cap_a, cap_b) = (prep.capsules[job.a], prep.capsules[job.b]);
+            let ends = |p: &[Iso], cap: &Capsule, tab: bool| match tab {
+                true => p.par_iter().map(|t| cap.transformed(t)).collect(),
+                false => Vec::new(),
+            };
+            let (sa, sb) = (ends(&pa, &cap_a, tab_a), ends(&pb, &cap_b, tab_b));
             let stride_in = |chain: &[usize]| -> Vec<usize> {
                 let g = super::pairs::sub_grid(scene, chain);
                 job.joints
@@ -320,15 +340,20 @@ impl<'a> PairEval<'a> {
             };
             Chains::Disjoint {
                 pa,
+                pb,
                 pb_inv,
                 wa,
                 wb,
                 sa,
                 sb,
-                ra: ta.root().radius,
-                rb: tb.root().radius,
+                ca: c_a,
+                cb: c_b,
                 rca: cap_a.radius,
                 rcb: cap_b.radius,
+                cap_a,
+                cap_b,
+                ra: ta.root().radius,
+                rb: tb.root().radius,
                 stride_a: stride_in(&ca),
                 stride_b: stride_in(&cb),
             }
@@ -398,11 +423,16 @@ impl<'a> PairEval<'a> {
     fn pose_ab(&self, ia: usize, ib: usize, level: f32) -> Option<(Iso, f32)> {
         let Chains::Disjoint {
             pa,
+            pb,
             pb_inv,
             wa,
             wb,
             sa,
             sb,
+            ca,
+            cb,
+            cap_a,
+            cap_b,
             ra,
             rb,
             rca,
@@ -412,13 +442,24 @@ impl<'a> PairEval<'a> {
         else {
             unreachable!("pose_ab on composed chains")
         };
-        if capsule::sphere_lower_bound(wa[ia], *ra, wb[ib], *rb) > level
-            || capsule::lower_bound(sa[ia], *rca, sb[ib], *rcb) > level
-        {
+        let (ta, tb) = (&pa[ia], &pb[ib]);
+        let w = |tab: &[Vec3A], i: usize, t: &Iso, c: Vec3A| match tab.get(i) {
+            Some(&x) => x,
+            None => t.transform_point3a(c),
+        };
+        if capsule::sphere_lower_bound(w(wa, ia, ta, *ca), *ra, w(wb, ib, tb, *cb), *rb) > level {
             return None;
         }
-        let t = pb_inv[ib] * pa[ia];
-        let slack = query::pose_slack(pa[ia].translation, pb_inv[ib].translation);
+        let s = |tab: &[(Vec3A, Vec3A)], i: usize, t: &Iso, cap: &Capsule| match tab.get(i) {
+            Some(&x) => x,
+            None => cap.transformed(t),
+        };
+        if capsule::lower_bound(s(sa, ia, ta, cap_a), *rca, s(sb, ib, tb, cap_b), *rcb) > level {
+            return None;
+        }
+        let inv = pb_inv.get(ib).copied().unwrap_or_else(|| tb.inverse());
+        let t = inv * *ta;
+        let slack = query::pose_slack(ta.translation, inv.translation);
         if capsule::parts_beyond(self.parts_a, self.parts_b, &t, slack, level) {
             return None;
         }
@@ -581,11 +622,11 @@ pub fn eval_pair_progress(
     let mut codes = vec![0u8; n];
     let mut clr = cap.map(|c| vec![c; n]);
     match &ev.chains {
-        Chains::Disjoint { pa, pb_inv, .. } => {
+        Chains::Disjoint { pa, pb, .. } => {
             let (ca, cb) = super::pairs::own_chains(scene, job.a, job.b);
             let off_a = embed_offsets(scene, &ca, &job.joints);
             let off_b = embed_offsets(scene, &cb, &job.joints);
-            let nb = pb_inv.len();
+            let nb = pb.len();
             let eval_row = |ia: usize, out_c: &mut [u8], mut out_d: Option<&mut [f32]>| {
                 let mut hint = query::NO_HINT;
                 let mut cut = query::Cut::default();

@@ -191,8 +191,9 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
         let m = job.grid(scene).len() as f64;
         // Each chain less the joints both share (`pairs::own_chains`, disjoint): pose 64 +
         // root centre 16 + capsule ends 32 + offset 8 per chain configuration (B's inverse 64
-        // more), and row copies (5 B) unless A's joints all precede B's (the table is then
-        // written in place).
+        // more; the centres, ends and inverses only where the other chain has
+        // `cpu::TABULATE_REUSE` poses, counted always), and row copies (5 B) unless A's joints
+        // all precede B's (the table is then written in place).
         let (ca, cb) = pairs::own_chains(scene, job.a, job.b);
         let (na, nb) = (chain_len(&ca), chain_len(&cb));
         let in_place = ca.is_empty() || cb.is_empty() || ca.iter().max() < cb.iter().min();
