@@ -280,3 +280,67 @@ fn build_by_blocks_equals_build_per_configuration() {
         let _ = CODE_COLLIDE;
     }
 }
+
+/// A pair's table lives on the joints its chains do not share (`pairs::own_chains`); a job
+/// made by hand with the shared joints as axes too gets the same values at every value of
+/// them, on both paths (the panda collision-matrix test makes such jobs).
+#[test]
+fn shared_joints_as_axes_change_nothing() {
+    let mut checked = 0;
+    for seed in [0u64, 2, 4] {
+        let dir = tempfile::tempdir().unwrap();
+        // Even seeds: pairs with a shared chain prefix (`common::random_scene_steps`).
+        let scene = common::random_block_scene(dir.path(), seed);
+        let prep = Prepared::new(&scene);
+        for job in engine::jobs_for(&scene, &BuildOptions::default()) {
+            let mut full = scene.chain(job.a);
+            full.extend(scene.chain(job.b));
+            full.sort();
+            full.dedup();
+            if full == job.joints {
+                continue;
+            }
+            let wide = engine::pairs::PairJob {
+                joints: full.clone(),
+                ..job.clone()
+            };
+            let own = cpu::eval_pair_per_config(&scene, &prep, &job, None);
+            let og = job.grid(&scene);
+            let wg = wide.grid(&scene);
+            for table in [
+                cpu::eval_pair_per_config(&scene, &prep, &wide, None),
+                block::eval_pair(
+                    &scene,
+                    &prep,
+                    &wide,
+                    None,
+                    &indicatif::ProgressBar::hidden(),
+                )
+                .0,
+            ] {
+                assert_eq!(table.codes.len(), wg.len());
+                for i in 0..wg.len() {
+                    let w = wg.unindex(i);
+                    let o: Vec<usize> = job
+                        .joints
+                        .iter()
+                        .map(|j| w[full.iter().position(|x| x == j).unwrap()])
+                        .collect();
+                    assert_eq!(
+                        table.codes[i],
+                        own.codes[og.index(&o)],
+                        "{}: pair {}-{} at {w:?}",
+                        scene.name,
+                        job.a,
+                        job.b
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        checked > 1000,
+        "only {checked} configurations with shared axes checked"
+    );
+}

@@ -621,8 +621,12 @@ pub fn eval_pair_progress(
     let n = job.grid(scene).len();
     let mut codes = vec![0u8; n];
     let mut clr = cap.map(|c| vec![c; n]);
+    // Row by row where the table is A's chain by B's (its joints those the chains do not
+    // share, as `pairs::jobs` makes them); a table that also has shared joints as axes (a
+    // job made by hand) one configuration at a time below: the shared axes change nothing.
+    let own = job.joints == job.own_joints(scene);
     match &ev.chains {
-        Chains::Disjoint { pa, pb, .. } => {
+        Chains::Disjoint { pa, pb, .. } if own => {
             let (ca, cb) = super::pairs::own_chains(scene, job.a, job.b);
             let off_a = embed_offsets(scene, &ca, &job.joints);
             let off_b = embed_offsets(scene, &cb, &job.joints);
@@ -678,7 +682,7 @@ pub fn eval_pair_progress(
                 }
             }
         }
-        Chains::Composed { .. } => {
+        _ => {
             let g = job.grid(scene);
             let results: Vec<(u8, f32)> = (0..n)
                 .into_par_iter()
