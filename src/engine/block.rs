@@ -9,14 +9,14 @@
 //! **The bound.** Let the chains be `P·A'` and `P·B'` with `P` their common prefix. Rigid
 //! motions keep distances, so `|P·A'(c)p − P·B'(c)q| = |A'(c)p − B'(c)q|`: the shared joints
 //! do not move one body against the other. Turning joint `i` of `A'` by `φ` moves a point by
-//! a chord `2ρ·sin(φ/2) ≤ ρ·|φ|`, where `ρ ≤ reach_i` is its distance to joint `i`'s line and
-//! `reach_i` bounds the distance of every point of the body to `pivot_i` in every pose
-//! ([`reaches`]: the points' distance to the last pivot plus the pivot-to-pivot distances,
-//! invariant under the chain's rotations). Changing the joints one at a time from `c₀` to `c`
-//! (a telescoping sum) moves `A'(c)p` by at most `Σ_{i∈A'} reach_i·h_i`, `h_i` the largest
+//! a chord `2ρ·sin(φ/2) ≤ ρ·|φ|`, where `ρ` is its distance to joint `i`'s line, and `ρ_i`
+//! bounds that for every point of the body in every pose ([`reaches`]: the last joint's from
+//! the points, each one before from the next pivot's distance to its line plus the pivot
+//! reach beyond; proof in `certify::reaches_of`). Changing the joints one at a time from `c₀`
+//! to `c` (a telescoping sum) moves `A'(c)p` by at most `Σ_{i∈A'} ρ_i·h_i`, `h_i` the largest
 //! angle between the block's values of joint `i` and `c₀`'s, and likewise `B'(c)q`. So every
 //! sample pair's distance, and hence the minimum `d`, changes by at most
-//! `D = Σ_{i∈A'} reachA_i·h_i + Σ_{i∈B'} reachB_i·h_i` over the block
+//! `D = Σ_{i∈A'} ρA_i·h_i + Σ_{i∈B'} ρB_i·h_i` over the block
 //! (`tests/blocks.rs` checks it against f64 brute force on random chains and blocks).
 //!
 //! **The rules** (`m` = [`SETTLE_MARGIN`]: the representative's query and each
@@ -107,17 +107,17 @@ impl BlockStats {
     }
 }
 
-/// Per joint of `body`'s chain, root first, a bound on the distance of every point of the
-/// body's sphere tree (the engine's shifted f32 points) to that joint's pivot in every pose
-/// [mm]: `reach_k = max |p − pivot_k|`, `reach_i = |pivot_{i+1} − pivot_i| + reach_{i+1}`
-/// (the certified cells' recurrence, `certify::reaches`, on the points the queries use).
+/// Per joint of `body`'s chain, root first, the bound `ρ_i` [mm] on how far a turn of joint `i`
+/// moves any point of the body's sphere tree (the engine's shifted f32 points) per radian, in
+/// every pose: their distance to the joint's line (`certify::reaches_of`, with its proof).
 pub fn reaches(scene: &Scene, prep: &Prepared, body: usize) -> Vec<(usize, f64)> {
     let pts = prep.trees[body].points.iter();
     super::certify::reaches_of(scene, body, pts.map(|p| p.as_dvec3() + prep.origin))
 }
 
 /// Per axis of the pair table (`job.joints`), the relative displacement per radian of that
-/// joint [mm/rad]: A's reach plus B's reach to it, 0 for the chains' common prefix.
+/// joint [mm/rad]: A's reach plus B's reach to it ([`reaches`]), 0 for the chains' common
+/// prefix.
 pub fn weights(scene: &Scene, prep: &Prepared, job: &PairJob) -> Vec<f64> {
     let (ca, cb) = (scene.chain(job.a), scene.chain(job.b));
     let shared = ca.iter().zip(&cb).take_while(|(x, y)| x == y).count();
