@@ -204,24 +204,53 @@ fn broadcast_rows(
 }
 
 /// Pack codes into words (bit = [`CODE_COLLIDE`]), eight codes per step; returns the band count
-/// (band bit set, deep bit clear: as [`super::pack_codes`]).
+/// (band bit set, deep bit clear: as [`super::pack_codes`]). Whole words take eight aligned
+/// loads and count the band by byte lanes, one horizontal sum a word and only where some
+/// lane is set (band codes are rare, and `count_ones` without a popcount instruction was a
+/// fifth of the fold's time: W1 at 1°).
 fn pack(codes: &[u8], words: &mut [u64]) -> usize {
     const ONES: u64 = 0x0101_0101_0101_0101;
     // Gathers bit 0 of each byte into the top byte (byte k → bit 56 + k).
     const GATHER: u64 = 0x0102_0408_1020_4080;
+    const HIT: u64 = ONES * CODE_COLLIDE as u64;
+    // One byte lane per code: 1 where the band bit is set and the deep bit is not.
+    #[inline(always)]
+    fn band_lanes(x: u64) -> u64 {
+        let in_band = (x >> CODE_BAND.trailing_zeros()) & ONES;
+        let deep = (x >> CODE_DEEP.trailing_zeros()) & ONES;
+        in_band & !deep
+    }
+    // The sum of a word's byte lanes (each at most 8, the total at most 64: no carry out).
+    #[inline(always)]
+    fn lane_sum(acc: u64) -> usize {
+        (acc.wrapping_mul(ONES) >> 56) as usize
+    }
     let mut band = 0usize;
-    for (w, c64) in words.iter_mut().zip(codes.chunks(64)) {
-        let mut out = 0u64;
-        for (k, c8) in c64.chunks(8).enumerate() {
+    let whole = codes.len() / 64;
+    let (head, tail) = words.split_at_mut(whole.min(words.len()));
+    for (w, c64) in head.iter_mut().zip(codes.chunks_exact(64)) {
+        let (mut out, mut acc) = (0u64, 0u64);
+        for (k, c8) in c64.chunks_exact(8).enumerate() {
+            let x = u64::from_le_bytes(c8.try_into().expect("8 bytes"));
+            out |= ((x & HIT).wrapping_mul(GATHER) >> 56) << (8 * k);
+            acc += band_lanes(x);
+        }
+        if acc != 0 {
+            band += lane_sum(acc);
+        }
+        *w = out;
+    }
+    // The last, partial word.
+    if let (Some(w), false) = (tail.first_mut(), codes.len().is_multiple_of(64)) {
+        let (mut out, mut acc) = (0u64, 0u64);
+        for (k, c8) in codes[64 * whole..].chunks(8).enumerate() {
             let mut b = [0u8; 8];
             b[..c8.len()].copy_from_slice(c8);
             let x = u64::from_le_bytes(b);
-            let hit = x & (ONES * CODE_COLLIDE as u64);
-            out |= (hit.wrapping_mul(GATHER) >> 56) << (8 * k);
-            let in_band = (x >> CODE_BAND.trailing_zeros()) & ONES;
-            let deep = (x >> CODE_DEEP.trailing_zeros()) & ONES;
-            band += (in_band & !deep).count_ones() as usize;
+            out |= ((x & HIT).wrapping_mul(GATHER) >> 56) << (8 * k);
+            acc += band_lanes(x);
         }
+        band += lane_sum(acc);
         *w = out;
     }
     band
@@ -243,13 +272,21 @@ mod tests {
     fn pack_matches_bytewise() {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        for len in [1usize, 7, 8, 63, 64, 65, 200] {
-            let codes: Vec<u8> = (0..len).map(|_| rng.random_range(0..8u8)).collect();
-            let mut words = vec![0u64; len.div_ceil(64)];
-            let band = pack(&codes, &mut words);
-            let (want, want_band) = super::super::pack_codes(&codes);
-            assert_eq!(words, want.words(), "len {len}");
-            assert_eq!(band, want_band);
+        for len in [1usize, 7, 8, 63, 64, 65, 128, 200, 1000] {
+            // Codes 0..16: collide, band, deep and the known bit of `engine::known`.
+            let random: Vec<u8> = (0..len).map(|_| rng.random_range(0..16u8)).collect();
+            // Every lane in the band (the lane sums' largest value), with and without collide.
+            for codes in [
+                random,
+                vec![CODE_BAND; len],
+                vec![CODE_BAND | CODE_COLLIDE; len],
+            ] {
+                let mut words = vec![0u64; len.div_ceil(64)];
+                let band = pack(&codes, &mut words);
+                let (want, want_band) = super::super::pack_codes(&codes);
+                assert_eq!(words, want.words(), "len {len}");
+                assert_eq!(band, want_band, "len {len}");
+            }
         }
     }
 }
