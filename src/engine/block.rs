@@ -146,14 +146,85 @@ pub struct BlockGeometry {
     pub strides: Vec<usize>,
     /// [`weights`] times the axis step in radians: mm per grid step.
     pub per_step: Vec<f64>,
+    /// Per axis, its [`NextToLast`] refinement, if any (grid blocks only; empty for
+    /// [`Self::bounds_only`]).
+    pub inner: Vec<Option<NextToLast>>,
+}
+
+/// The weight of the next-to-last joint `i` of one chain, per value of its last joint `k`:
+/// turning `i` moves `q = R_k(θ_k)(p)` about `L_i`, so at a grid value `θ_k` it moves each point
+/// by at most `ρ_i(θ_k)·φ`, `ρ_i(θ_k) = max_p dist(R_k(θ_k)(p), L_i)` (over the sphere tree's
+/// leaves: centre distance plus radius). In the telescoping sum of the bound, `k` is at `c₀`'s
+/// or `c`'s value while `i` turns, both in the block, so the largest `ρ_i(θ_k)` over the
+/// block's values of `k` bounds that step. Grid configurations only: between grid values of
+/// `k` the table says nothing (the collision matrix's continuous boxes use the global weight).
+/// A turret's traverse weight then follows the barrel's elevation (its horizontal reach).
+#[derive(Clone, Debug)]
+pub struct NextToLast {
+    /// The table axis of the last joint `k`.
+    pub outer: usize,
+    /// mm per grid step of this axis at each value of `k`: `ρ_i(θ_k)·rad(step_i)`, at most
+    /// the axis' `per_step`.
+    pub per_step_at: Vec<f64>,
+}
+
+/// Per table axis (`axis_of(joint)` gives a joint's axis), the [`NextToLast`] refinements of
+/// the pair's two own chains.
+pub fn next_to_last(
+    scene: &Scene,
+    prep: &Prepared,
+    job: &PairJob,
+    per_step: &[f64],
+    axis_of: impl Fn(usize) -> Option<usize>,
+) -> Vec<Option<NextToLast>> {
+    let mut out = vec![None; per_step.len()];
+    let (ca, cb) = super::pairs::own_chains(scene, job.a, job.b);
+    for (body, chain) in [(job.a, ca), (job.b, cb)] {
+        let [.., i, k] = chain[..] else { continue };
+        let (Some(ax_i), Some(ax_k)) = (axis_of(i), axis_of(k)) else {
+            continue;
+        };
+        let (ji, jk) = (&scene.joints[i], &scene.joints[k]);
+        let tree = &prep.trees[body];
+        let leaves: Vec<(crate::math::DVec3, f64)> = tree
+            .nodes
+            .iter()
+            .filter(|n| n.is_leaf())
+            .map(|n| (n.center().as_dvec3() + prep.origin, n.radius as f64))
+            .collect();
+        let step_i = ji.axis.step.to_radians();
+        let per_step_at = (0..jk.axis.count)
+            .map(|v| {
+                let r = jk.rotation_f64(jk.axis.value(v));
+                let rho = leaves
+                    .iter()
+                    .map(|&(c, rad)| {
+                        let q = r.transform_point3(c);
+                        (q - ji.pivot).cross(ji.dir).length() / ji.dir.length() + rad
+                    })
+                    .fold(0.0, f64::max);
+                (rho * step_i).min(per_step[ax_i])
+            })
+            .collect();
+        out[ax_i] = Some(NextToLast {
+            outer: ax_k,
+            per_step_at,
+        });
+    }
+    out
 }
 
 impl BlockGeometry {
     pub fn new(scene: &Scene, prep: &Prepared, job: &PairJob) -> Self {
         let g = job.grid(scene);
+        let base = Self::bounds_only(scene, prep, job);
+        let inner = next_to_last(scene, prep, job, &base.per_step, |j| {
+            job.joints.iter().position(|x| *x == j)
+        });
         BlockGeometry {
             strides: (0..g.dims()).map(|k| g.stride(k)).collect(),
-            ..Self::bounds_only(scene, prep, job)
+            inner,
+            ..base
         }
     }
 
@@ -166,6 +237,7 @@ impl BlockGeometry {
             dims: axes.clone().map(|a| a.count).collect(),
             strides: Vec::new(),
             per_step: axes.zip(&w).map(|(a, w)| w * a.step.to_radians()).collect(),
+            inner: vec![None; job.joints.len()],
         }
     }
 
@@ -176,7 +248,13 @@ impl BlockGeometry {
         for k in 0..lo.len() {
             rep[k] = (lo[k] + hi[k] - 1) / 2;
             let h = (rep[k] - lo[k]).max(hi[k] - 1 - rep[k]);
-            d += self.per_step[k] * h as f64;
+            let w = match self.inner.get(k) {
+                Some(Some(n)) if h > 0 => n.per_step_at[lo[n.outer]..hi[n.outer]]
+                    .iter()
+                    .fold(0.0, |m: f64, &x| m.max(x)),
+                _ => self.per_step[k],
+            };
+            d += w * h as f64;
         }
         // The f64 sum's own rounding, and the cast to f32, in the safe direction.
         let d = d * (1.0 + 1e-9);

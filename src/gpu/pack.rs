@@ -213,7 +213,7 @@ impl PairPlan {
             strides[i] = s;
             s *= dims[i];
         }
-        let per_step = self
+        let per_step: Vec<f64> = self
             .axes
             .iter()
             .map(|j| {
@@ -221,10 +221,14 @@ impl PairPlan {
                 w[k] * scene.joints[*j].axis.step.to_radians()
             })
             .collect();
+        let inner = crate::engine::block::next_to_last(scene, prep, job, &per_step, |j| {
+            self.axes.iter().position(|x| *x == j)
+        });
         BlockGeometry {
             dims,
             strides,
             per_step,
+            inner,
         }
     }
 
