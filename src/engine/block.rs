@@ -198,10 +198,7 @@ pub fn next_to_last(
                 let r = jk.rotation_f64(jk.axis.value(v));
                 let rho = leaves
                     .iter()
-                    .map(|&(c, rad)| {
-                        let q = r.transform_point3(c);
-                        (q - ji.pivot).cross(ji.dir).length() / ji.dir.length() + rad
-                    })
+                    .map(|&(c, rad)| ji.line_distance(r.transform_point3(c)) + rad)
                     .fold(0.0, f64::max);
                 (rho * step_i).min(per_step[ax_i])
             })

@@ -64,10 +64,7 @@ pub fn reaches_of(
     points: impl Iterator<Item = crate::math::DVec3> + Clone,
 ) -> Vec<(usize, f64)> {
     let piv = pivot_reaches_of(scene, body, points.clone());
-    let to_line = |x: crate::math::DVec3, j: usize| {
-        let jt = &scene.joints[j];
-        (x - jt.pivot).cross(jt.dir).length() / jt.dir.length()
-    };
+    let to_line = |x: crate::math::DVec3, j: usize| scene.joints[j].line_distance(x);
     (0..piv.len())
         .map(|k| {
             let (j, reach) = piv[k];

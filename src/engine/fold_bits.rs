@@ -225,33 +225,30 @@ fn pack(codes: &[u8], words: &mut [u64]) -> usize {
     fn lane_sum(acc: u64) -> usize {
         (acc.wrapping_mul(ONES) >> 56) as usize
     }
-    let mut band = 0usize;
-    let whole = codes.len() / 64;
-    let (head, tail) = words.split_at_mut(whole.min(words.len()));
-    for (w, c64) in head.iter_mut().zip(codes.chunks_exact(64)) {
+    // One word of 64 codes: eight aligned loads, the band summed by byte lanes.
+    #[inline(always)]
+    fn word(c64: &[u8; 64]) -> (u64, usize) {
         let (mut out, mut acc) = (0u64, 0u64);
         for (k, c8) in c64.chunks_exact(8).enumerate() {
             let x = u64::from_le_bytes(c8.try_into().expect("8 bytes"));
             out |= ((x & HIT).wrapping_mul(GATHER) >> 56) << (8 * k);
             acc += band_lanes(x);
         }
-        if acc != 0 {
-            band += lane_sum(acc);
-        }
-        *w = out;
+        (out, if acc != 0 { lane_sum(acc) } else { 0 })
     }
-    // The last, partial word.
-    if let (Some(w), false) = (tail.first_mut(), codes.len().is_multiple_of(64)) {
-        let (mut out, mut acc) = (0u64, 0u64);
-        for (k, c8) in codes[64 * whole..].chunks(8).enumerate() {
-            let mut b = [0u8; 8];
-            b[..c8.len()].copy_from_slice(c8);
-            let x = u64::from_le_bytes(b);
-            out |= ((x & HIT).wrapping_mul(GATHER) >> 56) << (8 * k);
-            acc += band_lanes(x);
-        }
-        band += lane_sum(acc);
+    let mut band = 0usize;
+    for (w, c64) in words.iter_mut().zip(codes.chunks(64)) {
+        let (out, b) = match c64.try_into() {
+            Ok(full) => word(full),
+            // The last, partial word, padded with code 0 (no bit, no band).
+            Err(_) => {
+                let mut pad = [0u8; 64];
+                pad[..c64.len()].copy_from_slice(c64);
+                word(&pad)
+            }
+        };
         *w = out;
+        band += b;
     }
     band
 }

@@ -117,8 +117,8 @@ fn f16_up(x: f32) -> f16 {
 
 /// Evaluate every job, smallest sub-grid first, each given what the earlier tables settled
 /// (when `skip`: the cpu backend), by `eval(job, known)`, which returns the table and how
-/// many configurations it skipped; the tables come back in `jobs`' order. `seed`: tables evaluated before (a slab's pairs without the first joint), which
-/// settle configurations too. A table whose every evaluated configuration collides, some
+/// many configurations it skipped; the tables come back in `jobs`' order. `seed`: tables
+/// evaluated before (a slab's pairs without the first joint), which settle configurations too. A table whose every evaluated configuration collides, some
 /// skipped, is evaluated again with nothing known (see the module comment).
 pub fn eval_tables<E>(
     scene: &Scene,

@@ -80,6 +80,12 @@ impl Joint {
         })
     }
 
+    /// Distance of `x` (zero-pose frame) to this joint's line [mm]: what a turn of the joint
+    /// moves it by per radian, at most.
+    pub fn line_distance(&self, x: DVec3) -> f64 {
+        (x - self.pivot).cross(self.dir).length() / self.dir.length()
+    }
+
     /// `R(θ)` about this joint's line, f64 (thesis Eq. 2.9–2.11 generalised to any axis).
     pub fn rotation_f64(&self, deg: f64) -> DIso {
         let r = DMat3::from_axis_angle(self.dir, deg.to_radians());
