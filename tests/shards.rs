@@ -360,3 +360,30 @@ fn build_refuses_bad_shard_specs() {
         assert!(!out.exists());
     }
 }
+
+/// Shards built by binaries whose displacement bound differs (as before and after the line
+/// reach) merge, and the merged header states, axis by axis, the largest value any shard was
+/// built with, not the first shard's.
+#[test]
+fn merge_keeps_the_largest_displacement_per_step() {
+    let t = tempfile::tempdir().unwrap();
+    let parts = build_shards(t.path(), W1_5DEG, 3, &[]);
+    let key = "displacement_per_step_mm";
+    let built = CSpaceFile::read(&parts[0]).unwrap().header.extra[key].clone();
+    let axes: Vec<String> = built.as_object().unwrap().keys().cloned().collect();
+    assert!(axes.len() >= 2, "{built}");
+    // Shard 1 as an older binary would have written it: a larger bound on the first axis.
+    let mut f = CSpaceFile::read(&parts[1]).unwrap();
+    let larger = built[&axes[0]].as_f64().unwrap() * 1.6;
+    f.header.extra.get_mut(key).unwrap()[&axes[0]] = serde_json::json!(larger);
+    f.write(&parts[1]).unwrap();
+    let merged = t.path().join("merged.cspace");
+    // Shard 0 first, so a merge that kept the first shard's header would show its value.
+    let (code, err) = merge(&parts, &merged);
+    assert_eq!(code, 0, "{err}");
+    let got = CSpaceFile::read(&merged).unwrap().header.extra[key].clone();
+    assert_eq!(got[&axes[0]].as_f64(), Some(larger), "{got}");
+    for a in &axes[1..] {
+        assert_eq!(got[a], built[a], "{a}: {got}");
+    }
+}

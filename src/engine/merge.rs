@@ -101,6 +101,29 @@ struct Plan {
     clearance: bool,
 }
 
+/// The header key of the worst displacement per grid step, by axis (README *Formats*): a per-run
+/// key like `band`, since shards of one build may come from binaries whose bound differs (the
+/// line reach of 5f0b0d5 made it smaller); each value is a valid bound for the same scene and
+/// grid, so the merged file states the largest each axis was built with.
+const DISPLACEMENT: &str = "displacement_per_step_mm";
+
+/// Raise `acc`'s numbers to those of the object `v` key by key (keys `acc` lacks are added;
+/// anything but an object of numbers is ignored).
+fn max_per_key(acc: &mut serde_json::Map<String, Value>, v: Option<&Value>) {
+    let Some(Value::Object(m)) = v else {
+        return;
+    };
+    for (k, x) in m {
+        let Some(x) = x.as_f64() else {
+            continue;
+        };
+        let keep = acc.get(k).and_then(Value::as_f64).is_some_and(|y| y >= x);
+        if !keep {
+            acc.insert(k.clone(), json!(x));
+        }
+    }
+}
+
 /// Read every shard's header and check that they are one build's shards, each exactly once
 /// (the refusals of the module comment, in the order given); no section is read yet.
 fn plan(paths: &[PathBuf]) -> Result<Plan> {
@@ -118,6 +141,7 @@ fn plan(paths: &[PathBuf]) -> Result<Plan> {
     let mut merged: Option<(Header, usize, usize, bool)> = None;
     let mut band = 0u64;
     let mut backends: Vec<String> = Vec::new();
+    let mut displacement = serde_json::Map::new();
     for p in paths {
         let (h, lay) = CSpaceFile::read_header(p)?;
         let has_clearance = lay.clr.is_some();
@@ -201,6 +225,7 @@ fn plan(paths: &[PathBuf]) -> Result<Plan> {
         }
         seen[index] = Some((p.clone(), lo, hi));
         band += h.extra.get("band").and_then(Value::as_u64).unwrap_or(0);
+        max_per_key(&mut displacement, h.extra.get(DISPLACEMENT));
         if let Some(b) = h.extra.get("backend").and_then(Value::as_str) {
             if !backends.iter().any(|x| x == b) {
                 backends.push(b.to_string());
@@ -226,6 +251,11 @@ fn plan(paths: &[PathBuf]) -> Result<Plan> {
         .extra
         .insert("backend".into(), json!(backends.join("+")));
     header.extra.insert("band".into(), json!(band));
+    if !displacement.is_empty() {
+        header
+            .extra
+            .insert(DISPLACEMENT.into(), Value::Object(displacement));
+    }
     Ok(Plan {
         header,
         shards: seen.into_iter().map(|s| s.expect("none missing")).collect(),
