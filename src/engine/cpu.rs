@@ -269,8 +269,6 @@ pub enum Chains {
         cap_b: Capsule,
         ra: f32,
         rb: f32,
-        rca: f32,
-        rcb: f32,
         /// Per table axis, its stride in A's (B's) chain sub-grid, 0 when not on that chain.
         stride_a: Vec<usize>,
         stride_b: Vec<usize>,
@@ -348,8 +346,6 @@ impl<'a> PairEval<'a> {
                 sb,
                 ca: c_a,
                 cb: c_b,
-                rca: cap_a.radius,
-                rcb: cap_b.radius,
                 cap_a,
                 cap_b,
                 ra: ta.root().radius,
@@ -435,8 +431,6 @@ impl<'a> PairEval<'a> {
             cap_b,
             ra,
             rb,
-            rca,
-            rcb,
             ..
         } = &self.chains
         else {
@@ -454,7 +448,13 @@ impl<'a> PairEval<'a> {
             Some(&x) => x,
             None => cap.transformed(t),
         };
-        if capsule::lower_bound(s(sa, ia, ta, cap_a), *rca, s(sb, ib, tb, cap_b), *rcb) > level {
+        if capsule::lower_bound(
+            s(sa, ia, ta, cap_a),
+            cap_a.radius,
+            s(sb, ib, tb, cap_b),
+            cap_b.radius,
+        ) > level
+        {
             return None;
         }
         let inv = pb_inv.get(ib).copied().unwrap_or_else(|| tb.inverse());
