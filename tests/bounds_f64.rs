@@ -8,7 +8,9 @@
 //! by up to 1.2 mm at 10⁴ mm and 0.03 mm at 300 mm: that is the missed-collision defect.
 
 use confmap::engine::capsule::{self, seg_seg_dist, seg_seg_lower_bound, sphere_lower_bound};
-use confmap::engine::query::{leaf_skip_radius, lower_bound as node_lower_bound, pose_slack};
+use confmap::engine::query::{
+    leaf_skip_radius, lower_bound as node_lower_bound, node_bound, pose_slack,
+};
 use confmap::engine::sphere_tree::SphereTree;
 use confmap::math::{DIso, DMat3, DVec3, Iso, Vec3, Vec3A};
 use rand::{Rng, SeedableRng};
@@ -283,6 +285,124 @@ fn node_bound_is_conservative_under_composed_f32_poses() {
             "case {i}: node bound {lb} > exact point distance {exact}"
         );
     }
+}
+
+/// The points of `tree`'s node `i`: its subtree's leaves are contiguous in `tree.points`.
+fn node_points(tree: &SphereTree, i: usize) -> &[Vec3] {
+    let (mut lo, mut hi) = (i, i);
+    while !tree.nodes[lo].is_leaf() {
+        lo += 1;
+    }
+    while !tree.nodes[hi].is_leaf() {
+        hi = tree.nodes[hi].right_or_first as usize;
+    }
+    let first = tree.nodes[lo].right_or_first as usize;
+    &tree.points[first..tree.nodes[hi].right_or_first as usize + tree.nodes[hi].count as usize]
+}
+
+/// The `cpu` traversals' node-pair bound with B's node boxes (`query::node_bound`) under a
+/// relative pose composed in f32 as the backends compose it: never above the f64 distance of
+/// any two points of the nodes, for every node pair of two trees. B's clouds are thin slabs
+/// and boxes, axis-aligned or not (where the box is what bounds them), some far from the origin;
+/// A's centre comes close to B's faces. Most bounds the box raises are checked here.
+#[test]
+fn box_node_bound_is_conservative_under_composed_f32_poses() {
+    let n = cases(60_000);
+    let mut rng = ChaCha8Rng::seed_from_u64(37);
+    let (mut pairs, mut raised, mut worst) = (0usize, 0usize, f64::NEG_INFINITY);
+    for i in 0..n {
+        let reach = [10.0, 500.0, 1e4][i % 3];
+        let far = if i % 4 == 0 { 1e4 } else { 300.0 };
+        let blob = |rng: &mut ChaCha8Rng| {
+            let c = unit(rng) * rng.random_range(0.0..far);
+            let r = rng.random_range(0.0..40.0);
+            (0..12)
+                .map(|_| (c + unit(rng) * r).as_vec3())
+                .collect::<Vec<Vec3>>()
+        };
+        // A slab of half extents e (one of them thin, sometimes zero), on its faces or inside,
+        // turned by a right angle about y or, sometimes, by any rotation.
+        let slab = |rng: &mut ChaCha8Rng| {
+            let c = unit(rng) * rng.random_range(0.0..far);
+            let mut e = DVec3::new(
+                rng.random_range(1.0..300.0),
+                rng.random_range(1.0..300.0),
+                rng.random_range(1.0..300.0),
+            );
+            e[rng.random_range(0..3)] = [0.0, 0.5, 5.0][rng.random_range(0..3)];
+            let turn = if rng.random_bool(0.2) {
+                DMat3::from_axis_angle(unit(rng), rng.random_range(0.0..std::f64::consts::TAU))
+            } else {
+                DMat3::IDENTITY
+            };
+            (0..40)
+                .map(|_| {
+                    let mut u = DVec3::new(
+                        rng.random_range(-1.0..=1.0),
+                        rng.random_range(-1.0..=1.0),
+                        rng.random_range(-1.0..=1.0),
+                    );
+                    if rng.random_bool(0.7) {
+                        u[rng.random_range(0..3)] = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+                    }
+                    (c + turn * (u * e)).as_vec3()
+                })
+                .collect::<Vec<Vec3>>()
+        };
+        let (a, b) = (
+            SphereTree::build(&blob(&mut rng)),
+            SphereTree::build(&slab(&mut rng)),
+        );
+        a.check().unwrap();
+        b.check().unwrap();
+        let (mut pa, pb) = (random_pose(&mut rng, reach), random_pose(&mut rng, reach));
+        // Half the cases: A's cloud moved to just above one of B's faces.
+        if i % 2 == 0 {
+            let (ca, cb) = (a.root().center().as_dvec3(), b.root().center().as_dvec3());
+            let k = rng.random_range(0..3);
+            let h = b.half[0][k] as f64;
+            let mut off = DVec3::ZERO;
+            off[k] = (h + a.root().radius as f64 + rng.random_range(-5.0..20.0))
+                * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            let want = pb.transform_point3(cb + off);
+            pa.translation += want - pa.transform_point3(ca);
+        }
+        let (fa, fb) = (to_f32(&pa), to_f32(&pb));
+        let fbi = fb.inverse();
+        let t = fbi * fa;
+        let slack = pose_slack(fa.translation, fbi.translation);
+        let rel = pb.inverse() * pa;
+        for ia in 0..a.nodes.len() {
+            for ib in 0..b.nodes.len() {
+                let lb = node_bound(&t, &a, &b, ia as u32, ib as u32, slack) as f64;
+                let sphere = node_lower_bound(&t, &a.nodes[ia], &b.nodes[ib], slack) as f64;
+                let mut exact = f64::INFINITY;
+                for p in node_points(&a, ia) {
+                    let pw = rel.transform_point3(p.as_dvec3());
+                    for q in node_points(&b, ib) {
+                        exact = exact.min((pw - q.as_dvec3()).length());
+                    }
+                }
+                assert!(
+                    lb <= exact,
+                    "case {i}: nodes {ia}, {ib}: bound {lb} > exact point distance {exact}"
+                );
+                pairs += 1;
+                if lb > sphere {
+                    raised += 1;
+                    worst = worst.max(lb - exact);
+                }
+            }
+        }
+    }
+    eprintln!(
+        "{pairs} node pairs: the box raised {raised} bounds, the closest {:.3e} mm below exact",
+        -worst
+    );
+    assert!(
+        raised * 4 > pairs,
+        "the box raised only {raised} of {pairs} bounds"
+    );
 }
 
 /// Part capsules (`capsule::parts`, the bound between the root capsules and the trees): every

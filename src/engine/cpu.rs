@@ -569,7 +569,7 @@ impl<'a> PairEval<'a> {
                 pos_b,
             } => {
                 let (t, slack) = Self::composed_pose(tables_a, tables_b, pos_a, pos_b, idx);
-                let lb = query::lower_bound(&t, self.ta.root(), self.tb.root(), slack);
+                let lb = query::node_bound(&t, self.ta, self.tb, 0, 0, slack);
                 (lb <= level
                     && !capsule::parts_beyond(self.parts_a, self.parts_b, &t, slack, level))
                 .then_some((t, slack))

@@ -6,8 +6,9 @@
 //! Eq. 2.16 exactly over the sample points: spheres only prune pairs that are provably farther
 //! than the threshold. What the CPU does beyond the kernel only changes the order of the work
 //! or skips work whose result it proves: the witness leaf pair, the threshold walk's nearer
-//! child first, the per-point skip in a leaf pair (made on A's unmoved points), and clearance
-//! queries started from the previous configuration's cut ([`Cut`]).
+//! child first, the per-point skip in a leaf pair (made on A's unmoved points), clearance
+//! queries started from the previous configuration's cut ([`Cut`]), and node pairs bounded by
+//! B's node boxes too ([`node_bound`]).
 
 use super::sphere_tree::{Node, SphereTree, LEAF_SIZE};
 use crate::math::{Iso, Vec3A};
@@ -51,6 +52,42 @@ impl Contact {
 pub fn lower_bound(t: &Iso, na: &Node, nb: &Node, slack: f32) -> f32 {
     let ca = t.transform_point3a(Vec3A::from_array(na.center));
     (ca - Vec3A::from_array(nb.center)).length() - na.radius - nb.radius - slack
+}
+
+/// Relative margin of [`node_bound`]'s box distance for its own f32 evaluation: about 17u
+/// (u = 2⁻²⁴) of the coordinates it is formed from, where the evaluation errs by at most 7u.
+pub const BOX_REL: f32 = 1e-6;
+
+/// The node-pair bound of the `cpu` backend's traversals: [`lower_bound`], raised to the
+/// distance from A's sphere to the box of B's points ([`SphereTree::half`], axis-aligned in
+/// B's frame) where that is larger. A sphere of a flat or thin part (a table top, a deck, a
+/// plate) is as wide as the part, so a node above it is proven far only where the box sees
+/// its height: the panda over a table at 2.5°, 0.71 → 0.53 s.
+///
+/// Proof. Every point of A's node, moved exactly, lies within `ra + slack` of the f32 moved
+/// centre `q` (the argument of [`lower_bound`]), and every point of B's node in the box of
+/// centre `c` and half extents `h` (inflated in `sphere_tree` as the radius is). So every
+/// point pair is at least `dist(q, box) − ra − slack` apart, with
+/// `dist(q, box) = |max(|q − c| − h, 0)|` taken per axis. Its f32 evaluation: the difference
+/// `q − c` errs by `u·|q − c|` per axis, the rest (less `h`, the clamp, the length) by at most
+/// `6u` of `|q − c|₁` more, so `BOX_REL · (|q − c|₁ + |h|₁)` covers it and the final
+/// subtractions' rounding. Tested against f64 in `tests/bounds_f64.rs`.
+#[inline]
+pub fn node_bound(t: &Iso, a: &SphereTree, b: &SphereTree, ia: u32, ib: u32, slack: f32) -> f32 {
+    let na = &a.nodes[ia as usize];
+    let ca = t.transform_point3a(Vec3A::from_array(na.center));
+    moved_bound(ca, na.radius, b, ib, slack)
+}
+
+/// [`node_bound`] of A's node with its centre already moved (`ca`, radius `ra`).
+#[inline(always)]
+fn moved_bound(ca: Vec3A, ra: f32, b: &SphereTree, ib: u32, slack: f32) -> f32 {
+    let nb = &b.nodes[ib as usize];
+    let d = ca - Vec3A::from_array(nb.center);
+    let sphere = d.length() - ra - nb.radius - slack;
+    let (ad, h) = (d.abs(), b.half[ib as usize]);
+    let boxed = (ad - h).max(Vec3A::ZERO).length() - BOX_REL * (ad + h).element_sum() - ra - slack;
+    sphere.max(boxed)
 }
 
 /// The translation part of the rounding of a relative pose `t_b⁻¹·t_a` composed in f32 from
@@ -210,7 +247,7 @@ pub fn threshold(
     if hint_d2(a, b, t, &t_inv, hint, lo, slack) < lo2 {
         return Contact::Hit;
     }
-    if lower_bound(t, &a.nodes[0], &b.nodes[0], slack) > hi {
+    if node_bound(t, a, b, 0, 0, slack) > hi {
         return Contact::Free;
     }
     // Depth first, the nearer child first (a hit is found sooner: the 0.5° shard of the double
@@ -265,20 +302,14 @@ fn children(
     let (na, nb) = (&a.nodes[ia as usize], &b.nodes[ib as usize]);
     let (c0, c1, d0, d1) = if split_a(na, nb) {
         let (c0, c1) = ((ia + 1, ib), (na.right_or_first, ib));
-        let d0 = lower_bound(t, &a.nodes[c0.0 as usize], nb, slack);
-        let d1 = lower_bound(t, &a.nodes[c1.0 as usize], nb, slack);
+        let d0 = node_bound(t, a, b, c0.0, ib, slack);
+        let d1 = node_bound(t, a, b, c1.0, ib, slack);
         (c0, c1, d0, d1)
     } else {
         let (c0, c1) = ((ia, ib + 1), (ia, nb.right_or_first));
         let ca = t.transform_point3a(Vec3A::from_array(na.center));
-        let bound =
-            |n: &Node| (ca - Vec3A::from_array(n.center)).length() - na.radius - n.radius - slack;
-        (
-            c0,
-            c1,
-            bound(&b.nodes[c0.1 as usize]),
-            bound(&b.nodes[c1.1 as usize]),
-        )
+        let bound = |i: u32| moved_bound(ca, na.radius, b, i, slack);
+        (c0, c1, bound(c0.1), bound(c1.1))
     };
     if d0 <= d1 {
         [(c0, d0), (c1, d1)]
@@ -297,7 +328,7 @@ pub fn min_distance(
     hint: &mut Hint,
 ) -> f32 {
     let mut q = MinQuery::new(a, b, t, slack, cap, hint);
-    let root = lower_bound(t, &a.nodes[0], &b.nodes[0], slack);
+    let root = node_bound(t, a, b, 0, 0, slack);
     q.descend((0, 0, root), hint, |_| {});
     q.best
 }
@@ -437,7 +468,7 @@ pub fn min_distance_cut(
     let mut next = std::mem::take(&mut cut.next);
     next.clear();
     for &(ia, ib) in &cut.pairs {
-        let lb = lower_bound(t, &a.nodes[ia as usize], &b.nodes[ib as usize], slack);
+        let lb = node_bound(t, a, b, ia, ib, slack);
         q.descend((ia, ib, lb), hint, |p| next.push(p));
     }
     if next.len() > CUT_MAX {

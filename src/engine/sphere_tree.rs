@@ -46,6 +46,11 @@ pub struct SphereTree {
     pub lanes: Vec<LeafLanes>,
     /// Per node, its index in `lanes` (`u32::MAX` for internal nodes).
     pub leaf_slot: Vec<u32>,
+    /// Per node, the half extents of its points' axis-aligned box about its centre (the box's
+    /// middle), inflated as the radius is: the `cpu` backend's traversals bound a node pair by
+    /// the larger of the sphere and the box distance (`query::node_bound`; CPU only, the GPU
+    /// kernels read `nodes` alone).
+    pub half: Vec<glam::Vec3A>,
 }
 
 /// A leaf's points in structure-of-arrays form; padding lanes sit at [`PAD`].
@@ -77,8 +82,9 @@ impl SphereTree {
         );
         let mut pts = points.to_vec();
         let mut nodes = Vec::with_capacity(2 * points.len() / leaf + 2);
+        let mut half = Vec::with_capacity(2 * points.len() / leaf + 2);
         let n = pts.len();
-        build_rec(&mut pts, 0, n, &mut nodes, leaf);
+        build_rec(&mut pts, 0, n, &mut nodes, &mut half, leaf);
         let mut lanes = Vec::new();
         let mut leaf_slot = vec![u32::MAX; nodes.len()];
         for (i, nd) in nodes.iter().enumerate() {
@@ -103,6 +109,7 @@ impl SphereTree {
             points: pts,
             lanes,
             leaf_slot,
+            half,
         }
     }
 
@@ -111,8 +118,8 @@ impl SphereTree {
         &self.nodes[0]
     }
 
-    /// Invariant checker: every point of a subtree lies in its node's sphere, every point is
-    /// in exactly one leaf, child links are in range.
+    /// Invariant checker: every point of a subtree lies in its node's sphere and box, every
+    /// point is in exactly one leaf, child links are in range.
     pub fn check(&self) -> Result<(), String> {
         let mut covered = vec![0u8; self.points.len()];
         self.check_rec(0, &mut covered)?;
@@ -146,16 +153,28 @@ impl SphereTree {
             l.extend(r);
             (l, rend)
         };
+        let h = self.half.get(i).ok_or("node without a box")?;
         for &p in &pts {
-            if (self.points[p] - nd.center()).length() > nd.radius {
+            let d = self.points[p] - nd.center();
+            if d.length() > nd.radius {
                 return Err(format!("node {i}: point {p} outside its sphere"));
+            }
+            if glam::Vec3A::from(d.abs()).cmpgt(*h).any() {
+                return Err(format!("node {i}: point {p} outside its box"));
             }
         }
         Ok((pts, end))
     }
 }
 
-fn build_rec(pts: &mut [Vec3], lo: usize, hi: usize, nodes: &mut Vec<Node>, leaf: usize) {
+fn build_rec(
+    pts: &mut [Vec3],
+    lo: usize,
+    hi: usize,
+    nodes: &mut Vec<Node>,
+    half: &mut Vec<glam::Vec3A>,
+    leaf: usize,
+) {
     let slice = &mut pts[lo..hi];
     let (mut mn, mut mx) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for p in slice.iter() {
@@ -170,6 +189,10 @@ fn build_rec(pts: &mut [Vec3], lo: usize, hi: usize, nodes: &mut Vec<Node>, leaf
     // Inflate so rounding in a transformed centre never hides a contact.
     let r = r * (1.0 + 1e-5) + 1e-4 * (1.0 + c.abs().max_element());
     let me = nodes.len();
+    // The box about the same f32 centre, inflated as the radius: the centre's rounding is far
+    // below 1e-4 per mm of it.
+    let h = (mx - mn) * 0.5 * (1.0 + 1e-5) + Vec3::splat(1e-4 * (1.0 + c.abs().max_element()));
+    half.push(glam::Vec3A::from(h));
     nodes.push(Node {
         center: c.to_array(),
         radius: r,
@@ -191,9 +214,9 @@ fn build_rec(pts: &mut [Vec3], lo: usize, hi: usize, nodes: &mut Vec<Node>, leaf
     let mid = (hi - lo) / 2;
     slice.select_nth_unstable_by(mid, |a, b| a[axis].total_cmp(&b[axis]));
     nodes[me].count = 0;
-    build_rec(pts, lo, lo + mid, nodes, leaf);
+    build_rec(pts, lo, lo + mid, nodes, half, leaf);
     nodes[me].right_or_first = nodes.len() as u32;
-    build_rec(pts, lo + mid, hi, nodes, leaf);
+    build_rec(pts, lo + mid, hi, nodes, half, leaf);
 }
 
 #[cfg(test)]
