@@ -10,8 +10,8 @@ struct Node {
     radius: f32,
     right_or_first: u32,
     count: u32,
-    pad0: u32,
-    pad1: u32,
+    half_xy: u32,       // the node box's half extents as f16 rounded up (gpu::pack::half_words)
+    half_z: u32,
 }
 
 // Keep in sync with `Capsule` in src/build/capsule.rs (32 bytes).

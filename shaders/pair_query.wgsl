@@ -42,16 +42,35 @@ fn lower_bound(t: Pose, na: Node, nb: Node, slack: f32) -> f32 {
     return length(ca - nb.center) - na.radius - nb.radius - slack;
 }
 
-// `lower_bound` of the child pair of (na, nb) whose node on the split side (A's when `sa`) is
-// `ci`: the same f32 operations, but only that child node is loaded (the other side's node is
-// the parent's), where `lower_bound(t, node_a(..), node_b(..), slack)` loaded both.
+// Keep in sync with `query::BOX_REL`.
+const BOX_REL: f32 = 1e-6;
+
+// An f16 half extent (`gpu::pack::half_words`, rounded up there) decoded by integer operations
+// (`unpack2x16float` needs a capability some adapters lack), never below its value: a
+// subnormal (below 6.1e-5 mm) reads as 2⁻¹⁵·(1 + m/1024), f16's infinity (past 65 504 mm) as
+// 3e38, so that box never bounds anything and no infinity enters the kernel.
+fn half_up(b: u32) -> f32 {
+    let e = (b >> 10u) & 0x1fu;
+    let v = bitcast<f32>(((e + 112u) << 23u) | ((b & 0x3ffu) << 13u));
+    return select(v, 3.0e38, e == 31u);
+}
+
+// Twin: `query::node_bound` (the box's half extents rounded up to f16) of the child pair of
+// (na, nb) whose node on the split side (A's when `sa`) is `ci`: only that child node is
+// loaded (the other side's node is the parent's).
 fn child_bound(t: Pose, na: Node, nb: Node, sa: bool, ci: u32, slack: f32) -> f32 {
     let k = nodes[select(P.node_b, P.node_a, sa) + ci];
     let ca = select(na.center, k.center, sa);
     let cb = select(k.center, nb.center, sa);
     let ra = select(na.radius, k.radius, sa);
     let rb = select(k.radius, nb.radius, sa);
-    return length(pose_point(t, ca) - cb) - ra - rb - slack;
+    let d = pose_point(t, ca) - cb;
+    let sphere = length(d) - ra - rb - slack;
+    let hxy = select(k.half_xy, nb.half_xy, sa);
+    let h = vec3<f32>(half_up(hxy & 0xffffu), half_up(hxy >> 16u), half_up(select(k.half_z, nb.half_z, sa)));
+    let ad = abs(d);
+    let boxed = length(max(ad - h, vec3<f32>(0.0))) - BOX_REL * dot(ad + h, vec3<f32>(1.0)) - ra - slack;
+    return max(sphere, boxed);
 }
 
 // Twin: `query::split_a`.

@@ -7,8 +7,8 @@
 //! than the threshold. What the CPU does beyond the kernel only changes the order of the work
 //! or skips work whose result it proves: the witness leaf pair, the threshold walk's nearer
 //! child first, the per-point skip in a leaf pair (made on A's unmoved points), clearance
-//! queries started from the previous configuration's cut ([`Cut`]), and node pairs bounded by
-//! B's node boxes too ([`node_bound`]).
+//! queries started from the previous configuration's cut ([`Cut`]). Node pairs are bounded by
+//! spheres and B's node boxes ([`node_bound`]; the kernels read the boxes rounded up to f16).
 
 use super::sphere_tree::{Node, SphereTree, LEAF_SIZE};
 use crate::math::{Iso, Vec3A};

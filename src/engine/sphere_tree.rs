@@ -24,6 +24,8 @@ pub struct Node {
     pub radius: f32,
     pub right_or_first: u32,
     pub count: u32,
+    /// Unused on the CPU (which reads [`SphereTree::half`]); the gpu pack stores the node
+    /// box's half extents here as three f16 rounded up (`gpu::pack::ScenePack`).
     pub _pad: [u32; 2],
 }
 
@@ -47,9 +49,9 @@ pub struct SphereTree {
     /// Per node, its index in `lanes` (`u32::MAX` for internal nodes).
     pub leaf_slot: Vec<u32>,
     /// Per node, the half extents of its points' axis-aligned box about its centre (the box's
-    /// middle), inflated as the radius is: the `cpu` backend's traversals bound a node pair by
-    /// the larger of the sphere and the box distance (`query::node_bound`; CPU only, the GPU
-    /// kernels read `nodes` alone).
+    /// middle), inflated as the radius is: the traversals bound a node pair by the larger of
+    /// the sphere and the box distance (`query::node_bound`; the gpu pack stores them rounded
+    /// up to f16 in each node's spare words).
     pub half: Vec<glam::Vec3A>,
 }
 

@@ -35,12 +35,34 @@ impl ScenePack {
         for t in &prep.trees {
             p.node_offset.push(p.nodes.len() as u32);
             p.point_offset.push(p.points.len() as u32);
-            p.nodes.extend_from_slice(&t.nodes);
+            // Each node's box half extents as f16 rounded up (never below the f32 box, so the
+            // kernels' box bound stays a lower bound), in the node's two spare words.
+            p.nodes
+                .extend(t.nodes.iter().zip(&t.half).map(|(n, h)| Node {
+                    _pad: half_words(h.to_array()),
+                    ..*n
+                }));
             p.points
                 .extend(t.points.iter().map(|q| [q.x, q.y, q.z, 0.0]));
         }
         p
     }
+}
+
+/// Half extents `h` as three f16, each the least f16 at or above it (infinite past f16's
+/// range: the kernel's `half_up` then reads 3e38, and the box bounds nothing), packed as
+/// `[x | y << 16, z]`.
+pub fn half_words(h: [f32; 3]) -> [u32; 2] {
+    let up = |x: f32| {
+        let f = half::f16::from_f32(x);
+        let f = if f.to_f32() < x {
+            half::f16::from_bits(f.to_bits() + 1)
+        } else {
+            f
+        };
+        f.to_bits() as u32
+    };
+    [up(h[0]) | up(h[1]) << 16, up(h[2])]
 }
 
 /// One checked pair, ready for the `pair_query` kernel.
@@ -247,6 +269,43 @@ impl PairPlan {
         match &self.scatter {
             None => k,
             Some((oa, ob)) => oa[k / self.nb] + ob[k % self.nb],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::half_words;
+    use rand::{Rng, SeedableRng};
+
+    /// `half_up` of `shaders/pair_query.wgsl`, the same integer operations.
+    fn half_up(b: u32) -> f32 {
+        let e = (b >> 10) & 0x1f;
+        let v = f32::from_bits(((e + 112) << 23) | ((b & 0x3ff) << 13));
+        if e == 31 {
+            3.0e38
+        } else {
+            v
+        }
+    }
+
+    /// The kernel reads every half extent back at or above its f32 value, and within f16's
+    /// rounding of it in f16's normal range.
+    #[test]
+    fn half_extents_read_back_never_below() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(43);
+        let mut xs = vec![
+            0.0f32, 1e-9, 6.0e-5, 6.2e-5, 0.5, 1.0, 65504.0, 65505.0, 7e4, 1e7,
+        ];
+        xs.extend((0..100_000).map(|_| 10f32.powf(rng.random_range(-6.0..6.0))));
+        for x in xs {
+            let [xy, z] = half_words([x, x, x]);
+            for got in [half_up(xy & 0xffff), half_up(xy >> 16), half_up(z)] {
+                assert!(got >= x, "{x} read back as {got}");
+                if (6.2e-5..=65504.0).contains(&x) {
+                    assert!(got <= x * (1.0 + 1.0 / 1024.0), "{x} read back as {got}");
+                }
+            }
         }
     }
 }

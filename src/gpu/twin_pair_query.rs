@@ -2,9 +2,9 @@
 //! `PairParams`, Pod poses) and the same steps per survivor (`T = pb_inv[ib] · pa[ia]` and the
 //! exact traversal). The traversals are `engine::query`'s, which are the kernel's twins: the
 //! kernel prunes child pairs when it pushes them where `query::threshold` prunes them when it
-//! pops them, and their witness hint never changes a result (the kernel has none); they also
-//! bound node pairs by B's node boxes (`query::node_bound`), the kernel by spheres alone, and
-//! both prune only node pairs proven beyond, so the results are the same and the steps not.
+//! pops them, and their witness hint never changes a result (the kernel has none); both bound
+//! node pairs by B's node boxes (`query::node_bound`), the kernel by the boxes rounded up to
+//! f16 (`pack::half_words`), and both prune only node pairs proven beyond: the same results.
 
 use crate::engine::cpu::code_of_distance;
 use crate::engine::query::{self, Contact};
