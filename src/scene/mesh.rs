@@ -311,6 +311,28 @@ const PLY_HELP: &str =
 binary_big_endian), `element vertex N` with float properties x, y, z, optionally `element face M` \
 with `property list uchar int vertex_indices`, then `end_header` and exactly that data";
 
+/// The length of a PLY header as `ply-rs` reads it: lines up to `\n` (`read_line`), until one
+/// that is `end_header`, then optional spaces or tabs and one optional line break (its grammar's
+/// `line` rule); `None` when no line is. `end_header` inside a line does not end the header
+/// (found by fuzzing: the parser then reads the data as header lines, and panics on a long
+/// number there).
+fn ply_header_end(bytes: &[u8]) -> Option<usize> {
+    let mut at = 0;
+    for line in bytes.split_inclusive(|&b| b == b'\n') {
+        at += line.len();
+        if let Some(rest) = line.strip_prefix(b"end_header") {
+            let k = rest
+                .iter()
+                .take_while(|&&b| b == b' ' || b == b'\t')
+                .count();
+            if matches!(&rest[k..], b"" | b"\n" | b"\r\n" | b"\r") {
+                return Some(at);
+            }
+        }
+    }
+    None
+}
+
 /// Checks the PLY header before `ply-rs` sees it: the magic, and element counts that the file's
 /// size can hold (each element takes at least one byte per property in binary and two in ASCII),
 /// so a 200-byte file cannot declare 4·10⁹ vertices and make the parser allocate for them.
@@ -321,15 +343,12 @@ fn check_ply_header(path: &Path, bytes: &[u8]) -> Result<()> {
             format!("not a valid PLY: the file does not start with `ply` ({PLY_HELP})"),
         ));
     }
-    let end = bytes
-        .windows(10)
-        .position(|w| w == b"end_header")
-        .ok_or_else(|| {
-            bad(
-                path,
-                format!("not a valid PLY: no `end_header` line ({PLY_HELP})"),
-            )
-        })?;
+    let end = ply_header_end(bytes).ok_or_else(|| {
+        bad(
+            path,
+            format!("not a valid PLY: no `end_header` line ({PLY_HELP})"),
+        )
+    })?;
     let header = std::str::from_utf8(&bytes[..end]).map_err(|_| {
         bad(
             path,
@@ -459,4 +478,28 @@ fn read_ply(path: &Path, bytes: &[u8]) -> Result<(Vec<Vec3>, Vec<[usize; 3]>)> {
         }
     }
     Ok((verts, faces))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ply_header_end;
+
+    /// The header ends where `ply-rs` ends it: at a line that is `end_header` (spaces, tabs and
+    /// one line break after it allowed), not at `end_header` inside a line.
+    #[test]
+    fn ply_header_ends_at_an_end_header_line() {
+        let h = b"ply\nformat ascii 1.0\nend_header\n0 0 0\n";
+        assert_eq!(ply_header_end(h), Some(32));
+        assert_eq!(ply_header_end(b"ply\nend_header \t\r\n1"), Some(18));
+        assert_eq!(ply_header_end(b"ply\nend_header"), Some(14));
+        assert_eq!(ply_header_end(b"ply\nend_header\r"), Some(15));
+        for no in [
+            &b"ply\nproperty list uchar int vertex_indices0end_header\n1\n"[..],
+            b"ply\nend_headerx\n",
+            b"ply\nend_header\r \n",
+            b"ply\n end_header\n",
+        ] {
+            assert_eq!(ply_header_end(no), None, "{}", String::from_utf8_lossy(no));
+        }
+    }
 }
