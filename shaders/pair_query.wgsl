@@ -36,12 +36,6 @@ fn node_b(i: u32) -> Node {
     return nodes[P.node_b + i];
 }
 
-// Twin: `query::lower_bound` (less the pose-rounding slack, see there).
-fn lower_bound(t: Pose, na: Node, nb: Node, slack: f32) -> f32 {
-    let ca = pose_point(t, na.center);
-    return length(ca - nb.center) - na.radius - nb.radius - slack;
-}
-
 // Keep in sync with `query::BOX_REL`.
 const BOX_REL: f32 = 1e-6;
 
@@ -67,9 +61,11 @@ fn child_bound(t: Pose, na: Node, nb: Node, sa: bool, ci: u32, slack: f32) -> f3
     let d = pose_point(t, ca) - cb;
     let sphere = length(d) - ra - rb - slack;
     let hxy = select(k.half_xy, nb.half_xy, sa);
-    let h = vec3<f32>(half_up(hxy & 0xffffu), half_up(hxy >> 16u), half_up(select(k.half_z, nb.half_z, sa)));
+    let hz = select(k.half_z, nb.half_z, sa);
+    let h = vec3<f32>(half_up(hxy & 0xffffu), half_up(hxy >> 16u), half_up(hz));
     let ad = abs(d);
-    let boxed = length(max(ad - h, vec3<f32>(0.0))) - BOX_REL * dot(ad + h, vec3<f32>(1.0)) - ra - slack;
+    let outside = length(max(ad - h, vec3<f32>(0.0)));
+    let boxed = outside - BOX_REL * dot(ad + h, vec3<f32>(1.0)) - ra - slack;
     return max(sphere, boxed);
 }
 

@@ -106,7 +106,7 @@ impl Known<'_> {
 }
 
 /// `x` rounded up to f16 (never below `x`; infinite past f16's range).
-fn f16_up(x: f32) -> f16 {
+pub(crate) fn f16_up(x: f32) -> f16 {
     let h = f16::from_f32(x);
     if h.to_f32() < x {
         f16::from_bits(h.to_bits() + 1) // positive: the next f16 up
@@ -118,8 +118,9 @@ fn f16_up(x: f32) -> f16 {
 /// Evaluate every job, smallest sub-grid first, each given what the earlier tables settled
 /// (when `skip`: the cpu backend), by `eval(job, known)`, which returns the table and how
 /// many configurations it skipped; the tables come back in `jobs`' order. `seed`: tables
-/// evaluated before (a slab's pairs without the first joint), which settle configurations too. A table whose every evaluated configuration collides, some
-/// skipped, is evaluated again with nothing known (see the module comment).
+/// evaluated before (a slab's pairs without the first joint), which settle configurations too.
+/// A table whose every evaluated configuration collides, some skipped, is evaluated again with
+/// nothing known (see the module comment).
 pub fn eval_tables<E>(
     scene: &Scene,
     jobs: &[PairJob],

@@ -165,9 +165,11 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
 ///
 /// Plus the sample points and sphere trees ([`crate::scene::bounds::BYTES_PER_SAMPLE`] per
 /// point), 64 MiB of fixed overhead (the binary, its libraries, the allocator), on the gpu
-/// backend [`GPU_FIXED`] and for `auto` [`GPU_PROBE`]. Checked against peak RSS on every bundled scene and its slab, shard
-/// and clearance variants by `memory_estimates_hold_on_bundled_scenes` in `tests/cli_build.rs`
-/// (peak ≤ estimate ≤ twice the peak plus 96 MiB: a table's pages that stay zero are never resident). Saturates instead of overflowing.
+/// backend [`GPU_FIXED`] and for `auto` [`GPU_PROBE`]. Checked against peak RSS on every
+/// bundled scene and its slab, shard and clearance variants by
+/// `memory_estimates_hold_on_bundled_scenes` in `tests/cli_build.rs` (peak ≤ estimate ≤ twice
+/// the peak plus 96 MiB: a table's pages that stay zero are never resident). Saturates instead
+/// of overflowing.
 pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u64 {
     let n: f64 = scene.axes().iter().map(|a| a.count as f64).product();
     let c = if opts.clearance { 1.0 } else { 0.0 };

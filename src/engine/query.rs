@@ -58,11 +58,12 @@ pub fn lower_bound(t: &Iso, na: &Node, nb: &Node, slack: f32) -> f32 {
 /// (u = 2⁻²⁴) of the coordinates it is formed from, where the evaluation errs by at most 7u.
 pub const BOX_REL: f32 = 1e-6;
 
-/// The node-pair bound of the `cpu` backend's traversals: [`lower_bound`], raised to the
-/// distance from A's sphere to the box of B's points ([`SphereTree::half`], axis-aligned in
-/// B's frame) where that is larger. A sphere of a flat or thin part (a table top, a deck, a
-/// plate) is as wide as the part, so a node above it is proven far only where the box sees
-/// its height: the panda over a table at 2.5°, 0.71 → 0.53 s.
+/// The node-pair bound of the traversals (the kernels' twin: `child_bound`, with the boxes
+/// rounded up to f16): [`lower_bound`], raised to the distance from A's sphere to the box of
+/// B's points ([`SphereTree::half`], axis-aligned in B's frame) where that is larger. A sphere
+/// of a flat or thin part (a table top, a deck, a plate) is as wide as the part, so a node
+/// above it is proven far only where the box sees its height (the panda over a table at 2.5°:
+/// 0.885 → 0.706 s, README changelog).
 ///
 /// Proof. Every point of A's node, moved exactly, lies within `ra + slack` of the f32 moved
 /// centre `q` (the argument of [`lower_bound`]), and every point of B's node in the box of

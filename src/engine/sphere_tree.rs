@@ -7,7 +7,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::math::Vec3;
+use crate::math::{Vec3, Vec3A};
 
 /// Points per leaf at most.
 pub const LEAF_SIZE: usize = 16;
@@ -52,7 +52,7 @@ pub struct SphereTree {
     /// middle), inflated as the radius is: the traversals bound a node pair by the larger of
     /// the sphere and the box distance (`query::node_bound`; the gpu pack stores them rounded
     /// up to f16 in each node's spare words).
-    pub half: Vec<glam::Vec3A>,
+    pub half: Vec<Vec3A>,
 }
 
 /// A leaf's points in structure-of-arrays form; padding lanes sit at [`PAD`].
@@ -161,7 +161,7 @@ impl SphereTree {
             if d.length() > nd.radius {
                 return Err(format!("node {i}: point {p} outside its sphere"));
             }
-            if glam::Vec3A::from(d.abs()).cmpgt(*h).any() {
+            if Vec3A::from(d.abs()).cmpgt(*h).any() {
                 return Err(format!("node {i}: point {p} outside its box"));
             }
         }
@@ -174,7 +174,7 @@ fn build_rec(
     lo: usize,
     hi: usize,
     nodes: &mut Vec<Node>,
-    half: &mut Vec<glam::Vec3A>,
+    half: &mut Vec<Vec3A>,
     leaf: usize,
 ) {
     let slice = &mut pts[lo..hi];
@@ -194,7 +194,7 @@ fn build_rec(
     // The box about the same f32 centre, inflated as the radius: the centre's rounding is far
     // below 1e-4 per mm of it.
     let h = (mx - mn) * 0.5 * (1.0 + 1e-5) + Vec3::splat(1e-4 * (1.0 + c.abs().max_element()));
-    half.push(glam::Vec3A::from(h));
+    half.push(Vec3A::from(h));
     nodes.push(Node {
         center: c.to_array(),
         radius: r,

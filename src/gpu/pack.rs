@@ -53,15 +53,7 @@ impl ScenePack {
 /// range: the kernel's `half_up` then reads 3e38, and the box bounds nothing), packed as
 /// `[x | y << 16, z]`.
 pub fn half_words(h: [f32; 3]) -> [u32; 2] {
-    let up = |x: f32| {
-        let f = half::f16::from_f32(x);
-        let f = if f.to_f32() < x {
-            half::f16::from_bits(f.to_bits() + 1)
-        } else {
-            f
-        };
-        f.to_bits() as u32
-    };
+    let up = |x: f32| crate::engine::known::f16_up(x).to_bits() as u32;
     [up(h[0]) | up(h[1]) << 16, up(h[2])]
 }
 
