@@ -46,7 +46,19 @@ pub fn interval_from_env() -> crate::error::Result<Option<Duration>> {
 /// else reported by plain lines (module doc); a hidden bar that costs next to nothing when
 /// disabled. Callers use it as any indicatif bar (`inc`, `finish_and_clear`, drop).
 pub fn bar(len: u64, msg: &str) -> indicatif::ProgressBar {
-    let pb = make_bar(len, msg);
+    bar_if(true, len, msg)
+}
+
+/// [`bar`] where the caller's own switch says so (`BuildOptions::progress`, a bench's inner
+/// builds), else a hidden bar only a [`Tap`] sees. Hiding a bar from [`bar`] afterwards is not
+/// the same: off a terminal its plain lines would still be printed (`bench --suite gpu` printed
+/// them for its clearance builds).
+pub fn bar_if(show: bool, len: u64, msg: &str) -> indicatif::ProgressBar {
+    let pb = if show {
+        make_bar(len, msg)
+    } else {
+        hidden(len)
+    };
     TAP.with(|t| {
         if let Some(tap) = t.borrow().as_ref() {
             tap.0
@@ -60,11 +72,7 @@ pub fn bar(len: u64, msg: &str) -> indicatif::ProgressBar {
 
 fn make_bar(len: u64, msg: &str) -> indicatif::ProgressBar {
     if !enabled() {
-        // Hidden, but it keeps its length and position for a [`Tap`].
-        return indicatif::ProgressBar::with_draw_target(
-            Some(len),
-            indicatif::ProgressDrawTarget::hidden(),
-        );
+        return hidden(len);
     }
     if !std::io::stderr().is_terminal() {
         // Hidden bars still count: a watcher thread reads the count and prints lines.
@@ -83,6 +91,11 @@ fn make_bar(len: u64, msg: &str) -> indicatif::ProgressBar {
     );
     pb.set_message(msg.to_string());
     pb
+}
+
+/// Hidden, but it keeps its length and position for a [`Tap`].
+fn hidden(len: u64) -> indicatif::ProgressBar {
+    indicatif::ProgressBar::with_draw_target(Some(len), indicatif::ProgressDrawTarget::hidden())
 }
 
 /// Print a plain line for `pb` every `every` while it lives and is not finished. The thread holds

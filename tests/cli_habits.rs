@@ -422,6 +422,32 @@ fn progress_lines_in_logs_within_15_s() {
     assert!(!d.path().join("r.cspace").exists());
 }
 
+/// A bench's inner builds run with progress off: no progress lines in the log even when they
+/// are due every 0.1 s (every library bar passes through `progress::bar_if`; hiding a bar
+/// after making it left its plain lines on, 51 of them in this run before).
+#[test]
+fn inner_builds_print_no_progress_lines() {
+    let d = tempfile::tempdir().unwrap();
+    let o = Command::new(BIN)
+        .args(["bench", "--suite", "build", "--runs", "1"])
+        .args(["--reference-samples", "2", "--growth", "4"])
+        .env("CONFMAP_PROGRESS_INTERVAL_S", "0.1")
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("progress: "))
+        .collect();
+    assert!(
+        lines.is_empty(),
+        "{} progress lines: {lines:?}",
+        lines.len()
+    );
+}
+
 // ---- item 6: output paths and their exit codes ----
 
 #[test]

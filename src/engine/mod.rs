@@ -405,13 +405,11 @@ pub fn build_cpu_with(
     let prep = cpu::Prepared::new(scene);
     let jobs = jobs_for(scene, opts);
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
-    let pb = crate::progress::bar(
+    let pb = crate::progress::bar_if(
+        opts.progress,
         jobs.iter().map(|j| j.grid(scene).len() as u64).sum(),
         "pairs",
     );
-    if !opts.progress {
-        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
     let mut total = block::BlockStats::default();
     // By blocks, what earlier pairs settled is not queried again ([`known`]).
     let skip = method == CpuMethod::Blocks;
@@ -448,7 +446,10 @@ pub fn build_cpu_with(
     let Ok(tables) = tables;
     pb.finish_and_clear();
     drop(prep); // the chain poses it held for the next pair go before the fold
-    (finish(scene, tables, cap, t0, "cpu", None), total)
+    (
+        finish(scene, tables, cap, t0, "cpu", None, opts.progress),
+        total,
+    )
 }
 
 /// `CONFMAP_TRACE=1` prints per-stage timings on stderr.
@@ -464,16 +465,13 @@ pub fn finish(
     t0: Instant,
     backend: &'static str,
     adapter: Option<serde_json::Value>,
+    progress: bool,
 ) -> BuildOutput {
     let t1 = Instant::now();
     let always = always_colliding(&tables);
     let n: u64 = scene.axes().iter().map(|a| a.count as u64).product();
     // A bar only where the fold takes long (the 6-D grid), not on every bench run.
-    let pb = if n >= FOLD_BAR_MIN {
-        crate::progress::bar(n, "fold")
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let pb = crate::progress::bar_if(progress && n >= FOLD_BAR_MIN, n, "fold");
     let full = fold_bits::fold_bits(scene, tables, cap, &pb);
     pb.finish_and_clear();
     if trace() {

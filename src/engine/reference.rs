@@ -176,10 +176,7 @@ pub fn build_reference(scene: &Scene, opts: &BuildOptions) -> BuildOutput {
     let jobs = super::jobs_for(scene, opts);
     let g = Grid::new(scene.axes());
     let cap = opts.clearance.then_some(scene.clearance_cap);
-    let pb = crate::progress::bar(g.len() as u64, "reference");
-    if !opts.progress {
-        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    let pb = crate::progress::bar_if(opts.progress, g.len() as u64, "reference");
     let prep = RefPrep::new(scene);
     let res: Vec<(u8, f64)> = (0..g.len())
         .into_par_iter()
@@ -209,5 +206,6 @@ pub fn build_reference(scene: &Scene, opts: &BuildOptions) -> BuildOutput {
         t0,
         "reference",
         None,
+        opts.progress,
     )
 }

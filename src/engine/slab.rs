@@ -161,11 +161,7 @@ pub fn build_slabbed(
         progress: false,
         ..*opts
     };
-    let pb = if opts.progress {
-        crate::progress::bar(n as u64, "slabs")
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let pb = crate::progress::bar_if(opts.progress, n as u64, "slabs");
     let slabs = n0.div_ceil(rows);
     let (mut band, mut backend, mut adapter) = (0, "cpu", None);
     // A pair collides everywhere when it does in every slab.
@@ -291,6 +287,6 @@ pub fn cpu_eval_counted(
             super::known::eval_tables(sub, &jobs, &fixed, skip, |j, k| Ok(eval(sub, &prep, j, k)))?;
         drop(prep); // with the chain poses it held for the next pair, before the fold
         tables.extend(fixed.iter().cloned());
-        Ok(super::finish(sub, tables, cap, t0, "cpu", None))
+        Ok(super::finish(sub, tables, cap, t0, "cpu", None, o.progress))
     }
 }

@@ -30,7 +30,8 @@ pub fn build_gpu_stats(
     let t0 = Instant::now();
     let (tables, stats) = pair_tables_with(scene, opts, ctx, debug, true)?;
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
-    let out = engine::finish(scene, tables, cap, t0, "gpu", Some(ctx.adapter_json()));
+    let adapter = Some(ctx.adapter_json());
+    let out = engine::finish(scene, tables, cap, t0, "gpu", adapter, opts.progress);
     Ok((out, stats))
 }
 
@@ -93,10 +94,11 @@ pub fn pair_tables_with(
             t_plans.elapsed().as_secs_f64()
         );
     }
-    let pb = crate::progress::bar(lens.iter().map(|&n| n as u64).sum(), "gpu tiles");
-    if !opts.progress {
-        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    let pb = crate::progress::bar_if(
+        opts.progress,
+        lens.iter().map(|&n| n as u64).sum(),
+        "gpu tiles",
+    );
     let mut total = pair_query::Stats::default();
     // Occupancy: configurations an earlier pair settled deep are not sent (`engine::known`).
     let skip = cap.is_none() && skip_known;

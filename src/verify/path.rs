@@ -279,10 +279,7 @@ pub fn check(model: &Model, rows: &Rows, progress: bool) -> PathReport {
     let tasks: Vec<(usize, usize)> = (0..n.saturating_sub(1))
         .flat_map(|k| (0..pairs.len()).map(move |p| (k, p)))
         .collect();
-    let pb = crate::progress::bar(tasks.len() as u64, "moves×pairs");
-    if !progress {
-        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    let pb = crate::progress::bar_if(progress, tasks.len() as u64, "moves×pairs");
     let level = |m: f64| {
         if m > delta_mm {
             (m - EPS_MM).max(delta_mm - EPS_MM / 2.0)

@@ -219,10 +219,7 @@ pub fn check(model: &Model, file: &CSpaceFile, opts: &Options) -> Result<Report>
         _ => None,
     };
     let total = indices.as_ref().map_or(len, |v| v.len() as u64);
-    let pb = crate::progress::bar(total, "configs");
-    if !opts.progress {
-        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    let pb = crate::progress::bar_if(opts.progress, total, "configs");
     let one = |i: usize| -> Tally {
         let t = check_one(model, file, &grid, i, &thr, &plain, gap, cap, opts);
         pb.inc(1);
