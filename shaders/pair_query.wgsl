@@ -8,7 +8,10 @@
 //
 // Two entry points: `threshold_main` (occupancy only: codes) and `min_distance_main` (codes
 // and f32 clearance). A survivor's code goes into the top bits of its own `work` entry, its
-// clearance into `clearance[i]`: the host reads back only the survivors.
+// clearance into `clearance[i]`: the host reads back only the survivors. In min-distance mode
+// `clearance[i]` comes in holding the survivor's level (`engine::known`: what an earlier
+// pair's table already bounds the clearance by), and the search starts bounded by
+// min(level, query_cap).
 
 @group(0) @binding(0) var<uniform> P: PairParams;
 @group(0) @binding(1) var<storage, read> nodes: array<Node>;
@@ -471,7 +474,8 @@ fn min_distance_main(@builtin(local_invocation_index) li: u32,
                     steps = 0u;
                     high_water = 1u;
                     overflow = false;
-                    best2 = P.query_cap * P.query_cap;
+                    let level = min(P.query_cap, clearance[i]);
+                    best2 = level * level;
                     best = sqrt(best2);
                     have = true;
                 }

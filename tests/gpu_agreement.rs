@@ -113,6 +113,34 @@ fn compare(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usize) {
         .collect();
     let gpu_tables = confmap::gpu::build::pair_tables(scene, &opts, ctx)
         .unwrap_or_else(|e| panic!("{}: gpu failed: {e}", scene.name));
+    if clearance {
+        // The build path too: there each survivor's search is bounded by the earlier tables'
+        // clearance (`engine::known`, the kernel's levels), so its own table holds less.
+        let g = confmap::gpu::build::build_gpu(scene, &opts, ctx)
+            .unwrap_or_else(|e| panic!("{}: gpu build failed: {e}", scene.name));
+        let c = engine::build_cpu(scene, &opts);
+        let (gc, cc) = (g.clearance.as_ref().unwrap(), c.clearance.as_ref().unwrap());
+        for i in 0..cc.len() {
+            let (x, y) = (gc[i].to_f32(), cc[i].to_f32());
+            // f16 rounding of values within the f32 tolerance below.
+            let tol = y.abs() * 2f32.powi(-10) + 2e-3;
+            assert!(
+                (x - y).abs() <= tol,
+                "{} ({}): build: config {i}: clearance cpu {y} gpu {x}",
+                scene.name,
+                ctx.describe()
+            );
+            if (y - scene.safe_distance as f32).abs() > 2e-3 {
+                assert_eq!(
+                    g.occupancy.get(i),
+                    c.occupancy.get(i),
+                    "{} ({}): build: config {i}",
+                    scene.name,
+                    ctx.describe()
+                );
+            }
+        }
+    }
     let (c, g) = (full(scene, cpu_tables, cap), full(scene, gpu_tables, cap));
     assert_eq!(c.codes.len(), g.codes.len());
     let mut band = 0;
@@ -189,7 +217,7 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
         );
         // Brute force over the whole table: the twin's traversal of every configuration.
         let all: Vec<u32> = (0..plan.len() as u32).collect();
-        let t = twin_pair_query::run_survivors(&prep.trees, &plan, &plan.params, &all, mode);
+        let t = twin_pair_query::run_survivors(&prep.trees, &plan, &plan.params, &all, None, mode);
         let is_surv: std::collections::HashSet<u32> = surv.iter().copied().collect();
         for k in 0..plan.len() {
             let near =
@@ -207,8 +235,34 @@ fn compare_twin(ctx: &GpuContext, scene: &Scene, clearance: bool) -> (usize, usi
         windowed +=
             k.batches(&surv).len() - pair_query::batches(&surv, max, plan.nb, usize::MAX).len();
         for batch in k.batches(&surv) {
-            let g = k.run_survivors(batch, &mut |_| {}).unwrap();
-            let tw = twin_pair_query::run_survivors(&prep.trees, &plan, &plan.params, batch, mode);
+            // Clearance: levels of every kind (none, below the floor thr + 2·band, between it
+            // and the cap, past the cap), as an earlier pair's table gives them in a build.
+            let levels: Option<Vec<f32>> = clearance.then(|| {
+                let (thr, cap) = (plan.params.thr, plan.params.cap);
+                let pick = [
+                    f32::INFINITY,
+                    0.0,
+                    thr + 0.5,
+                    0.3 * cap,
+                    0.7 * cap,
+                    2.0 * cap,
+                ];
+                batch
+                    .iter()
+                    .map(|&k| pick[k as usize % pick.len()])
+                    .collect()
+            });
+            let g = k
+                .run_survivors(batch, levels.as_deref(), &mut |_| {})
+                .unwrap();
+            let tw = twin_pair_query::run_survivors(
+                &prep.trees,
+                &plan,
+                &plan.params,
+                batch,
+                levels.as_deref(),
+                mode,
+            );
             assert_eq!(g.survivors, tw.survivors);
             for i in 0..batch.len() {
                 let (a, b) = (g.codes[i], tw.codes[i]);

@@ -156,7 +156,7 @@ pub fn run(a: Args) -> Result<u8> {
 #[cfg(feature = "gpu")]
 fn gpu_suite(json: bool, n_runs: usize) -> Result<Value> {
     eprintln!(
-        "bench: gpu vs cpu (occupancy) on {:?}",
+        "bench: gpu vs cpu on {:?} (occupancy; the last with clearance too)",
         crate::gpu::bench::SCENES
     );
     // Bundled scenes work from any folder (unpacked while the suite runs).
@@ -189,6 +189,13 @@ fn gpu_suite(json: bool, n_runs: usize) -> Result<Value> {
             paths[paths.len() - 1], w["gpu_median_s"].as_f64().unwrap_or(f64::NAN), w["cpu_median_s"].as_f64().unwrap_or(f64::NAN), w["gpu_over_cpu"].as_f64().unwrap_or(f64::NAN)
         );
         v["whole_process"] = w;
+        // W1 with clearance, in this process (device and shaders paid once above).
+        let c = crate::gpu::bench::clearance_runs(&ctx, &paths[paths.len() - 1], n_runs)?;
+        crate::cli::reportln!(json,
+            "  {} with clearance ({n_runs} runs each, alternating, medians): gpu {:.3} s, cpu {:.3} s, gpu/cpu {:.3}; bits differing {}, clearances differing {} ({} of them one f16 step apart)",
+            paths[paths.len() - 1], c["gpu_median_s"].as_f64().unwrap_or(f64::NAN), c["cpu_median_s"].as_f64().unwrap_or(f64::NAN), c["gpu_over_cpu"].as_f64().unwrap_or(f64::NAN), c["bits_differing"], c["clearances_differing"], c["clearances_one_f16_step_apart"]
+        );
+        v["clearance"] = c;
         for r in v["scenes"].as_array().into_iter().flatten() {
             let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
             crate::cli::reportln!(json,

@@ -530,8 +530,9 @@ impl Task<'_, '_> {
 /// same blocks, bound `D` and free rule as [`eval_pair`], by bounds alone (root spheres,
 /// capsules and part capsules: `far(k, level)` proves every sample pair of configuration `k`
 /// farther than `level`), and the configurations of leaf blocks the rule leaves, each tested
-/// by `far` at `reach` (the kernels' cull radius): those that fail are the survivors,
-/// returned sorted, for the traversal kernel. `geo.strides` give each axis' step of the
+/// by `far` at `reach(k)` (the kernels' cull radius, or in a clearance build the level an
+/// earlier pair's table bounds `k`'s clearance by, as `PairEval::eval_below` tests it): those
+/// that fail are the survivors, returned sorted, for the traversal kernel. `geo.strides` give each axis' step of the
 /// linear index `k`. The survivors' exact queries run on the GPU; the rest are free and
 /// saturated (the kernel's table starts so).
 ///
@@ -546,7 +547,7 @@ pub fn bound_survivors(
     geo: &BlockGeometry,
     rows: std::ops::Range<usize>,
     free_at: f32,
-    reach: f32,
+    reach: &(dyn Fn(usize) -> f32 + Sync),
     far: &(dyn Fn(usize, f32) -> bool + Sync),
     progress: &indicatif::ProgressBar,
 ) -> (Vec<u32>, BlockStats) {
@@ -554,7 +555,7 @@ pub fn bound_survivors(
     if k == 0 {
         // Two fixed bodies: one configuration.
         progress.inc(1);
-        let surv = if far(0, reach) { vec![] } else { vec![0] };
+        let surv = if far(0, reach(0)) { vec![] } else { vec![0] };
         let st = BlockStats {
             exact_configs: surv.len() as u64,
             free_configs: 1 - surv.len() as u64,
@@ -593,7 +594,7 @@ pub fn bound_survivors(
                     let mut idx = lo.clone();
                     loop {
                         let c = lin(&idx);
-                        if !far(c, reach) {
+                        if !far(c, reach(c)) {
                             surv.push(c as u32);
                         }
                         if !odometer(&mut idx, &lo, &hi) {

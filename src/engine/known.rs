@@ -96,12 +96,18 @@ impl Known<'_> {
 
     /// [`Self::deep`] at the linear index `i` of the pair's table, whose axes have `dims`
     /// values (row-major).
-    pub fn deep_at(&self, mut i: usize, dims: &[usize], idx: &mut [usize]) -> bool {
-        for (x, &d) in idx.iter_mut().zip(dims).rev() {
-            *x = i % d;
-            i /= d;
-        }
+    pub fn deep_at(&self, i: usize, dims: &[usize], idx: &mut [usize]) -> bool {
+        unindex(i, dims, idx);
         self.deep(idx)
+    }
+}
+
+/// The multi-index `idx` of the linear index `i` of a table whose axes have `dims` values
+/// (row-major), without allocating (`Grid::unindex` returns a new one).
+pub fn unindex(mut i: usize, dims: &[usize], idx: &mut [usize]) {
+    for (x, &d) in idx.iter_mut().zip(dims).rev() {
+        *x = i % d;
+        i /= d;
     }
 }
 

@@ -74,6 +74,58 @@ pub fn run(ctx: Option<&GpuContext>, scenes: &[&str], clearance: bool) -> Result
     }))
 }
 
+/// W1 with clearance (issue 20 item 3: ≤ 12 s on llvmpipe), `gpu` on `ctx` and `cpu`
+/// alternating in this process, `runs` times each: seconds as the builds report them (device
+/// and shaders are paid once per process, `setup_s` of the adapter), medians, their ratio, and
+/// how many configurations' bits or f16 clearances differ (the last run's).
+pub fn clearance_runs(ctx: &GpuContext, path: &str, runs: usize) -> Result<Value> {
+    let scene = Scene::load(Path::new(path))?;
+    let opts = BuildOptions {
+        clearance: true,
+        certified: false,
+        progress: false,
+    };
+    let (mut gpu_s, mut cpu_s) = (Vec::new(), Vec::new());
+    let (mut bits, mut clr, mut clr_ulp) = (0usize, 0usize, 0usize);
+    for r in 0..runs.max(1) {
+        let g = super::build::build_gpu(&scene, &opts, ctx)?;
+        let c = engine::build_cpu(&scene, &opts);
+        gpu_s.push(g.seconds);
+        cpu_s.push(c.seconds);
+        if r + 1 == runs.max(1) {
+            let n = c.occupancy.len();
+            bits = (0..n)
+                .filter(|&i| c.occupancy.get(i) != g.occupancy.get(i))
+                .count();
+            if let (Some(x), Some(y)) = (&g.clearance, &c.clearance) {
+                for (a, b) in x.iter().zip(y) {
+                    if a != b {
+                        clr += 1;
+                        // One f16 step apart (rounding of f32 values a few ulp apart).
+                        clr_ulp += ((a.to_bits() as i32 - b.to_bits() as i32).abs() == 1) as usize;
+                    }
+                }
+            }
+        }
+    }
+    let (g, c) = (
+        crate::bench::median(gpu_s.clone()),
+        crate::bench::median(cpu_s.clone()),
+    );
+    Ok(json!({
+        "scene": path,
+        "runs": runs.max(1),
+        "gpu_s": gpu_s,
+        "cpu_s": cpu_s,
+        "gpu_median_s": g,
+        "cpu_median_s": c,
+        "gpu_over_cpu": c / g,
+        "bits_differing": bits,
+        "clearances_differing": clr,
+        "clearances_one_f16_step_apart": clr_ulp,
+    }))
+}
+
 /// Per stage: configurations in, blocks, survivors out, work, seconds, rounds and saves
 /// (`plain`), and from the debug run (`dbg`) the traversal steps and the active-lane fraction;
 /// and the longest dispatch (issue 20 item 2).

@@ -100,8 +100,9 @@ pub fn pair_tables_with(
         "gpu tiles",
     );
     let mut total = pair_query::Stats::default();
-    // Occupancy: configurations an earlier pair settled deep are not sent (`engine::known`).
-    let skip = cap.is_none() && skip_known;
+    // Occupancy: configurations an earlier pair settled deep are not sent; clearance: each
+    // survivor's search is bounded by what the earlier tables store there (`engine::known`).
+    let skip = skip_known;
     let own = |j: &engine::pairs::PairJob| j.own_joints(scene);
     let tables = known::eval_tables_on(scene, &jobs, &[], skip, own, |job, known| {
         let t1 = Instant::now();
@@ -132,20 +133,45 @@ pub fn pair_tables_with(
             None => (1, 1),
         };
         let rows = (max_tile / block::PIECE_OF_TILE / row.max(1)).max(1);
+        let dims: Vec<usize> = plan
+            .joints
+            .iter()
+            .map(|&j| scene.joints[j].axis.count)
+            .collect();
+        // Clearance: a configuration's level, the least clearance the earlier tables store
+        // over it (`engine::known`; the cap where none), below which its distance is proven.
+        let ceiling = known.filter(|_| cap.is_some());
+        let level = |k: usize| -> f32 {
+            let p = &plan.params;
+            match ceiling {
+                Some(kn) => {
+                    // No allocation per configuration for tables of up to 16 joints.
+                    let (mut small, mut big) = ([0usize; 16], Vec::new());
+                    let idx = match dims.len() {
+                        n @ 0..=16 => &mut small[..n],
+                        n => {
+                            big.resize(n, 0);
+                            &mut big[..]
+                        }
+                    };
+                    known::unindex(plan.table_index(k), &dims, idx);
+                    pair_query::level_of(p, Some(kn.ceiling(idx)))
+                }
+                None => p.reach,
+            }
+        };
+        let levels = |batch: &[u32]| -> Option<Vec<f32>> {
+            ceiling?;
+            Some(batch.iter().map(|&k| level(k as usize)).collect())
+        };
         let mut pending: Vec<u32> = Vec::new();
         for r0 in (0..n0).step_by(rows) {
             let t = Instant::now();
-            let (s, b) =
-                block::bound_survivors(&geo, r0..r0 + rows, free_at, plan.params.reach, &far, &pb);
+            let (s, b) = block::bound_survivors(&geo, r0..r0 + rows, free_at, &level, &far, &pb);
             stats.blocks.merge(&b);
             stats.blocks_s += t.elapsed().as_secs_f64();
-            match known {
+            match known.filter(|_| cap.is_none()) {
                 Some(kn) => {
-                    let dims: Vec<usize> = plan
-                        .joints
-                        .iter()
-                        .map(|&j| scene.joints[j].axis.count)
-                        .collect();
                     let mut idx = vec![0; dims.len()];
                     for k in s {
                         let at = plan.table_index(k as usize);
@@ -162,7 +188,8 @@ pub fn pair_tables_with(
             }
             if pending.len() >= max_tile / block::PIECE_OF_TILE || r0 + rows >= n0 {
                 for batch in kernel.batches(&pending) {
-                    let out = kernel.run_survivors(batch, &mut |k| pb.inc(k))?;
+                    let lv = levels(batch);
+                    let out = kernel.run_survivors(batch, lv.as_deref(), &mut |k| pb.inc(k))?;
                     stats.merge(&out.stats);
                     scatter(plan, &out, &mut table);
                 }

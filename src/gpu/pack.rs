@@ -202,7 +202,14 @@ impl PairPlan {
         let far = |k: usize, level: f32| self.far(k, level);
         let free_at = crate::engine::block::free_level(job.thr, cap);
         let all = 0..usize::MAX;
-        crate::engine::block::bound_survivors(&geo, all, free_at, self.params.reach, &far, progress)
+        crate::engine::block::bound_survivors(
+            &geo,
+            all,
+            free_at,
+            &|_| self.params.reach,
+            &far,
+            progress,
+        )
     }
 
     /// The block stage's geometry over the kernel's axes ([`PairPlan::axes`]): values per

@@ -190,6 +190,14 @@ pub fn window(batch: &[u32], nb: usize) -> (usize, usize, usize, usize) {
     (ia0, last as usize / nb - ia0 + 1, lo, hi - lo + 1)
 }
 
+/// The bound a min-distance search starts from for a survivor whose clearance an earlier
+/// table bounds by `level` (none: the cap): `min(max(level, thr + 2·band), query_cap)`, so the
+/// codes stay exact (`thr + 2·band` decides them) and nothing past the cap is proven.
+pub fn level_of(p: &PairParams, level: Option<f32>) -> f32 {
+    let floor = p.thr + 2.0 * crate::engine::query::BAND_MM;
+    level.map_or(p.query_cap, |l| l.max(floor).min(p.query_cap))
+}
+
 /// The most survivors in one batch the context allows (the same in both modes).
 pub fn max_tile(ctx: &GpuContext, _mode: Mode) -> usize {
     // `work` holds the stats and the survivor list; `clearance` an f32 per survivor.
@@ -286,7 +294,11 @@ impl Buffers {
             // Zeroed at creation (wgpu's guarantee): every slot empty.
             saved: ctx.buffer("save slots", (lanes * SLOT_WORDS * 4) as u64, U::STORAGE)?,
             lanes,
-            clearance: ctx.buffer("clearance", clr_bytes, U::STORAGE | U::COPY_SRC)?,
+            clearance: ctx.buffer(
+                "clearance",
+                clr_bytes,
+                U::STORAGE | U::COPY_SRC | U::COPY_DST,
+            )?,
             // Only the stats and the survivor list come back.
             work_staging: ctx.buffer(
                 "work staging",
@@ -459,9 +471,27 @@ impl<'a> PairKernel<'a> {
     /// one of [`batches`], at most the batch size [`Buffers::new`] was made for). `progress`
     /// is told, after each batch of rounds, how many more of them are finished (the increments
     /// sum to `list.len()`).
-    pub fn run_survivors(&self, list: &[u32], progress: &mut dyn FnMut(u64)) -> Result<TileOut> {
+    ///
+    /// `levels` (min-distance mode; one per survivor): the clearance an earlier pair's table
+    /// already bounds each by (`engine::known`), so its search need only prove its distance up
+    /// to [`level_of`] it instead of up to the cap, as the `cpu` backend's
+    /// `PairEval::eval_below`: below the level the same value, at or above it some value in
+    /// `level ..= cap`, which the fold's minimum makes no difference to.
+    pub fn run_survivors(
+        &self,
+        list: &[u32],
+        levels: Option<&[f32]>,
+        progress: &mut dyn FnMut(u64),
+    ) -> Result<TileOut> {
         let ctx = self.ctx;
         let n = list.len();
+        if levels.is_some_and(|l| l.len() != n) {
+            return Err(Error::runtime(format!(
+                "GPU {}: {} levels for a batch of {n} survivors",
+                ctx.describe(),
+                levels.map_or(0, |l| l.len())
+            )));
+        }
         let mut codes = vec![0u8; n];
         let cap = self.plan.params.cap;
         let mut clearance = (self.mode == Mode::MinDistance).then(|| vec![cap; n]);
@@ -492,6 +522,13 @@ impl<'a> PairKernel<'a> {
                 (STATS_WORDS * 4) as u64,
                 bytemuck::cast_slice(&local),
             );
+            if self.mode == Mode::MinDistance {
+                // Each search's starting bound, read by the kernel before it writes the result.
+                let p = &self.plan.params;
+                let start: Vec<f32> = (0..n).map(|i| level_of(p, levels.map(|l| l[i]))).collect();
+                ctx.queue
+                    .write_buffer(&self.bufs.clearance, 0, bytemuck::cast_slice(&start));
+            }
             // Persistent lanes in rounds of at most `budget` steps per lane: each round's lanes
             // first resume the traversals they saved in the previous round, then take
             // survivors from the queue, whose counter runs on over the rounds. The same lanes

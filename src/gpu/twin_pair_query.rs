@@ -16,19 +16,21 @@ use super::pair_query::{Mode, TileOut};
 use super::structs::PairParams;
 
 /// Run one batch of survivors (kernel indices `ia·nb + ib`) on the CPU. `trees` are the
-/// bodies' trees the pack was made from.
+/// bodies' trees the pack was made from; `levels` (min-distance mode), each survivor's level
+/// as the kernel takes it ([`super::pair_query::PairKernel::run_survivors`]).
 pub fn run_survivors(
     trees: &[SphereTree],
     plan: &PairPlan,
     p: &PairParams,
     list: &[u32],
+    levels: Option<&[f32]>,
     mode: Mode,
 ) -> TileOut {
     let (ta, tb) = (&trees[plan.a], &trees[plan.b]);
     let mut codes = Vec::with_capacity(list.len());
     let mut clearance = (mode == Mode::MinDistance).then(|| Vec::with_capacity(list.len()));
     let pose = |i: u32| plan.poses[i as usize].to_iso();
-    for &k in list {
+    for (i, &k) in list.iter().enumerate() {
         let (ia, ib) = (k / p.nb, k % p.nb);
         // The kernel's window arithmetic (a plan's own params: its whole list).
         let pa = pose(p.pose_a + ia - p.ia0);
@@ -43,7 +45,8 @@ pub fn run_survivors(
                 Contact::Hit => CODE_COLLIDE | CODE_DEEP,
             },
             Mode::MinDistance => {
-                let d = query::min_distance(ta, tb, &t, slack, p.query_cap, &mut hint);
+                let level = super::pair_query::level_of(p, levels.map(|l| l[i]));
+                let d = query::min_distance(ta, tb, &t, slack, level, &mut hint);
                 if let Some(c) = clearance.as_mut() {
                     c.push(d.min(p.cap));
                 }
