@@ -316,7 +316,9 @@ pub fn eval_pair_known(
     let geo = BlockGeometry::new(scene, prep, job);
     let n: usize = geo.dims.iter().product();
     let mut codes = vec![0u8; n];
-    let mut clr = cap.map(|c| vec![c; n]);
+    // Zeroed pages from the allocator, set to the cap by each task on its own slice (in
+    // parallel, as they are first touched), not by one thread up front.
+    let mut clr = cap.map(|_| vec![0.0f32; n]);
     let mut stats = BlockStats::default();
     if geo.dims.is_empty() {
         // Two fixed bodies: one configuration.
@@ -334,7 +336,10 @@ pub fn eval_pair_known(
         let n0 = geo.dims[0];
         let rows = (n0 / (8 * rayon::current_num_threads())).max(1);
         let chunk = rows * geo.strides[0];
-        let run = |t: usize, out_c: &mut [u8], out_d: Option<&mut [f32]>| {
+        let run = |t: usize, out_c: &mut [u8], mut out_d: Option<&mut [f32]>| {
+            if let (Some(d), Some(c)) = (out_d.as_deref_mut(), cap) {
+                d.fill(c); // free and saturated until a block or a query says otherwise
+            }
             let lo0 = t * rows;
             let task = Task {
                 ev: &ev,

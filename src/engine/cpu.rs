@@ -40,7 +40,14 @@ const HOLD_POSES_MIN: usize = 4096;
 
 impl Prepared {
     pub fn new(scene: &Scene) -> Prepared {
-        Self::with_leaf(scene, super::sphere_tree::LEAF_SIZE)
+        Self::with_leaf(scene, super::sphere_tree::LEAF_OCCUPANCY)
+    }
+
+    /// For a build with or without clearance: trees with the leaves that build's queries
+    /// measured fastest with ([`super::sphere_tree::LEAF_SIZE`]). Results never depend on it.
+    pub fn for_build(scene: &Scene, clearance: bool) -> Prepared {
+        use super::sphere_tree::{LEAF_OCCUPANCY, LEAF_SIZE};
+        Self::with_leaf(scene, if clearance { LEAF_SIZE } else { LEAF_OCCUPANCY })
     }
 
     /// With sphere-tree leaves of at most `leaf` points (the GPU backend uses its own size).

@@ -13,6 +13,7 @@
 //! the codes are packed eight at a time.
 
 use half::f16;
+use half::slice::HalfFloatSliceExt;
 use rayon::prelude::*;
 
 use super::combine::reduce_below_full;
@@ -133,9 +134,10 @@ pub fn fold_bits_chunked(
                     broadcast_rows(s, &counts, r0, row_len, codes, cap.map(|_| &mut dist[..]));
                 }
                 if let (Some(cl), Some(cap)) = (cl.as_deref_mut(), cap) {
-                    for (o, d) in cl.iter_mut().zip(dist.iter()) {
-                        *o = f16::from_f32(d.min(cap));
-                    }
+                    dist.iter_mut().for_each(|d| *d = d.min(cap));
+                    // The slice conversion uses the CPU's f16 instructions where it has them
+                    // (same rounding as `f16::from_f32`, round to nearest even).
+                    cl.convert_from_f32_slice(dist);
                 }
                 progress.inc(len as u64);
                 pack(codes, words)

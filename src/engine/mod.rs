@@ -402,7 +402,7 @@ pub fn build_cpu_with(
     method: CpuMethod,
 ) -> (BuildOutput, block::BlockStats) {
     let t0 = Instant::now();
-    let prep = cpu::Prepared::new(scene);
+    let prep = cpu::Prepared::for_build(scene, opts.clearance);
     let jobs = jobs_for(scene, opts);
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
     let pb = crate::progress::bar_if(

@@ -10,7 +10,7 @@
 //! queries started from the previous configuration's cut ([`Cut`]). Node pairs are bounded by
 //! spheres and B's node boxes ([`node_bound`]; the kernels read the boxes rounded up to f16).
 
-use super::sphere_tree::{Node, SphereTree, LEAF_SIZE};
+use super::sphere_tree::{Node, SphereTree, LEAF_OCCUPANCY, LEAF_SIZE};
 use crate::math::{Iso, Vec3A};
 
 /// Half-width [mm] of the band around δ inside which backends may disagree (contract §3).
@@ -181,7 +181,7 @@ pub fn leaf_skip_radius(
 /// points are skipped (W1's gun–gun table with clearance: 84 % of them), so the test is made
 /// first on A's unmoved points against B's leaf centre moved into A's frame by `t_inv`
 /// ([`leaf_skip_radius`], one pass over A's lanes), and only the points it keeps are moved.
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn leaf_pair_min(
     a: &SphereTree,
@@ -193,25 +193,49 @@ fn leaf_pair_min(
     bound: f32,
     slack: f32,
 ) -> f32 {
+    // Loops as long as the trees' leaves (occupancy builds: 16 points, clearance: 32).
+    if a.leaf.max(b.leaf) <= LEAF_OCCUPANCY {
+        leaf_pair_min_n::<LEAF_OCCUPANCY>(a, b, (t, t_inv), [ia, ib], bound, slack)
+    } else {
+        leaf_pair_min_n::<LEAF_SIZE>(a, b, (t, t_inv), [ia, ib], bound, slack)
+    }
+}
+
+/// [`leaf_pair_min`] over the first `N` lanes of each leaf (`N` at least both trees' leaf
+/// size: the other lanes are padding).
+#[inline(never)]
+fn leaf_pair_min_n<const N: usize>(
+    a: &SphereTree,
+    b: &SphereTree,
+    (t, t_inv): (&Iso, &Iso),
+    [ia, ib]: [u32; 2],
+    bound: f32,
+    slack: f32,
+) -> f32 {
     let na = &a.nodes[ia as usize];
     let nb = &b.nodes[ib as usize];
     let (cb, rb) = (Vec3A::from_array(nb.center), nb.radius);
+    fn lanes<const N: usize>(l: &[f32; LEAF_SIZE]) -> &[f32; N] {
+        l.first_chunk::<N>().expect("N ≤ LEAF_SIZE")
+    }
     let lb = &b.lanes[b.leaf_slot[ib as usize] as usize];
     let la = &a.lanes[a.leaf_slot[ia as usize] as usize];
+    let (lbx, lby, lbz) = (lanes::<N>(&lb.x), lanes::<N>(&lb.y), lanes::<N>(&lb.z));
+    let (lax, lay, laz) = (lanes::<N>(&la.x), lanes::<N>(&la.y), lanes::<N>(&la.z));
     let c = t_inv.transform_point3a(cb);
     let r = leaf_skip_radius(t, na, nb, c, bound, slack);
     let r2 = r * r;
     // Which of A's points are near enough to B's leaf to look at (padding lanes never are).
-    let mut keep = [false; LEAF_SIZE];
+    let mut keep = [false; N];
     #[allow(clippy::needless_range_loop)] // fixed trip count: vectorises
-    for k in 0..LEAF_SIZE {
-        let (dx, dy, dz) = (la.x[k] - c.x, la.y[k] - c.y, la.z[k] - c.z);
+    for k in 0..N {
+        let (dx, dy, dz) = (lax[k] - c.x, lay[k] - c.y, laz[k] - c.z);
         keep[k] = dx * dx + dy * dy + dz * dz < r2;
     }
     // Lane-wise running minimum over A's kept points (vectorises to packed min).
     let first = na.right_or_first as usize;
     let pts = &a.points[first..first + na.count as usize];
-    let mut m = [f32::INFINITY; LEAF_SIZE];
+    let mut m = [f32::INFINITY; N];
     for (jp, p) in pts.iter().enumerate() {
         if !keep[jp] {
             continue;
@@ -222,8 +246,8 @@ fn leaf_pair_min(
         }
         let (px, py, pz) = (p.x, p.y, p.z);
         #[allow(clippy::needless_range_loop)] // fixed trip count: vectorises
-        for k in 0..LEAF_SIZE {
-            let (dx, dy, dz) = (lb.x[k] - px, lb.y[k] - py, lb.z[k] - pz);
+        for k in 0..N {
+            let (dx, dy, dz) = (lbx[k] - px, lby[k] - py, lbz[k] - pz);
             let d2 = dx * dx + dy * dy + dz * dz;
             m[k] = if d2 < m[k] { d2 } else { m[k] };
         }

@@ -267,7 +267,7 @@ pub fn cpu_eval_counted(
         stats.set(sum);
         (t, st.known_configs)
     };
-    let prep = cpu::Prepared::new(scene);
+    let prep = cpu::Prepared::for_build(scene, opts.clearance);
     let fixed_jobs: Vec<_> = super::jobs_for(scene, opts)
         .into_iter()
         .filter(|j| !j.joints.contains(&0))
@@ -278,7 +278,7 @@ pub fn cpu_eval_counted(
     drop(prep);
     move |sub: &Scene, o: &BuildOptions| {
         let t0 = Instant::now();
-        let prep = cpu::Prepared::new(sub);
+        let prep = cpu::Prepared::for_build(sub, o.clearance);
         let jobs: Vec<_> = super::jobs_for(sub, o)
             .into_iter()
             .filter(|j| j.joints.contains(&0))

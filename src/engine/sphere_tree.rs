@@ -9,8 +9,15 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::math::{Vec3, Vec3A};
 
-/// Points per leaf at most.
-pub const LEAF_SIZE: usize = 16;
+/// Points per leaf at most (and lanes per leaf in [`LeafLanes`]): the leaves of clearance
+/// builds' trees. Branch and bound, which must look at every leaf pair near the minimum,
+/// measured fastest with leaves of 32 (W1 with clearance 1.43–1.45 s against 1.49–1.54 s with
+/// 16, 2.1 s with 8, 1.65 s with 64), the threshold walk of occupancy builds with 16 (the
+/// 0.5° shard 10/40 of W6 0.89–0.91 s against 0.96–0.97 s with 32; W1 alike).
+pub const LEAF_SIZE: usize = 32;
+
+/// Points per leaf in occupancy builds' trees (`cpu::Prepared::for_build`).
+pub const LEAF_OCCUPANCY: usize = 16;
 
 /// One node. Keep in sync with `struct Node` in `shaders/common.wgsl`.
 ///
@@ -48,6 +55,8 @@ pub struct SphereTree {
     pub lanes: Vec<LeafLanes>,
     /// Per node, its index in `lanes` (`u32::MAX` for internal nodes).
     pub leaf_slot: Vec<u32>,
+    /// Points per leaf at most (the size it was built with).
+    pub leaf: usize,
     /// Per node, the half extents of its points' axis-aligned box about its centre (the box's
     /// middle), inflated as the radius is: the traversals bound a node pair by the larger of
     /// the sphere and the box distance (`query::node_bound`; the gpu pack stores them rounded
@@ -112,6 +121,7 @@ impl SphereTree {
             lanes,
             leaf_slot,
             half,
+            leaf,
         }
     }
 
