@@ -93,6 +93,39 @@ fn make_bar(len: u64, msg: &str) -> indicatif::ProgressBar {
     pb
 }
 
+/// Steps for `bar` added up locally and passed on in batches of at least [`BATCH`] (and the
+/// rest when dropped): each `inc` reads the clock, which cost the block stage 5 % of the
+/// panda's time at 1° (leaf blocks of 16 configurations, one `inc` each).
+pub struct Batched<'a> {
+    bar: &'a indicatif::ProgressBar,
+    pending: u64,
+}
+
+/// Steps a [`Batched`] holds back at most.
+pub const BATCH: u64 = 1 << 16;
+
+impl<'a> Batched<'a> {
+    pub fn new(bar: &'a indicatif::ProgressBar) -> Self {
+        Batched { bar, pending: 0 }
+    }
+
+    #[inline]
+    pub fn inc(&mut self, n: u64) {
+        self.pending += n;
+        if self.pending >= BATCH {
+            self.bar.inc(std::mem::take(&mut self.pending));
+        }
+    }
+}
+
+impl Drop for Batched<'_> {
+    fn drop(&mut self) {
+        if self.pending > 0 {
+            self.bar.inc(self.pending);
+        }
+    }
+}
+
 /// Hidden, but it keeps its length and position for a [`Tap`].
 fn hidden(len: u64) -> indicatif::ProgressBar {
     indicatif::ProgressBar::with_draw_target(Some(len), indicatif::ProgressDrawTarget::hidden())

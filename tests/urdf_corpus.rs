@@ -267,3 +267,52 @@ fn every_corpus_urdf_loads_or_is_refused_cleanly() {
         failures.join("\n")
     );
 }
+
+/// `scripts/panda_scene.sh` (the README's public-arm figures are measured on its scenes) writes
+/// the scene the README describes: three axes of 133 × 81 × 69 values at 2.5° (743 337
+/// configurations), 13 bodies, 50 checked pairs.
+#[test]
+fn panda_scene_script_writes_the_documented_scene() {
+    let Some(corpus) = std::env::var_os("CONFMAP_URDF_CORPUS").map(PathBuf::from) else {
+        let required = std::env::var("CONFMAP_REQUIRE_URDF_CORPUS").is_ok_and(|v| v == "1");
+        loud(
+            "\n\
+             ************************************************************************\n\
+             SKIP tests/urdf_corpus.rs panda_scene_script: CONFMAP_URDF_CORPUS is not set.\n\
+             ************************************************************************\n",
+        );
+        assert!(!required, "CONFMAP_REQUIRE_URDF_CORPUS=1 but CONFMAP_URDF_CORPUS is not set");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/panda_scene.sh");
+    let o = Command::new("bash")
+        .arg(&script)
+        .arg(&corpus)
+        .arg(dir.path())
+        .arg("2.5")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let scene = dir.path().join("panda_2.5.toml");
+    let r = run(dir.path(), &["scene", scene.to_str().unwrap(), "--json"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let j: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    let counts: Vec<u64> = j["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a["grid"]["count"].as_u64().unwrap())
+        .collect();
+    assert_eq!(counts, [133, 81, 69], "{}", r.stdout);
+    assert_eq!(j["bodies"].as_array().unwrap().len(), 13);
+    assert_eq!(j["pairs"].as_array().unwrap().len(), 50);
+    // Refused cleanly without the corpus.
+    let o = Command::new("bash")
+        .arg(&script)
+        .arg(dir.path())
+        .arg(dir.path().join("x"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}

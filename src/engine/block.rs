@@ -406,6 +406,7 @@ impl Task<'_, '_> {
         mut out_d: Option<&mut [f32]>,
         progress: &indicatif::ProgressBar,
     ) -> BlockStats {
+        let mut progress = crate::progress::Batched::new(progress);
         let k = lo.len();
         let mut st = BlockStats::default();
         let mut hint = query::NO_HINT;
@@ -591,6 +592,7 @@ pub fn bound_survivors(
             hi[ax] = (t0 + per).min(hi[ax]);
             let lin = |idx: &[usize]| idx.iter().zip(&geo.strides).map(|(i, s)| i * s).sum();
             let (mut surv, mut st) = (Vec::new(), BlockStats::default());
+            let mut progress = crate::progress::Batched::new(progress);
             let mut rep = vec![0usize; k];
             let mut stack = vec![(lo, hi)];
             while let Some((lo, hi)) = stack.pop() {
