@@ -163,21 +163,30 @@ fn reason(msg: &str) -> String {
     format!("other: {tail}")
 }
 
-#[test]
-fn every_corpus_urdf_loads_or_is_refused_cleanly() {
-    let Some(corpus) = std::env::var_os("CONFMAP_URDF_CORPUS").map(PathBuf::from) else {
+/// `CONFMAP_URDF_CORPUS`, or a loud skip of `test` (a failure under
+/// `CONFMAP_REQUIRE_URDF_CORPUS=1`, as in CI).
+fn corpus_or_skip(test: &str) -> Option<PathBuf> {
+    let corpus = std::env::var_os("CONFMAP_URDF_CORPUS").map(PathBuf::from);
+    if corpus.is_none() {
         let required = std::env::var("CONFMAP_REQUIRE_URDF_CORPUS").is_ok_and(|v| v == "1");
-        loud(
+        loud(&format!(
             "\n\
              ************************************************************************\n\
-             SKIP tests/urdf_corpus.rs: CONFMAP_URDF_CORPUS is not set, so no\n\
+             SKIP tests/urdf_corpus.rs {test}: CONFMAP_URDF_CORPUS is not set, so no\n\
              published URDF was loaded. .ci/run sets it (PyPI example-robot-data).\n\
-             ************************************************************************\n",
-        );
+             ************************************************************************\n"
+        ));
         assert!(
             !required,
             "CONFMAP_REQUIRE_URDF_CORPUS=1 but CONFMAP_URDF_CORPUS is not set"
         );
+    }
+    corpus
+}
+
+#[test]
+fn every_corpus_urdf_loads_or_is_refused_cleanly() {
+    let Some(corpus) = corpus_or_skip("every_corpus_urdf_loads_or_is_refused_cleanly") else {
         return;
     };
     let spacing: f64 = std::env::var("CONFMAP_URDF_CORPUS_SPACING")
@@ -273,15 +282,7 @@ fn every_corpus_urdf_loads_or_is_refused_cleanly() {
 /// configurations), 13 bodies, 50 checked pairs.
 #[test]
 fn panda_scene_script_writes_the_documented_scene() {
-    let Some(corpus) = std::env::var_os("CONFMAP_URDF_CORPUS").map(PathBuf::from) else {
-        let required = std::env::var("CONFMAP_REQUIRE_URDF_CORPUS").is_ok_and(|v| v == "1");
-        loud(
-            "\n\
-             ************************************************************************\n\
-             SKIP tests/urdf_corpus.rs panda_scene_script: CONFMAP_URDF_CORPUS is not set.\n\
-             ************************************************************************\n",
-        );
-        assert!(!required, "CONFMAP_REQUIRE_URDF_CORPUS=1 but CONFMAP_URDF_CORPUS is not set");
+    let Some(corpus) = corpus_or_skip("panda_scene_script_writes_the_documented_scene") else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
