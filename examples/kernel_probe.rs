@@ -85,9 +85,10 @@ fn main() {
         // Every configuration of the table, not only the block stage's survivors.
         let all: Vec<u32> = (0..plan.len() as u32).collect();
         for batch in k.batches(&all) {
-            let g = k.run_survivors(batch, &mut |_| {}).unwrap();
+            let g = k.run_survivors(batch, None, &mut |_| {}).unwrap();
             stats.merge(&g.stats);
-            let t = twin_pair_query::run_survivors(&prep.trees, &plan, &plan.params, batch, mode);
+            let t =
+                twin_pair_query::run_survivors(&prep.trees, &plan, &plan.params, batch, None, mode);
             let as_f32 = |o: &pair_query::TileOut| {
                 o.clearance
                     .clone()

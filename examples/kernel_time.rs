@@ -56,7 +56,7 @@ fn main() {
             let mut ones = 0u64;
             let mut st = pair_query::Stats::default();
             for batch in k.batches(&surv) {
-                let g = k.run_survivors(batch, &mut |_| {}).unwrap();
+                let g = k.run_survivors(batch, None, &mut |_| {}).unwrap();
                 st.merge(&g.stats);
                 ones += g
                     .codes
