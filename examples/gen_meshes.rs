@@ -4,6 +4,7 @@
 //! The thesis gives no CAD, only heights and point counts (§2.2 Table 2.2, §3.4, §3.2.3), so
 //! the shapes are boxes sized to those figures. The formats vary on purpose (binary and ASCII
 //! STL, OBJ, PLY) so every loader is exercised by the bundled scenes.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::fmt::Write as _;
 use std::path::Path;

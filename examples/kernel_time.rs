@@ -7,6 +7,7 @@
 //! The first version's figure in docs/gpu.md ("an invocation that does nothing costs about
 //! 80 ns") came from this example at commit 7051ff6, with the per-configuration kernel's cull
 //! test replaced by a condition that is never true.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 use confmap::engine::{self, cpu, BuildOptions};
 use confmap::gpu::pack::{PairPlan, ScenePack};
 use confmap::gpu::pair_query::{self, Buffers, Mode, PairKernel};

@@ -3,6 +3,7 @@
 //! and past 2³², where a 32-bit index would wrap to configuration 0), the C export's refusal
 //! above its limit, and slab builds (`build --slab`, `CONFMAP_SLAB`) bit-identical to whole
 //! builds. No test builds the 0.5° grid itself (minutes): see README *Grids past 2³²*.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};

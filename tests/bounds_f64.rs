@@ -75,7 +75,7 @@ fn unit(rng: &mut ChaCha8Rng) -> DVec3 {
 /// parallel, collinear, crossing, axis-aligned, and degenerate (point) segments.
 fn segment_pair(rng: &mut ChaCha8Rng, i: usize) -> [DVec3; 4] {
     let scale = [1.0, 30.0, 300.0, 1000.0, 1e4][i % 5];
-    let far = if i % 7 == 0 { 1e4 } else { 0.0 };
+    let far = if i.is_multiple_of(7) { 1e4 } else { 0.0 };
     let base = unit(rng) * far;
     let p1 = base + unit(rng) * rng.random_range(0.0..scale);
     let axis_aligned = |rng: &mut ChaCha8Rng| {

@@ -1,6 +1,7 @@
 //! The real binary on scenes in fresh temp dirs: the happy path, every bad input the contract
 //! lists (clear message, exit 2, nothing written), corrupted files for inspect/query, and
 //! `confmap bench`.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 #[path = "common/arm.rs"]
 mod arm;
@@ -426,7 +427,9 @@ fn memory_estimates_hold_on_bundled_scenes() {
     assert_eq!(code, 0, "{err}");
     let m = |s: &str| format!("meshes/{s}");
     let w1 = m("double_turret/scene.toml");
-    let mut cases: Vec<(Vec<String>, Vec<(&str, &str)>)> = Vec::new();
+    // (arguments, environment)
+    type Case<'a> = (Vec<String>, Vec<(&'a str, &'a str)>);
+    let mut cases: Vec<Case> = Vec::new();
     let cpu = |s: &str, extra: &[&str]| -> Vec<String> {
         let mut a = vec![s.to_string(), "--backend".into(), "cpu".into()];
         a.extend(extra.iter().map(|x| x.to_string()));

@@ -3,6 +3,7 @@
 //! ends quietly, outputs get 0666 less the umask, the bundled scenes run from any folder,
 //! plain progress lines off a terminal, exit codes of output paths, the snapping notice, and
 //! completions, `--version`, `--help`.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::io::{BufRead, Read};
 use std::os::unix::fs::PermissionsExt;

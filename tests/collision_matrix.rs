@@ -6,6 +6,7 @@
 //! public arm (the Franka panda of `example-robot-data`, when `CONFMAP_URDF_CORPUS` is set)
 //! every `Never`, `Always` and `Sometimes` answer is checked against exact f64 mesh distances
 //! and the engine on a fine grid (docs/collision_matrix.md, "A public arm").
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

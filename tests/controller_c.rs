@@ -12,6 +12,7 @@
 //!
 //! Needs `cc` (CI has gcc). The library is built by a nested `cargo build` into this test
 //! target's temp folder.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::PathBuf;

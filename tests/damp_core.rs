@@ -241,7 +241,7 @@ fn grouping_refuses_small_scratch_and_bad_params() {
         g_s: 1,
         limits: [-5.0, 45.0],
     };
-    let occ = |i: usize| i % 7 == 0;
+    let occ = |i: usize| i.is_multiple_of(7);
     let mut run = |p: &Params, left: &mut [bool], out: &mut [grouping::Grouped]| {
         grouping::obstacle_grouping(
             occ,

@@ -1,6 +1,7 @@
 //! `confmap drive` end to end (contract §3, §5): every bundled scenario runs collision-free
 //! within the limits, CSV/JSON shapes, bad input → exit 2 naming the field, master–slave on a
 //! synthetic 4-D `.cspace`, and the regression pinned for the thesis-as-written failure.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

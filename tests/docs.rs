@@ -22,6 +22,7 @@
 //! - ```` ```console long ```` marks a block too slow for CI (W6, GPU clearance, minutes): run
 //!   by the ignored test only (`cargo test --release --test docs -- --ignored`).
 //! - `CONFMAP_DOCS_BLESS=1` copies regenerated pictures over the committed ones.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

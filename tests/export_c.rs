@@ -1,6 +1,7 @@
 //! `export --format c`: compile the generated C with the machine's `cc`, run it on random
 //! configurations (in-range, half-step boundaries, range edges, wrap-arounds, out of range,
 //! NaN/inf) and compare every answer with the Rust library (`export::c::lookup`, i.e. `query`).
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 mod export_common;
 

@@ -4,6 +4,7 @@
 //! uses bit for bit, and the C library driven with the exported data gives `drive`'s CSV to
 //! the last bit (master–slave on a synthetic 4-D C-space; a 2-D one too). Refusals exit 2 and
 //! write nothing.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,5 +1,6 @@
 //! `export --format npy`: read the arrays back by parsing the `.npy` header in Rust and compare
 //! every element with the `.cspace` file; additionally with numpy when python3 has it.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 mod export_common;
 

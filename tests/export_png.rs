@@ -1,6 +1,7 @@
 //! `export --format png`: decode the picture and check the colour of every grid cell against
 //! the file (free/collision, clearance colour map), in plain, montage and circular layouts,
 //! using the panel geometry that `--json` reports; path overlay; refusals.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 mod export_common;
 

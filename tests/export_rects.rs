@@ -1,6 +1,7 @@
 //! `export --format rects`: the atlas entries equal what the End Damping controller computes
 //! online (`damp::master_slave::MasterSlave::regroup`, i.e. ObstacleGrouping, Alg. 4.5) for
 //! random slave poses; the generated C finds the same entries; refusals.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 mod export_common;
 

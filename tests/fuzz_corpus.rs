@@ -1,6 +1,7 @@
 //! Replays the fuzz seeds and every crashing input the fuzzers found (`fuzz/seeds/<target>/`,
 //! `fuzz/regressions/<target>/`) through the same library entry points as the fuzz targets
 //! (`confmap::fuzzing`), in a normal `cargo test`: none may panic, and each must finish.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::path::Path;
 

@@ -1,5 +1,6 @@
 //! Every WGSL stage validates with naga (the version wgpu 30.0.2 uses), with no adapter
 //! needed; the shared structs have the sizes of their `#[repr(C)]` Rust twins.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::path::Path;
 

@@ -2,6 +2,7 @@
 //! one test per class, each asserting the exit code, the message, that nothing was written and
 //! that no file outside the command's folder changed (a snapshot of the whole temp dir, which
 //! holds a "victim" file standing for everything outside).
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 #[path = "common/arm.rs"]
 mod arm;

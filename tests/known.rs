@@ -113,7 +113,7 @@ fn the_driver_offers_exactly_the_settled_configurations() {
     let dims =
         |j: &[usize]| -> Vec<usize> { j.iter().map(|&k| scene.joints[k].axis.count).collect() };
     let small = dims(&[0, 1]);
-    let deep_small = |i0: usize, i1: usize| (i0 * 7 + i1 * 3) % 11 == 0;
+    let deep_small = |i0: usize, i1: usize| (i0 * 7 + i1 * 3).is_multiple_of(11);
     for collide_elsewhere in [false, true] {
         let mut calls: Vec<(Vec<usize>, bool)> = Vec::new();
         let Ok(tables) = known::eval_tables(&scene, &jobs, &[], true, |j, kn| {

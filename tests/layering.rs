@@ -1,5 +1,6 @@
 //! Layers point one way (issue 19): nothing in the library below `cli` reaches up into it, so
 //! embedders (and the Python and C front ends) get the engine without the command line.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::path::Path;
 

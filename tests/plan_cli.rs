@@ -3,6 +3,7 @@
 //!
 //! [`check_plan`] takes file paths, so scenes built elsewhere (the bundled triple-turret pair
 //! files, Eq. 3.25/3.26) can be run through the same checks.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,6 +1,7 @@
 //! `confmap stats JOINT --chain A,B` (issue 13): the exact joint plan against the aligned chain
 //! on a small synthetic triple turret, through the real binary. The joint map is the union of
 //! both pair maps and a turret-1-against-turret-3 obstacle the chain cannot see.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::path::Path;
 use std::process::Command;

@@ -2,6 +2,7 @@
 //! separate processes in parallel merge (in a shuffled order) into sections and CRCs
 //! bit-identical to the unsharded build; every refusal exits 2, names the files and writes
 //! nothing.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

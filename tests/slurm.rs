@@ -2,6 +2,7 @@
 //! job): the merged file's sections equal the unsharded build's. Needs a running cluster
 //! (`sinfo` answers; CI starts one with `scripts/slurm_local_cluster.sh`); skips loudly
 //! without one unless `CONFMAP_REQUIRE_SLURM=1`.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::path::PathBuf;
 use std::process::Command;

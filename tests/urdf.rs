@@ -3,6 +3,7 @@
 //! f64 composition of their origin/axis transforms; the §7 pair rule; every bad input of §7
 //! through the real binary (exit 2, message naming the URDF, the element and what is wrong,
 //! nothing written); `confmap scene --json`.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::fmt::Write as _;
 use std::path::Path;

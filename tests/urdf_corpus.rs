@@ -12,6 +12,7 @@
 //! loudly, unless `CONFMAP_REQUIRE_URDF_CORPUS=1` (CI), which makes that a failure.
 //! `CONFMAP_URDF_CORPUS_SPACING` sets `point_spacing` [mm] (default 50: the whole corpus loads
 //! twice in about 20 s with a debug binary on 2 cores).
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

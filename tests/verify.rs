@@ -1,6 +1,7 @@
 //! `confmap verify` (contract §8): planted wrong bits are found, bundled scenes verify with no
 //! violation, a path that cuts a corner between free rows collides, conservative advancement
 //! is within 1e-3 mm of a dense sampling, the thesis case-study paths are clear.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

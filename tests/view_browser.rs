@@ -3,6 +3,7 @@
 //! dispatched through the DOM), reads back the configuration panel, and checks the bit and
 //! clearance against `confmap query` at seeded random configurations; screenshots must show
 //! the expected colours. Skips loudly without Chromium unless CONFMAP_REQUIRE_CHROMIUM=1.
+#![allow(clippy::disallowed_methods)] // tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 
 mod export_common;
 

@@ -1,6 +1,8 @@
 //! Helpers for the tests of the controller's C library (tests/controller_c.rs,
 //! tests/export_controller.rs): build the static library (no_std profile), compile C against
 //! it with the strict flags, and talk to `controller/capi/tests/drive.c`.
+#![allow(clippy::disallowed_methods)]
+// tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};

@@ -65,7 +65,7 @@ pub fn random_scene(dir: &Path, seed: u64) -> PathBuf {
 /// The block tests' random scene `seed`: fine steps (1–5°, even seeds: blocks settle much)
 /// or coarse ones (20–45°), 10 steps either side of 0; loaded.
 pub fn random_block_scene(dir: &Path, seed: u64) -> confmap::scene::Scene {
-    let steps: &[f64] = if seed % 2 == 0 {
+    let steps: &[f64] = if seed.is_multiple_of(2) {
         &[1.0, 2.0, 4.0, 5.0]
     } else {
         &[20.0, 30.0, 40.0, 45.0]

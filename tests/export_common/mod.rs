@@ -1,5 +1,7 @@
 //! Shared helpers for the export integration tests: synthetic `.cspace` files and running the
 //! real binary.
+#![allow(clippy::disallowed_methods)]
+// tests read their own fixtures and print their own paths; the doors of clippy.toml are the library's
 #![allow(dead_code)]
 
 use std::path::Path;
