@@ -467,6 +467,12 @@ impl<'a> PairEval<'a> {
         let inv = pb_inv.get(ib).copied().unwrap_or_else(|| tb.inverse());
         let t = inv * *ta;
         let slack = query::pose_slack(ta.translation, inv.translation);
+        // The root pair's sphere-to-box bound (`query::node_bound`, as the threshold walk's
+        // first test) before the part capsules: a flat body's (a table's) capsules are as wide
+        // as it, its box is not.
+        if query::node_bound(&t, self.ta, self.tb, 0, 0, slack) > level {
+            return None;
+        }
         if capsule::parts_beyond(self.parts_a, self.parts_b, &t, slack, level) {
             return None;
         }
