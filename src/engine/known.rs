@@ -96,18 +96,25 @@ impl Known<'_> {
 
     /// [`Self::deep`] at the linear index `i` of the pair's table, whose axes have `dims`
     /// values (row-major).
-    pub fn deep_at(&self, i: usize, dims: &[usize], idx: &mut [usize]) -> bool {
-        unindex(i, dims, idx);
+    pub fn deep_at(&self, mut i: usize, dims: &[usize], idx: &mut [usize]) -> bool {
+        for (x, &d) in idx.iter_mut().zip(dims).rev() {
+            *x = i % d;
+            i /= d;
+        }
         self.deep(idx)
     }
-}
 
-/// The multi-index `idx` of the linear index `i` of a table whose axes have `dims` values
-/// (row-major), without allocating (`Grid::unindex` returns a new one).
-pub fn unindex(mut i: usize, dims: &[usize], idx: &mut [usize]) {
-    for (x, &d) in idx.iter_mut().zip(dims).rev() {
-        *x = i % d;
-        i /= d;
+    /// [`Self::ceiling`] at the linear index `i` of the pair's table, whose axes have `dims`
+    /// values (row-major); no multi-index buffer, so any thread may call it.
+    pub fn ceiling_at(&self, i: usize, dims: &[usize]) -> f32 {
+        let coord = |p: usize| (i / dims[p + 1..].iter().product::<usize>()) % dims[p];
+        self.sets
+            .iter()
+            .map(|s| {
+                let at: usize = s.axes.iter().map(|&(p, st)| coord(p) * st).sum();
+                s.set.ceiling[at].to_f32()
+            })
+            .fold(f32::INFINITY, f32::min)
     }
 }
 

@@ -145,17 +145,7 @@ pub fn pair_tables_with(
             let p = &plan.params;
             match ceiling {
                 Some(kn) => {
-                    // No allocation per configuration for tables of up to 16 joints.
-                    let (mut small, mut big) = ([0usize; 16], Vec::new());
-                    let idx = match dims.len() {
-                        n @ 0..=16 => &mut small[..n],
-                        n => {
-                            big.resize(n, 0);
-                            &mut big[..]
-                        }
-                    };
-                    known::unindex(plan.table_index(k), &dims, idx);
-                    pair_query::level_of(p, Some(kn.ceiling(idx)))
+                    pair_query::level_of(p, Some(kn.ceiling_at(plan.table_index(k), &dims)))
                 }
                 None => p.reach,
             }
