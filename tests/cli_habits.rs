@@ -294,11 +294,19 @@ fn binary_copied_to_an_empty_folder_runs_its_main_job_and_lists_scenes() {
     let bin = d.path().join("confmap");
     std::fs::copy(BIN, &bin).unwrap();
     let run = |args: &[&str]| {
-        let o = Command::new(&bin)
-            .args(args)
-            .current_dir(d.path())
-            .output()
-            .unwrap();
+        // A test beside this one that forks while the copy's write handle is open hands it to
+        // its child until that child execs: the kernel then says "text file busy" for a moment.
+        let o = (0..100)
+            .find_map(
+                |_| match Command::new(&bin).args(args).current_dir(d.path()).output() {
+                    Err(e) if e.kind() == std::io::ErrorKind::ExecutableFileBusy => {
+                        std::thread::sleep(std::time::Duration::from_millis(20));
+                        None
+                    }
+                    r => Some(r.unwrap()),
+                },
+            )
+            .expect("the copied binary runs within 2 s");
         (
             o.status.code().unwrap_or(-1),
             String::from_utf8_lossy(&o.stdout).to_string(),

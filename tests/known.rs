@@ -116,7 +116,7 @@ fn the_driver_offers_exactly_the_settled_configurations() {
     let deep_small = |i0: usize, i1: usize| (i0 * 7 + i1 * 3).is_multiple_of(11);
     for collide_elsewhere in [false, true] {
         let mut calls: Vec<(Vec<usize>, bool)> = Vec::new();
-        let Ok(tables) = known::eval_tables(&scene, &jobs, &[], true, |j, kn| {
+        let Ok(tables) = known::eval_tables(&scene, &jobs, &[], true, &[], |j, kn| {
             calls.push((j.joints.clone(), kn.is_some()));
             let d = dims(&j.joints);
             let n: usize = d.iter().product();
@@ -225,4 +225,66 @@ fn gpu_builds_that_skip_equal_cpu_builds() {
     if common::require_gpu() {
         assert_eq!(ran, 2, "CONFMAP_REQUIRE_GPU=1 needs both software adapters");
     }
+}
+
+#[test]
+fn every_order_of_tables_on_the_same_joints_gives_the_same_build() {
+    // `probe_rank` only reorders the tables on the same joints; what each skips changes, the
+    // fold may not: probe order, its reverse and seeded shuffles against the per-configuration
+    // build.
+    use rand::seq::SliceRandom;
+    use rand::SeedableRng;
+    let scene = Scene::load(Path::new("meshes/double_turret/scene_5deg.toml")).unwrap();
+    let opts = BuildOptions::default();
+    let want = engine::build_cpu_per_config(&scene, &opts);
+    let prep = engine::cpu::Prepared::for_build(&scene, false);
+    let jobs = engine::jobs_for(&scene, &opts);
+    let probe = known::probe_rank_from(&scene, &prep, &jobs, 0);
+    assert!(probe.iter().any(|&r| r > 0), "the probe ranks the groups");
+    assert_eq!(
+        known::probe_rank(&scene, &prep, &jobs),
+        vec![0; jobs.len()],
+        "groups this small keep scene order"
+    );
+    let mut group_sizes = std::collections::HashMap::new();
+    for j in &jobs {
+        *group_sizes.entry(j.joints.clone()).or_insert(0) += 1;
+    }
+    assert!(
+        group_sizes.values().any(|&n| n > 2),
+        "a group of tables on the same joints to reorder"
+    );
+    let mut ranks = vec![
+        probe.clone(),
+        probe.iter().map(|r| jobs.len() - r).collect(),
+    ];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(19);
+    for _ in 0..3 {
+        let mut r: Vec<usize> = (0..jobs.len()).collect();
+        r.shuffle(&mut rng);
+        ranks.push(r);
+    }
+    let mut skipped = Vec::new();
+    for rank in &ranks {
+        let mut n = 0;
+        let Ok(tables) = known::eval_tables(&scene, &jobs, &[], true, rank, |j, kn| {
+            let hidden = indicatif::ProgressBar::hidden();
+            let (t, st) = engine::block::eval_pair_known(&scene, &prep, j, None, kn, &hidden);
+            n += st.known_configs;
+            Ok::<_, std::convert::Infallible>((t, st.known_configs))
+        });
+        let got = engine::finish(
+            &scene,
+            tables,
+            None,
+            std::time::Instant::now(),
+            "cpu",
+            None,
+            false,
+        );
+        same_build(&format!("rank {rank:?}"), &got, &want);
+        skipped.push(n);
+    }
+    eprintln!("configurations skipped per order (probe, reverse, shuffles): {skipped:?}");
+    assert!(skipped.iter().all(|&n| n > 0), "every order skips some");
 }

@@ -2,7 +2,6 @@
 //! (`query`), all cores (rayon). Exact over the sample points (thesis Eq. 2.16).
 
 use rayon::prelude::*;
-use std::sync::{Arc, Mutex};
 
 use super::capsule::{self, Capsule};
 use super::pairs::{embed_offsets, PairJob};
@@ -28,15 +27,68 @@ pub struct Prepared {
     pub tables: Vec<Vec<DIso>>,
     /// World point that became the origin [mm].
     pub origin: crate::math::DVec3,
-    /// The last large chain's poses ([`Prepared::pair_poses`]), for the next pair on it.
-    held_poses: Mutex<Option<HeldPoses>>,
 }
 
-/// A chain (its joints) and its poses over its sub-grid.
-type HeldPoses = (Vec<usize>, Arc<Vec<Iso>>);
+/// Chains of fewer configurations are always tabulated pose by pose ([`Poses`]): their
+/// table stays in the cache.
+const ROW_POSES_MIN: usize = 4096;
 
-/// Chains of fewer configurations are composed again each time (cheap), never held.
-const HOLD_POSES_MIN: usize = 4096;
+/// A chain's f32 poses over its sub-grid (row-major over its joints), as
+/// [`Prepared::chain_poses`] composes them: in f64 root first, rounded once.
+pub enum Poses {
+    /// Every pose, tabulated.
+    Table(Vec<Iso>),
+    /// Each row's f64 product of all but the last joint, and the last joint's table: a pose
+    /// is `to_f32(rows[i / n] · run[i % n])`, the same operations as `chain_poses`, so the
+    /// same bits, formed when asked. The block stage asks for a few scattered poses of a
+    /// large chain (a 7-axis arm's 3-axis chain at 2.5°: 743 337 poses, 48 MB of f32): their
+    /// loads missed the cache, and were 77 % of `PairEval::pose_ab`'s time (`perf annotate`),
+    /// more than the product; at 1° the table was 728 MB and composing it 0.3–0.4 s a build.
+    Rows { rows: Vec<DIso>, run: Vec<DIso> },
+}
+
+impl Poses {
+    pub fn len(&self) -> usize {
+        match self {
+            Poses::Table(t) => t.len(),
+            Poses::Rows { rows, run } => rows.len() * run.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Every pose, in order (rows in parallel).
+    pub fn to_vec(&self) -> Vec<Iso> {
+        match self {
+            Poses::Table(t) => t.clone(),
+            Poses::Rows { rows, run } => {
+                let mut out = vec![Iso::IDENTITY; self.len()];
+                out.par_chunks_mut(run.len().max(1))
+                    .zip(rows.par_iter())
+                    .for_each(|(row, t)| {
+                        for (o, m) in row.iter_mut().zip(run) {
+                            *o = to_f32(&(*t * *m));
+                        }
+                    });
+                out
+            }
+        }
+    }
+
+    /// Pose `i`.
+    #[inline]
+    pub fn get(&self, i: usize) -> Iso {
+        match self {
+            Poses::Table(t) => t[i],
+            Poses::Rows { rows, run } => {
+                let n = run.len();
+                to_f32(&(rows[i / n] * run[i % n]))
+            }
+        }
+    }
+}
 
 impl Prepared {
     pub fn new(scene: &Scene) -> Prepared {
@@ -81,71 +133,51 @@ impl Prepared {
                 .map(|j| j.table_f64().iter().map(|r| to * *r * back).collect())
                 .collect(),
             origin,
-            held_poses: Mutex::new(None),
         }
     }
 
-    /// The poses of chains `ca` and `cb` ([`Prepared::chain_poses`]) for one pair. Pairs come
-    /// one after another and most share a chain (a 7-axis arm's 25 pair tables of links on the
-    /// same three axes against the table and the base), so the larger chain's poses are held
-    /// for the next pair. Only one chain is held, and it is let go before another is composed:
-    /// a build never holds more poses than one pair's own. Same bits as composing them again.
-    pub fn pair_poses(
-        &self,
-        scene: &Scene,
-        ca: &[usize],
-        cb: &[usize],
-    ) -> (Arc<Vec<Iso>>, Arc<Vec<Iso>>) {
-        // Not locked while composing (rayon may run another pair on this thread meanwhile).
-        let held = || self.held_poses.lock().unwrap_or_else(|e| e.into_inner());
-        let kept = held().take().filter(|(c, _)| c == ca || c == cb);
-        let poses = |chain: &[usize]| match &kept {
-            Some((c, p)) if c == chain => Arc::clone(p),
-            _ => Arc::new(self.chain_poses(scene, chain)),
-        };
-        let (pa, pb) = (poses(ca), poses(cb));
-        let (chain, big) = if pa.len() >= pb.len() {
-            (ca, &pa)
-        } else {
-            (cb, &pb)
-        };
-        if big.len() >= HOLD_POSES_MIN {
-            *held() = Some((chain.to_vec(), Arc::clone(big)));
+    /// The poses of chain `chain` for a pair whose other chain has `reuse` poses (each of
+    /// this chain's poses is used that often, [`TABULATE_REUSE`]): tabulated, unless the
+    /// chain is large ([`ROW_POSES_MIN`]) and its poses are used only a few times each, then
+    /// per row ([`Poses::Rows`]).
+    pub fn poses(&self, scene: &Scene, chain: &[usize], reuse: usize) -> Poses {
+        let rows = self.row_poses(scene, chain);
+        match rows.len() >= ROW_POSES_MIN && reuse < TABULATE_REUSE {
+            true => rows,
+            false => Poses::Table(rows.to_vec()),
         }
-        (pa, pb)
-    }
-
-    /// Let go of the chain poses held for the next pair ([`Prepared::pair_poses`]): before a
-    /// pair that composes its poses otherwise, and when the pairs are done.
-    pub fn release_poses(&self) {
-        *self.held_poses.lock().unwrap_or_else(|e| e.into_inner()) = None;
     }
 
     /// Poses of a chain over its own sub-grid (row-major over the chain's joints), composed
-    /// in f64 root first, stored f32. A row's product of all but the last joint is composed
-    /// once for the row (the same products in the same order as one configuration at a time,
-    /// so the same bits), rows in parallel: a 7-axis arm's 3-axis chain at 2.5° (743 337
-    /// poses) was composed 25 times a build, one pose at a time, and took half its time.
+    /// in f64 root first, stored f32 ([`Poses::to_vec`] of [`Prepared::row_poses`]).
     pub fn chain_poses(&self, scene: &Scene, chain: &[usize]) -> Vec<Iso> {
+        self.row_poses(scene, chain).to_vec()
+    }
+
+    /// A chain's poses as [`Poses::Rows`]: each row's product of all but the last joint
+    /// composed once (the same products in the same order as one configuration at a time,
+    /// so the same bits), rows in parallel. No joints: the identity, one row of one.
+    pub fn row_poses(&self, scene: &Scene, chain: &[usize]) -> Poses {
         let Some((&last, outer)) = chain.split_last() else {
-            return vec![to_f32(&DIso::IDENTITY)];
+            return Poses::Rows {
+                rows: vec![DIso::IDENTITY],
+                run: vec![DIso::IDENTITY],
+            };
         };
         let g = super::pairs::sub_grid(scene, chain);
-        let run = &self.tables[last];
-        let mut out = vec![Iso::IDENTITY; g.len()];
-        out.par_chunks_mut(run.len().max(1))
-            .enumerate()
-            .for_each(|(r, row)| {
+        let run = self.tables[last].clone();
+        let rows = (0..g.len().checked_div(run.len()).unwrap_or(0))
+            .into_par_iter()
+            .map(|r| {
                 let idx = g.unindex(r * run.len());
                 let mut t = DIso::IDENTITY;
                 for (k, &j) in outer.iter().enumerate() {
                     t *= self.tables[j][idx[k]];
                 }
-                for (o, m) in row.iter_mut().zip(run) {
-                    *o = to_f32(&(t * *m));
-                }
-            });
-        out
+                t
+            })
+            .collect();
+        Poses::Rows { rows, run }
     }
 }
 
@@ -252,13 +284,15 @@ pub struct PairEval<'a> {
 }
 
 /// How a configuration's relative pose is formed.
+#[allow(clippy::large_enum_variant)] // one per pair evaluation
 pub enum Chains {
     /// The chains less the joints they share (`pairs::own_chains`, so no joint in common):
-    /// f32 poses of each chain over its own sub-grid, composed per
-    /// configuration as `B⁻¹·A` (root spheres and capsules moved once per chain pose).
+    /// f32 poses of each chain over its own sub-grid ([`Poses`]: tabulated, or per row where
+    /// the chain is large and the other chain small), composed per configuration as `B⁻¹·A`
+    /// (root spheres and capsules moved once per chain pose).
     Disjoint {
-        pa: Arc<Vec<Iso>>,
-        pb: Arc<Vec<Iso>>,
+        pa: Poses,
+        pb: Poses,
         /// B's inverse poses, and each chain's world root centres and capsule ends per pose,
         /// tabulated where the other chain has at least [`TABULATE_REUSE`] poses (each is then
         /// used that often); else empty, and formed per configuration from the pose by the
@@ -318,21 +352,34 @@ impl<'a> PairEval<'a> {
         let thr = job.thr;
         let reach = cap.map_or(thr + BAND_MM, |c| c.max(thr + 2.0 * BAND_MM));
         let chains = if tabulate {
-            let (pa, pb) = prep.pair_poses(scene, &ca, &cb);
+            let n = |c: &[usize]| super::pairs::sub_grid(scene, c).len();
+            let (pa, pb) = (
+                prep.poses(scene, &ca, n(&cb)),
+                prep.poses(scene, &cb, n(&ca)),
+            );
             let (tab_a, tab_b) = (pb.len() >= TABULATE_REUSE, pa.len() >= TABULATE_REUSE);
             let pb_inv: Vec<Iso> = match tab_b {
-                true => pb.par_iter().map(|t| t.inverse()).collect(),
+                true => (0..pb.len())
+                    .into_par_iter()
+                    .map(|i| pb.get(i).inverse())
+                    .collect(),
                 false => Vec::new(),
             };
             let (c_a, c_b): (Vec3A, Vec3A) = (ta.root().center().into(), tb.root().center().into());
-            let centres = |p: &[Iso], c: Vec3A, tab: bool| match tab {
-                true => p.par_iter().map(|t| t.transform_point3a(c)).collect(),
+            let centres = |p: &Poses, c: Vec3A, tab: bool| match tab {
+                true => (0..p.len())
+                    .into_par_iter()
+                    .map(|i| p.get(i).transform_point3a(c))
+                    .collect(),
                 false => Vec::new(),
             };
             let (wa, wb) = (centres(&pa, c_a, tab_a), centres(&pb, c_b, tab_b));
             let (cap_a, cap_b) = (prep.capsules[job.a], prep.capsules[job.b]);
-            let ends = |p: &[Iso], cap: &Capsule, tab: bool| match tab {
-                true => p.par_iter().map(|t| cap.transformed(t)).collect(),
+            let ends = |p: &Poses, cap: &Capsule, tab: bool| match tab {
+                true => (0..p.len())
+                    .into_par_iter()
+                    .map(|i| cap.transformed(&p.get(i)))
+                    .collect(),
                 false => Vec::new(),
             };
             let (sa, sb) = (ends(&pa, &cap_a, tab_a), ends(&pb, &cap_b, tab_b));
@@ -361,7 +408,6 @@ impl<'a> PairEval<'a> {
                 stride_b: stride_in(&cb),
             }
         } else {
-            prep.release_poses();
             let pos = |chain: &[usize]| -> Vec<usize> {
                 chain
                     .iter()
@@ -443,7 +489,7 @@ impl<'a> PairEval<'a> {
         else {
             unreachable!("pose_ab on composed chains")
         };
-        let (ta, tb) = (&pa[ia], &pb[ib]);
+        let (ta, tb) = (&pa.get(ia), &pb.get(ib));
         let w = |tab: &[Vec3A], i: usize, t: &Iso, c: Vec3A| match tab.get(i) {
             Some(&x) => x,
             None => t.transform_point3a(c),
@@ -714,5 +760,37 @@ pub fn eval_pair_progress(
         codes,
         clearance: clr,
         pair: Some((job.a, job.b)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every way to ask for a chain's poses gives the bits of composing that one pose in f64
+    /// root first and rounding it once: tabulated, per row, whole.
+    #[test]
+    fn row_poses_equal_poses_composed_one_at_a_time() {
+        let scene =
+            Scene::load(std::path::Path::new("meshes/double_turret/scene_5deg.toml")).unwrap();
+        let prep = Prepared::new(&scene);
+        for body in 0..scene.bodies.len() {
+            let chain = scene.chain(body);
+            let g = super::super::pairs::sub_grid(&scene, &chain);
+            let rows = prep.row_poses(&scene, &chain);
+            let table = prep.chain_poses(&scene, &chain);
+            assert!(matches!(rows, Poses::Rows { .. }));
+            assert_eq!((rows.len(), table.len()), (g.len(), g.len()));
+            for i in (0..g.len()).step_by(7) {
+                let idx = g.unindex(i);
+                let mut t = DIso::IDENTITY;
+                for (k, &j) in chain.iter().enumerate() {
+                    t *= prep.tables[j][idx[k]];
+                }
+                let want = to_f32(&t);
+                assert_eq!(rows.get(i), want, "body {body}, pose {i} per row");
+                assert_eq!(table[i], want, "body {body}, pose {i} tabulated");
+            }
+        }
     }
 }

@@ -14,8 +14,10 @@
 //!
 //! **Order.** Pairs are evaluated smallest sub-grid first, so the cheap tables (a gun against
 //! the obstacles, on two joints) settle configurations of the large ones (gun against gun, on
-//! four) before those run; tables on the same joints settle each other in scene order (a
-//! 7-axis arm's links against the table). The result is the same set of tables in scene order.
+//! four) before those run; tables on the same joints settle each other in the order
+//! [`probe_rank`] gives (a 7-axis arm's links against the table: the one that hits most goes
+//! first), else in scene order. The result is the same set of tables in scene order, and the
+//! same fold in any order.
 //!
 //! **What a skipped configuration holds.** Code [`CODE_KNOWN`] alone: not evaluated, no
 //! collide, band or deep bit, so the fold (OR) gives the deep code the other pair provides,
@@ -134,14 +136,100 @@ pub(crate) fn f16_up(x: f32) -> f16 {
 /// evaluated before (a slab's pairs without the first joint), which settle configurations too.
 /// A table whose every evaluated configuration collides, some skipped, is evaluated again with
 /// nothing known (see the module comment).
+///
+/// `rank`: per job, its place among the jobs on the same joints ([`probe_rank`]); empty for
+/// scene order.
 pub fn eval_tables<E>(
     scene: &Scene,
     jobs: &[PairJob],
     seed: &[PairTable],
     skip: bool,
+    rank: &[usize],
     eval: impl FnMut(&PairJob, Option<&Known>) -> Result<(PairTable, u64), E>,
 ) -> Result<Vec<PairTable>, E> {
-    eval_tables_on(scene, jobs, seed, skip, |j| j.joints.clone(), eval)
+    eval_tables_on(scene, jobs, seed, skip, rank, |j| j.joints.clone(), eval)
+}
+
+/// Configurations each table is queried at by [`probe_rank`].
+pub const PROBE_SAMPLES: usize = 256;
+
+/// Tables on smaller sub-grids keep scene order: the probe would cost more than it saves
+/// (the double turret's gun against each obstacle on 10 800 configurations: W1 2 % slower).
+pub const PROBE_MIN_CONFIGS: usize = 1 << 16;
+
+/// Per job, its place among the jobs on the same joints, for [`eval_tables`]' order when
+/// skipping: each of them is queried at the same [`PROBE_SAMPLES`] configurations of the
+/// joints' sub-grid (of at least [`PROBE_MIN_CONFIGS`]), spread evenly (`PairEval::composed`,
+/// nothing tabulated), and they go
+/// greedily by how many samples a job finds deep that no job before it did (ties: more deep
+/// samples, then scene order). A table that settles many configurations first spares the
+/// later ones their queries: the arm's links against the table and block at 2.5°, 7 % less
+/// time in the reverse of scene order alone. A heuristic only: the fold is the same in any
+/// order.
+pub fn probe_rank(scene: &Scene, prep: &super::cpu::Prepared, jobs: &[PairJob]) -> Vec<usize> {
+    probe_rank_from(scene, prep, jobs, PROBE_MIN_CONFIGS)
+}
+
+/// [`probe_rank`] over the groups of at least `min_configs` configurations (the tests probe
+/// small scenes).
+pub fn probe_rank_from(
+    scene: &Scene,
+    prep: &super::cpu::Prepared,
+    jobs: &[PairJob],
+    min_configs: usize,
+) -> Vec<usize> {
+    use rayon::prelude::*;
+    let mut rank = vec![0; jobs.len()];
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (k, j) in jobs.iter().enumerate() {
+        match groups.iter_mut().find(|g| jobs[g[0]].joints == j.joints) {
+            Some(g) => g.push(k),
+            None => groups.push(vec![k]),
+        }
+    }
+    for g in groups.iter().filter(|g| g.len() > 1) {
+        let grid = jobs[g[0]].grid(scene);
+        let n = grid.len();
+        if n < min_configs {
+            continue;
+        }
+        let m = n.min(PROBE_SAMPLES);
+        let samples: Vec<Vec<usize>> = (0..m)
+            .map(|s| grid.unindex(s * n / m + n / m / 2))
+            .collect();
+        let deep: Vec<Vec<bool>> = g
+            .par_iter()
+            .map(|&k| {
+                let ev = super::cpu::PairEval::composed(scene, prep, &jobs[k], None);
+                let mut hint = super::query::NO_HINT;
+                samples
+                    .iter()
+                    .map(|idx| ev.eval(idx, &mut hint).0 & CODE_DEEP != 0)
+                    .collect()
+            })
+            .collect();
+        let mut covered = vec![false; m];
+        let mut left: Vec<usize> = (0..g.len()).collect();
+        for place in 0..g.len() {
+            let score = |i: usize| {
+                let new = (0..m).filter(|&s| deep[i][s] && !covered[s]).count();
+                (new, deep[i].iter().filter(|&&d| d).count())
+            };
+            // The best score, the earliest job among equals.
+            let (at, &best) = left
+                .iter()
+                .enumerate()
+                .rev()
+                .max_by_key(|&(_, &i)| score(i))
+                .expect("a job left");
+            left.remove(at);
+            for s in 0..m {
+                covered[s] |= deep[best][s];
+            }
+            rank[g[best]] = place;
+        }
+    }
+    rank
 }
 
 /// [`eval_tables`] for tables on `joints_of(job)` (the gpu backend's: [`PairJob::own_joints`]),
@@ -151,12 +239,14 @@ pub fn eval_tables_on<E>(
     jobs: &[PairJob],
     seed: &[PairTable],
     skip: bool,
+    rank: &[usize],
     joints_of: impl Fn(&PairJob) -> Vec<usize>,
     mut eval: impl FnMut(&PairJob, Option<&Known>) -> Result<(PairTable, u64), E>,
 ) -> Result<Vec<PairTable>, E> {
     let len = |j: &PairJob| j.grid(scene).len();
     let mut order: Vec<usize> = (0..jobs.len()).collect();
-    order.sort_by_key(|&k| len(&jobs[k])); // stable: scene order among equals
+    // Stable: scene order among equals.
+    order.sort_by_key(|&k| (len(&jobs[k]), rank.get(k).copied().unwrap_or(0)));
     let mut sets: Vec<Settled> = Vec::new();
     let mut out: Vec<Option<PairTable>> = vec![None; jobs.len()];
     if skip {

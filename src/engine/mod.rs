@@ -194,7 +194,8 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
         // Each chain less the joints both share (`pairs::own_chains`, disjoint): pose 64 +
         // root centre 16 + capsule ends 32 + offset 8 per chain configuration (B's inverse 64
         // more; the centres, ends and inverses only where the other chain has
-        // `cpu::TABULATE_REUSE` poses, counted always), and row copies (5 B) unless A's joints
+        // `cpu::TABULATE_REUSE` poses, counted always; poses formed per row, `cpu::Poses`,
+        // hold less), and row copies (5 B) unless A's joints
         // all precede B's (the table is then written in place).
         let (ca, cb) = pairs::own_chains(scene, job.a, job.b);
         let (na, nb) = (chain_len(&ca), chain_len(&cb));
@@ -413,7 +414,11 @@ pub fn build_cpu_with(
     let mut total = block::BlockStats::default();
     // By blocks, what earlier pairs settled is not queried again ([`known`]).
     let skip = method == CpuMethod::Blocks;
-    let tables = known::eval_tables(scene, &jobs, &[], skip, |j, known| {
+    let rank = match skip {
+        true => known::probe_rank(scene, &prep, &jobs),
+        false => Vec::new(),
+    };
+    let tables = known::eval_tables(scene, &jobs, &[], skip, &rank, |j, known| {
         let t1 = Instant::now();
         let before = pb.position();
         let (t, st) = match method {
@@ -445,7 +450,7 @@ pub fn build_cpu_with(
     });
     let Ok(tables) = tables;
     pb.finish_and_clear();
-    drop(prep); // the chain poses it held for the next pair go before the fold
+    drop(prep); // before the fold
     (
         finish(scene, tables, cap, t0, "cpu", None, opts.progress),
         total,

@@ -272,9 +272,15 @@ pub fn cpu_eval_counted(
         .into_iter()
         .filter(|j| !j.joints.contains(&0))
         .collect();
-    let Ok(fixed) = super::known::eval_tables(scene, &fixed_jobs, &[], skip, |j, k| {
-        Ok::<_, std::convert::Infallible>(eval(scene, &prep, j, k))
-    });
+    let rank = move |s: &Scene, prep: &cpu::Prepared, jobs: &[super::pairs::PairJob]| match skip {
+        true => super::known::probe_rank(s, prep, jobs),
+        false => Vec::new(),
+    };
+    let fixed_rank = rank(scene, &prep, &fixed_jobs);
+    let Ok(fixed) =
+        super::known::eval_tables(scene, &fixed_jobs, &[], skip, &fixed_rank, |j, k| {
+            Ok::<_, std::convert::Infallible>(eval(scene, &prep, j, k))
+        });
     drop(prep);
     move |sub: &Scene, o: &BuildOptions| {
         let t0 = Instant::now();
@@ -283,9 +289,11 @@ pub fn cpu_eval_counted(
             .into_iter()
             .filter(|j| j.joints.contains(&0))
             .collect();
-        let mut tables =
-            super::known::eval_tables(sub, &jobs, &fixed, skip, |j, k| Ok(eval(sub, &prep, j, k)))?;
-        drop(prep); // with the chain poses it held for the next pair, before the fold
+        let r = rank(sub, &prep, &jobs);
+        let mut tables = super::known::eval_tables(sub, &jobs, &fixed, skip, &r, |j, k| {
+            Ok(eval(sub, &prep, j, k))
+        })?;
+        drop(prep); // before the fold
         tables.extend(fixed.iter().cloned());
         Ok(super::finish(sub, tables, cap, t0, "cpu", None, o.progress))
     }

@@ -104,7 +104,11 @@ pub fn pair_tables_with(
     // survivor's search is bounded by what the earlier tables store there (`engine::known`).
     let skip = skip_known;
     let own = |j: &engine::pairs::PairJob| j.own_joints(scene);
-    let tables = known::eval_tables_on(scene, &jobs, &[], skip, own, |job, known| {
+    let rank = match skip {
+        true => known::probe_rank(scene, &prep, &jobs),
+        false => Vec::new(),
+    };
+    let tables = known::eval_tables_on(scene, &jobs, &[], skip, &rank, own, |job, known| {
         let t1 = Instant::now();
         let plan = &PairPlan::new(scene, &prep, &pack, job, cap);
         let mut kernel = PairKernel::new(ctx, &bufs, plan, mode)?;
