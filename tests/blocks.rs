@@ -344,3 +344,50 @@ fn shared_joints_as_axes_change_nothing() {
         "only {checked} configurations with shared axes checked"
     );
 }
+
+#[test]
+fn a_neighbours_witness_checked_before_the_bounds_changes_no_result() {
+    // `PairEval::eval_after_hit` checks the witness leaf pair before the bounds (both paths
+    // use it after a hit): at every configuration of every occupancy pair table it must give
+    // what `eval_from` gives from the same witness, bounds first.
+    let dir = tempfile::tempdir().unwrap();
+    let mut scenes = vec![Scene::load(Path::new("meshes/double_turret/scene_5deg.toml")).unwrap()];
+    for kind in ["turrets", "plates", "coaxial"] {
+        scenes.push(Scene::load(&adversarial::scene(dir.path(), kind, 1)).unwrap());
+    }
+    for seed in 0..common::cases(10) as u64 {
+        let d = dir.path().join(format!("r{seed}"));
+        std::fs::create_dir_all(&d).unwrap();
+        scenes.push(common::random_block_scene(&d, seed));
+    }
+    let (mut compared, mut early) = (0u64, 0u64);
+    for scene in &scenes {
+        let prep = Prepared::new(scene);
+        for job in engine::jobs_for(scene, &BuildOptions::default()) {
+            let ev = cpu::PairEval::new(scene, &prep, &job, None);
+            let g = job.grid(scene);
+            let mut hint = confmap::engine::query::NO_HINT;
+            let mut hit = false;
+            for i in 0..g.len() {
+                let idx = g.unindex(i);
+                let (mut h1, mut h2) = (hint, hint);
+                let want = ev.eval_from(&idx, &mut h1, None);
+                let got = ev.eval_after_hit(&idx, &mut h2, None);
+                assert_eq!(
+                    (want.0, want.1.to_bits()),
+                    (got.0, got.1.to_bits()),
+                    "{}: pair {}-{} at {idx:?}",
+                    scene.name,
+                    job.a,
+                    job.b
+                );
+                compared += 1;
+                early += (hit && h2 == hint && want.0 & engine::CODE_DEEP != 0) as u64;
+                hint = h1;
+                hit = want.0 & engine::CODE_DEEP != 0;
+            }
+        }
+    }
+    eprintln!("{compared} configurations compared, {early} hits after a hit with the same witness");
+    assert!(early > 0, "the witness settles some hit after a hit");
+}

@@ -478,6 +478,7 @@ impl Task<'_, '_> {
     ) -> usize {
         let mut idx = lo.to_vec();
         let mut skipped = 0;
+        let mut hit = false; // the configuration just queried: its witness is in `hint`
         loop {
             let i = self.local(&idx);
             match (self.known, out_d.as_deref_mut()) {
@@ -485,7 +486,13 @@ impl Task<'_, '_> {
                     out_c[i] = CODE_KNOWN;
                     skipped += 1;
                 }
-                (_, None) => out_c[i] = self.ev.eval_from(&idx, hint, Some(cut)).0,
+                (_, None) => {
+                    out_c[i] = match hit {
+                        true => self.ev.eval_after_hit(&idx, hint, Some(cut)).0,
+                        false => self.ev.eval_from(&idx, hint, Some(cut)).0,
+                    };
+                    hit = out_c[i] & CODE_DEEP != 0;
+                }
                 (k, Some(o)) => {
                     let below = k.map_or(f32::INFINITY, |k| k.ceiling(&idx));
                     (out_c[i], o[i]) = self.ev.eval_below(&idx, below, hint, cut);

@@ -510,9 +510,7 @@ impl<'a> PairEval<'a> {
         {
             return None;
         }
-        let inv = pb_inv.get(ib).copied().unwrap_or_else(|| tb.inverse());
-        let t = inv * *ta;
-        let slack = query::pose_slack(ta.translation, inv.translation);
+        let (t, slack) = Self::relative(pb_inv, ib, ta, tb);
         // The root pair's sphere-to-box bound (`query::node_bound`, as the threshold walk's
         // first test) before the part capsules: a flat body's (a table's) capsules are as wide
         // as it, its box is not.
@@ -525,9 +523,76 @@ impl<'a> PairEval<'a> {
         Some((t, slack))
     }
 
+    /// `B⁻¹·A` from chain poses `ta` (A's) and `tb` (B's, configuration `ib`: its inverse is
+    /// tabulated in `pb_inv` or formed here), and its rounding slack.
+    #[inline]
+    fn relative(pb_inv: &[Iso], ib: usize, ta: &Iso, tb: &Iso) -> (Iso, f32) {
+        let inv = pb_inv.get(ib).copied().unwrap_or_else(|| tb.inverse());
+        (
+            inv * *ta,
+            query::pose_slack(ta.translation, inv.translation),
+        )
+    }
+
+    /// The relative pose `B⁻¹·A` at `idx` and its rounding slack, no bound tested: the same
+    /// values as [`Self::pose_unless_beyond`]'s.
+    fn pose_at(&self, idx: &[usize]) -> (Iso, f32) {
+        match &self.chains {
+            Chains::Disjoint {
+                pa,
+                pb,
+                pb_inv,
+                stride_a,
+                stride_b,
+                ..
+            } => {
+                let (ia, ib) = Self::chain_indices(stride_a, stride_b, idx);
+                Self::relative(pb_inv, ib, &pa.get(ia), &pb.get(ib))
+            }
+            Chains::Composed {
+                tables_a,
+                tables_b,
+                pos_a,
+                pos_b,
+            } => Self::composed_pose(tables_a, tables_b, pos_a, pos_b, idx),
+        }
+    }
+
+    /// Occupancy, after a neighbour's hit (its witness leaf pair in `hint`): that leaf pair is
+    /// checked at the pose before any bound. A point pair closer than `thr − band` is a hit
+    /// whatever the bounds say (they bound every point pair from below, this one's too: no
+    /// bound can exceed `thr + band` there), so this returns the code and clearance
+    /// [`Self::eval_from`] does, and skips the root, capsule, box and part-capsule bounds
+    /// that a configuration inside a C-obstacle always fails (the part capsules alone were
+    /// 27 % of W6's 0.5° shard 10/40, `perf`). `None`: no hit there, or a clearance build
+    /// (its query needs the minimum).
+    #[inline]
+    fn hit_first(&self, t: &Iso, slack: f32, hint: &query::Hint) -> Option<(u8, f32)> {
+        (self.cap.is_none() && query::hint_hits(self.ta, self.tb, t, slack, self.thr, hint))
+            .then_some((CODE_COLLIDE | CODE_DEEP, 0.0))
+    }
+
+    /// [`Self::eval_from`] at a configuration whose neighbour just before was a hit: see
+    /// [`Self::hit_first`]; the same result.
+    pub fn eval_after_hit(
+        &self,
+        idx: &[usize],
+        hint: &mut query::Hint,
+        cut: Option<&mut query::Cut>,
+    ) -> (u8, f32) {
+        if self.cap.is_none() {
+            let (t, slack) = self.pose_at(idx);
+            if let Some(r) = self.hit_first(&t, slack, hint) {
+                return r;
+            }
+        }
+        self.eval_from(idx, hint, cut)
+    }
+
     /// Code and clearance of one configuration of disjoint chains (`ia`, `ib`): root spheres,
     /// then capsules, part capsules, then the trees — the per-configuration path. A clearance
-    /// query starts from `cut` (see [`query::Cut`]).
+    /// query starts from `cut` (see [`query::Cut`]). `after_hit`: the configuration just
+    /// before was a hit, whose witness is checked first ([`Self::hit_first`]; same result).
     #[inline]
     pub fn eval_ab(
         &self,
@@ -535,7 +600,14 @@ impl<'a> PairEval<'a> {
         ib: usize,
         hint: &mut query::Hint,
         cut: &mut query::Cut,
+        after_hit: bool,
     ) -> (u8, f32) {
+        if let (true, Chains::Disjoint { pa, pb, pb_inv, .. }) = (after_hit, &self.chains) {
+            let (t, slack) = Self::relative(pb_inv, ib, &pa.get(ia), &pb.get(ib));
+            if let Some(r) = self.hit_first(&t, slack, hint) {
+                return r;
+            }
+        }
         match self.pose_ab(ia, ib, self.reach) {
             None => (0, self.cap.unwrap_or(f32::INFINITY)),
             Some((t, slack)) => classify(
@@ -693,12 +765,14 @@ pub fn eval_pair_progress(
             let eval_row = |ia: usize, out_c: &mut [u8], mut out_d: Option<&mut [f32]>| {
                 let mut hint = query::NO_HINT;
                 let mut cut = query::Cut::default();
+                let mut hit = false;
                 for ib in 0..nb {
                     // A fresh cut every leaf block's worth of neighbours, as the block stage.
                     if ib % super::block::LEAF_CONFIGS == 0 {
                         cut.reset();
                     }
-                    let (c, d) = ev.eval_ab(ia, ib, &mut hint, &mut cut);
+                    let (c, d) = ev.eval_ab(ia, ib, &mut hint, &mut cut, hit);
+                    hit = c & CODE_DEEP != 0;
                     out_c[ib] = c;
                     if let Some(o) = out_d.as_deref_mut() {
                         o[ib] = d;

@@ -256,6 +256,21 @@ fn leaf_pair_min_n<const N: usize>(
         .fold(f32::INFINITY, |x, &v| if v < x { v } else { x })
 }
 
+/// Whether the witness leaf pair `hint` has a point pair closer than `thr − band` under `t`:
+/// the first test of [`threshold`], which then says [`Contact::Hit`].
+#[inline]
+pub fn hint_hits(
+    a: &SphereTree,
+    b: &SphereTree,
+    t: &Iso,
+    slack: f32,
+    thr: f32,
+    hint: &Hint,
+) -> bool {
+    let lo = (thr - BAND_MM).max(0.0);
+    hint_d2(a, b, t, &t.inverse(), hint, lo, slack) < lo * lo
+}
+
 /// Threshold query: is any pair `|T·p − q| ≤ thr`? Reports pairs within the band as `Near`.
 pub fn threshold(
     a: &SphereTree,
