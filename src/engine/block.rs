@@ -110,9 +110,11 @@ impl BlockStats {
 /// Per joint of `body`'s chain, root first, the bound `ρ_i` [mm] on how far a turn of joint `i`
 /// moves any point of the body's sphere tree (the engine's shifted f32 points) per radian, in
 /// every pose: their distance to the joint's line (`certify::reaches_of`, with its proof).
-pub fn reaches(scene: &Scene, prep: &Prepared, body: usize) -> Vec<(usize, f64)> {
-    let pts = prep.trees[body].points.iter();
-    super::certify::reaches_of(scene, body, pts.map(|p| p.as_dvec3() + prep.origin))
+pub fn reaches<'p>(scene: &Scene, prep: &'p Prepared, body: usize) -> &'p [(usize, f64)] {
+    prep.reaches[body].get_or_init(|| {
+        let pts = prep.trees[body].points.iter();
+        super::certify::reaches_of(scene, body, pts.map(|p| p.as_dvec3() + prep.origin))
+    })
 }
 
 /// Per axis of the pair table (`job.joints`), the relative displacement per radian of that
@@ -123,7 +125,7 @@ pub fn weights(scene: &Scene, prep: &Prepared, job: &PairJob) -> Vec<f64> {
     let shared = ca.iter().zip(&cb).take_while(|(x, y)| x == y).count();
     let mut w = vec![0.0; job.joints.len()];
     for body in [job.a, job.b] {
-        for (j, r) in reaches(scene, prep, body) {
+        for &(j, r) in reaches(scene, prep, body) {
             if ca[..shared].contains(&j) {
                 continue;
             }
@@ -184,25 +186,34 @@ pub fn next_to_last(
         let (Some(ax_i), Some(ax_k)) = (axis_of(i), axis_of(k)) else {
             continue;
         };
-        let (ji, jk) = (&scene.joints[i], &scene.joints[k]);
-        let tree = &prep.trees[body];
-        let leaves: Vec<(crate::math::DVec3, f64)> = tree
-            .nodes
-            .iter()
-            .filter(|n| n.is_leaf())
-            .map(|n| (n.center().as_dvec3() + prep.origin, n.radius as f64))
-            .collect();
-        let step_i = ji.axis.step.to_radians();
-        let per_step_at = (0..jk.axis.count)
-            .map(|v| {
-                let r = jk.rotation_f64(jk.axis.value(v));
-                let rho = leaves
-                    .iter()
-                    .map(|&(c, rad)| ji.line_distance(r.transform_point3(c)) + rad)
-                    .fold(0.0, f64::max);
-                (rho * step_i).min(per_step[ax_i])
-            })
-            .collect();
+        let lock = || prep.next_to_last.lock().unwrap_or_else(|e| e.into_inner());
+        let cached = lock().get(&(body, i, k)).cloned();
+        let at = cached.unwrap_or_else(|| {
+            let (ji, jk) = (&scene.joints[i], &scene.joints[k]);
+            let tree = &prep.trees[body];
+            let leaves: Vec<(crate::math::DVec3, f64)> = tree
+                .nodes
+                .iter()
+                .filter(|n| n.is_leaf())
+                .map(|n| (n.center().as_dvec3() + prep.origin, n.radius as f64))
+                .collect();
+            let step_i = ji.axis.step.to_radians();
+            let at: std::sync::Arc<Vec<f64>> = std::sync::Arc::new(
+                (0..jk.axis.count)
+                    .map(|v| {
+                        let r = jk.rotation_f64(jk.axis.value(v));
+                        let rho = leaves
+                            .iter()
+                            .map(|&(c, rad)| ji.line_distance(r.transform_point3(c)) + rad)
+                            .fold(0.0, f64::max);
+                        rho * step_i
+                    })
+                    .collect(),
+            );
+            lock().insert((body, i, k), std::sync::Arc::clone(&at));
+            at
+        });
+        let per_step_at = at.iter().map(|w| w.min(per_step[ax_i])).collect();
         out[ax_i] = Some(NextToLast {
             outer: ax_k,
             per_step_at,

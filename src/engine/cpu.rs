@@ -27,7 +27,17 @@ pub struct Prepared {
     pub tables: Vec<Vec<DIso>>,
     /// World point that became the origin [mm].
     pub origin: crate::math::DVec3,
+    /// Per body, [`super::block::reaches`], computed when first asked (a body is in many
+    /// pairs: the arm's 50 pair tables asked 100 times, 12 ms of setup at 2.5°).
+    pub(crate) reaches: Vec<std::sync::OnceLock<Vec<(usize, f64)>>>,
+    /// [`super::block::next_to_last`]'s weights per (body, joint `i`, joint `k`), before the
+    /// pair's clamp: computed when first asked, as `reaches`.
+    pub(crate) next_to_last: std::sync::Mutex<NextToLastCache>,
 }
+
+/// See [`Prepared::next_to_last`].
+pub(crate) type NextToLastCache =
+    std::collections::HashMap<(usize, usize, usize), std::sync::Arc<Vec<f64>>>;
 
 /// Chains of fewer configurations are always tabulated pose by pose ([`Poses`]): their
 /// table stays in the cache.
@@ -133,6 +143,8 @@ impl Prepared {
                 .map(|j| j.table_f64().iter().map(|r| to * *r * back).collect())
                 .collect(),
             origin,
+            reaches: scene.bodies.iter().map(|_| Default::default()).collect(),
+            next_to_last: Default::default(),
         }
     }
 
