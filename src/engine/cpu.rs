@@ -28,7 +28,8 @@ pub struct Prepared {
     /// World point that became the origin [mm].
     pub origin: crate::math::DVec3,
     /// Per body, [`super::block::reaches`], computed when first asked (a body is in many
-    /// pairs: the arm's 50 pair tables asked 100 times, 12 ms of setup at 2.5°).
+    /// pairs: the arm's 50 pair tables asked 100 times; with `next_to_last`, half of the
+    /// arm's 24 ms of pair setup at 2.5°).
     pub(crate) reaches: Vec<std::sync::OnceLock<Vec<(usize, f64)>>>,
     /// [`super::block::next_to_last`]'s weights per (body, joint `i`, joint `k`), before the
     /// pair's clamp: computed when first asked, as `reaches`.

@@ -160,12 +160,11 @@ pub const PROBE_MIN_CONFIGS: usize = 1 << 16;
 /// Per job, its place among the jobs on the same joints, for [`eval_tables`]' order when
 /// skipping: each of them is queried at the same [`PROBE_SAMPLES`] configurations of the
 /// joints' sub-grid (of at least [`PROBE_MIN_CONFIGS`]), spread evenly (`PairEval::composed`,
-/// nothing tabulated), and they go
-/// greedily by how many samples a job finds deep that no job before it did (ties: more deep
-/// samples, then scene order). A table that settles many configurations first spares the
-/// later ones their queries: the arm's links against the table and block at 2.5°, 7 % less
-/// time in the reverse of scene order alone. A heuristic only: the fold is the same in any
-/// order.
+/// nothing tabulated), and they go greedily by how many samples a job finds deep that no job
+/// before it did (ties: more deep samples, then scene order). A table that settles many
+/// configurations first spares the later ones their queries: the arm's links against the
+/// table and the block at 2.5°, 7 % less time than in scene order, probe included. A
+/// heuristic only: the fold is the same in any order.
 pub fn probe_rank(scene: &Scene, prep: &super::cpu::Prepared, jobs: &[PairJob]) -> Vec<usize> {
     probe_rank_from(scene, prep, jobs, PROBE_MIN_CONFIGS)
 }
