@@ -215,6 +215,23 @@ pub fn to_f32(t: &DIso) -> Iso {
     Iso::from_mat3_translation(t.matrix3.as_mat3(), t.translation.as_vec3())
 }
 
+/// `query` run without the witness in `hint` (occupancy, after [`PairEval::hit_first`] found
+/// it misses at this very pose: the threshold query's first test would only repeat that). A
+/// witness the query finds replaces it; else it stays for the next configuration. Same result:
+/// a witness only ever ends a query early with the hit it proves.
+#[inline]
+fn without_witness(
+    hint: &mut query::Hint,
+    query: impl FnOnce(&mut query::Hint) -> (u8, f32),
+) -> (u8, f32) {
+    let mut h = query::NO_HINT;
+    let r = query(&mut h);
+    if h != query::NO_HINT {
+        *hint = h;
+    }
+    r
+}
+
 /// Classify one relative pose: code bits and clearance.
 #[inline]
 #[allow(clippy::too_many_arguments)]
@@ -598,6 +615,7 @@ impl<'a> PairEval<'a> {
             if let Some(r) = self.hit_first(&t, slack, hint) {
                 return r;
             }
+            return without_witness(hint, |h| self.eval_from(idx, h, cut));
         }
         self.eval_from(idx, hint, cut)
     }
@@ -615,11 +633,14 @@ impl<'a> PairEval<'a> {
         cut: &mut query::Cut,
         after_hit: bool,
     ) -> (u8, f32) {
-        if let (true, Chains::Disjoint { pa, pb, pb_inv, .. }) = (after_hit, &self.chains) {
+        if let (true, None, Chains::Disjoint { pa, pb, pb_inv, .. }) =
+            (after_hit, self.cap, &self.chains)
+        {
             let (t, slack) = Self::relative(pb_inv, ib, &pa.get(ia), &pb.get(ib));
             if let Some(r) = self.hit_first(&t, slack, hint) {
                 return r;
             }
+            return without_witness(hint, |h| self.eval_ab(ia, ib, h, cut, false));
         }
         match self.pose_ab(ia, ib, self.reach) {
             None => (0, self.cap.unwrap_or(f32::INFINITY)),
