@@ -297,13 +297,13 @@ fn no_arguments_builds_the_default_scene() {
 #[test]
 fn grid_too_large_for_memory_exits_2() {
     let d = tempfile::tempdir().unwrap();
-    // 3 600 000 × 600 = 2.16e9 configurations: under the loader's 2³² limit, but with clearance
-    // about 26 GiB — more than this machine (24 GiB) has.
+    // 3 600 000 × 960 = 3.46e9 configurations: under the loader's 2³² limit, but with clearance
+    // about 32 GiB — more than this machine (24 GiB) has.
     scene(d.path(), |s| {
         s.replace("step = 30.0", "step = 0.0001")
             .replace("max = 330.0", "max = 359.9999")
-            .replace("max = 30.0", "max = 29.9")
-            .replace("step = 15.0", "step = 0.1")
+            .replace("max = 30.0", "max = 29.9375")
+            .replace("step = 15.0", "step = 0.0625")
     });
     let sc = confmap::scene::Scene::load(&d.path().join("scene.toml")).unwrap();
     let opts = confmap::engine::BuildOptions {

@@ -399,11 +399,12 @@ fn grids_beyond_memory_are_refused_with_the_estimate() {
     let n: f64 = sc.axes().iter().map(|a| a.count as f64).product();
     assert!((4.0e9..4.1e9).contains(&n), "{n}");
     let need = confmap::engine::memory_needed(&sc, &Default::default());
-    // The link rides the whole chain: its poses alone are ≥ 64 B a configuration.
-    assert!(need as f64 > 100.0 * n, "{need} B for {n} configurations");
+    // The pair table alone is a byte a configuration (the link's poses are kept per row of
+    // `j2` against the fixed floor, `cpu::Poses`: 96 B a row).
+    assert!(need as f64 > n, "{need} B for {n} configurations");
     s.refused(
         &["build", "scene.toml", "--backend", "cpu"],
-        &[("CONFMAP_MEMORY_LIMIT", "16G")],
+        &[("CONFMAP_MEMORY_LIMIT", "2G")],
         &["scene.toml", "GiB"],
     );
     // 540 M configurations on 2 axes (36 000 × 15 001).
@@ -414,11 +415,11 @@ fn grids_beyond_memory_are_refused_with_the_estimate() {
     let n: f64 = sc.axes().iter().map(|a| a.count as f64).product();
     assert!((5.3e8..5.5e8).contains(&n), "{n}");
     let need = confmap::engine::memory_needed(&sc, &Default::default());
-    assert!(need as f64 > 100.0 * n, "{need} B for {n} configurations");
+    assert!(need as f64 > n, "{need} B for {n} configurations");
     s.refused(
         &["build", "scene.toml", "--backend", "cpu"],
-        &[("CONFMAP_MEMORY_LIMIT", "16G")],
-        &["scene.toml", "GiB"],
+        &[("CONFMAP_MEMORY_LIMIT", "256M")],
+        &["scene.toml", "MiB"],
     );
 }
 
@@ -698,11 +699,13 @@ fn environment_variables_are_parsed_strictly_before_any_work() {
 #[test]
 fn the_budget_is_the_process_limit_too_not_only_memavailable() {
     let s = Sandbox::new();
-    // 540 M configurations: tens of GiB, refused under a 2 GiB `ulimit -v` with exit 2 naming
-    // that limit (before issue 25 it read MemAvailable only and died of SIGABRT).
-    let two = patched("max = 330.0\nstep = 30.0", "max = 359.99\nstep = 0.01")
-        .replace("step = 15.0", "step = 0.004");
-    s.write("scene.toml", &two);
+    // 4.04 G configurations: about 4.8 GiB, refused under a 2 GiB `ulimit -v` with exit 2
+    // naming that limit (before issue 25 it read MemAvailable only and died of SIGABRT).
+    let huge = patched("max = 330.0\nstep = 30.0", "max = 359.995\nstep = 0.005").replace(
+        "min = -30.0\nmax = 30.0\nstep = 15.0",
+        "min = -28.0555\nmax = 28.0555\nstep = 0.001",
+    );
+    s.write("scene.toml", &huge);
     let bin = env!("CARGO_BIN_EXE_confmap");
     let out = Command::new("bash")
         .arg("-c")

@@ -278,6 +278,20 @@ fn every_corpus_urdf_loads_or_is_refused_cleanly() {
     );
 }
 
+/// Runs `scripts/panda_scene.sh CORPUS DIR STEPS…` (it must succeed); returns the script's path.
+fn panda_scenes(corpus: &Path, dir: &Path, steps: &[&str]) -> PathBuf {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/panda_scene.sh");
+    let o = Command::new("bash")
+        .arg(&script)
+        .arg(corpus)
+        .arg(dir)
+        .args(steps)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    script
+}
+
 /// `scripts/panda_scene.sh` (the README's public-arm figures are measured on its scenes) writes
 /// the scene the README describes: three axes of 133 × 81 × 69 values at 2.5° (743 337
 /// configurations), 13 bodies, 50 checked pairs.
@@ -287,15 +301,7 @@ fn panda_scene_script_writes_the_documented_scene() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/panda_scene.sh");
-    let o = Command::new("bash")
-        .arg(&script)
-        .arg(&corpus)
-        .arg(dir.path())
-        .arg("2.5")
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let script = panda_scenes(&corpus, dir.path(), &["2.5"]);
     let scene = dir.path().join("panda_2.5.toml");
     let r = run(dir.path(), &["scene", scene.to_str().unwrap(), "--json"]);
     assert_eq!(r.code, Some(0), "{}", r.stderr);
@@ -317,4 +323,49 @@ fn panda_scene_script_writes_the_documented_scene() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// The memory estimate a build is refused by holds on the public arm at fine grids too:
+/// `peak ≤ estimate ≤ 2·peak + 96 MiB` (the bound `tests/cli_build.rs` checks on the bundled
+/// scenes). The arm's 3-axis chain is kept per row against the table (`cpu::Poses`), which the
+/// estimate once counted as a 64 B table per pose: 2.1 GiB at 1° against a 140 MB peak, and
+/// 16.2 GiB at 0.5° (README changelog).
+#[test]
+fn panda_memory_estimate_holds_at_fine_grids() {
+    let Some(corpus) = corpus_or_skip("panda_memory_estimate_holds_at_fine_grids") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    panda_scenes(&corpus, dir.path(), &["2.5", "1"]);
+    let slack = 96u64 << 20;
+    for step in ["2.5", "1"] {
+        let scene = dir.path().join(format!("panda_{step}.toml"));
+        let out = Command::new(env!("CARGO_BIN_EXE_confmap"))
+            .arg("build")
+            .arg(&scene)
+            .args(["--backend", "cpu", "--json", "-o"])
+            .arg(dir.path().join("x.cspace"))
+            // A budget the build cannot miss beside other tests: the estimate is checked here,
+            // not the refusal.
+            .env("CONFMAP_MEMORY_LIMIT", "64GiB")
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let est = v["memory"]["estimate_bytes"].as_u64().unwrap();
+        let peak = v["memory"]["peak_rss_bytes"].as_u64().unwrap();
+        loud(&format!(
+            "memory: panda at {step}°: estimate {:.1} MiB, peak {:.1} MiB\n",
+            est as f64 / (1u64 << 20) as f64,
+            peak as f64 / (1u64 << 20) as f64
+        ));
+        assert!(
+            peak <= est && est <= 2 * peak + slack,
+            "panda at {step}°: estimate {est} B against peak {peak} B"
+        );
+    }
 }

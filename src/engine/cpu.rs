@@ -298,6 +298,18 @@ pub fn eval_pair_per_config(
 /// tabulated when the other chain has at least this many poses ([`Chains::Disjoint`]).
 pub const TABULATE_REUSE: usize = 8;
 
+/// Bytes [`Prepared::poses`] holds for a chain of `n` poses, the last joint's `last` of them,
+/// whose pair's other chain has `other` poses (the memory estimate, `engine::memory_needed_for`):
+/// the rows' f64 products and the last joint's table (96 B each), and unless the chain is
+/// kept per row ([`Poses::Rows`]) its f32 table (64 B a pose) beside them while it is formed.
+pub fn pose_bytes(n: f64, other: f64, last: f64) -> f64 {
+    let rows = 96.0 * (n / last.max(1.0) + last);
+    match n >= ROW_POSES_MIN as f64 && other < TABULATE_REUSE as f64 {
+        true => rows,
+        false => rows + 64.0 * n,
+    }
+}
+
 /// Everything the per-configuration query of one pair needs, addressed by the pair table's
 /// multi-index (its axes are `job.joints`). Shared by the per-configuration path and by the
 /// block stage, so both query a configuration with the same f32 operations.

@@ -151,14 +151,15 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
 
 /// Bytes a build on backend `on` holds at its peak, an upper bound, walking the stages in order:
 /// - pair tables (1 code byte per configuration, + 4 B clearance) are all held until the fold;
-///   while one `cpu` job runs it also holds its chains' poses, centres, capsules and offsets
-///   (120 B per chain-A configuration, 184 B per chain-B one) and, on the per-configuration
-///   path, row copies (5 B) or for chains sharing joints a result list (8 B); the `gpu`
-///   backend builds one pair plan at a time (184 / 248 B per chain configuration while it is
-///   built, less after, its pose window included) and holds its batch buffers and block-stage
-///   survivors;
-/// - besides, for later pairs ([`known`]), a bit per configuration of each table (occupancy:
-///   where it is deep) or 2 B (clearance: its least clearance, in f16);
+///   while one `cpu` job runs it also holds its chains' poses ([`cpu::pose_bytes`]: 64 B a
+///   pose where tabulated, per row of the last joint where not), and where the other chain
+///   has [`cpu::TABULATE_REUSE`] poses their centres and capsule ends (48 B a pose, B's
+///   inverse 64 B more) and, on the per-configuration path (the bench's baseline), row
+///   copies (5 B); the `gpu` backend builds one pair plan at a time (184 / 248 B per
+///   chain configuration while it is built, less after, its pose window included) and holds
+///   its batch buffers and block-stage survivors;
+/// - besides, for later pairs ([`known`]), a bit per configuration of each joint set's tables
+///   (occupancy: where one is deep) or 2 B (clearance: their least clearance, in f16);
 /// - the fold ([`fold_bits`]) writes the bits (1/8 B per configuration) and the f16 clearance
 ///   (2 B) while the tables are still held, its code bytes only in per-thread chunks;
 /// - writing streams the file from them (nothing more).
@@ -167,7 +168,8 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
 /// point), 64 MiB of fixed overhead (the binary, its libraries, the allocator), on the gpu
 /// backend [`GPU_FIXED`] and for `auto` [`GPU_PROBE`]. Checked against peak RSS on every
 /// bundled scene and its slab, shard and clearance variants by
-/// `memory_estimates_hold_on_bundled_scenes` in `tests/cli_build.rs` (peak ≤ estimate ≤ twice
+/// `memory_estimates_hold_on_bundled_scenes` in `tests/cli_build.rs`, and on the public arm at
+/// 2.5° and 1° by `panda_memory_estimate_holds_at_fine_grids` (peak ≤ estimate ≤ twice
 /// the peak plus 96 MiB: a table's pages that stay zero are never resident). Saturates instead
 /// of overflowing.
 pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u64 {
@@ -187,26 +189,40 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
     };
     // cpu: tables held until the fold, one job's transients at a time.
     let (mut held, mut peak) = (0.0f64, 0.0f64);
+    let mut settled: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
     // gpu: the largest pair plan (one is held at a time), batch buffers, survivors.
     let (mut plan_gpu, mut tile_gpu, mut surv_gpu) = (0.0f64, 0.0f64, 0.0f64);
     for job in jobs_for(scene, opts) {
         let m = job.grid(scene).len() as f64;
-        // Each chain less the joints both share (`pairs::own_chains`, disjoint): pose 64 +
-        // root centre 16 + capsule ends 32 + offset 8 per chain configuration (B's inverse 64
-        // more; the centres, ends and inverses only where the other chain has
-        // `cpu::TABULATE_REUSE` poses, counted always; poses formed per row, `cpu::Poses`,
-        // hold less), and row copies (5 B) unless A's joints
-        // all precede B's (the table is then written in place).
+        // Each chain less the joints both share (`pairs::own_chains`, disjoint), as
+        // `cpu::PairEval::new` holds it: its poses ([`cpu::pose_bytes`]), and where the other
+        // chain has `cpu::TABULATE_REUSE` poses the world root centre 16 + capsule ends 32 B
+        // per pose (B's inverse 64 more); on the per-configuration path (the bench's baseline:
+        // its table offsets are not counted) row copies (5 B) unless A's joints all precede
+        // B's (the table is then written in place).
         let (ca, cb) = pairs::own_chains(scene, job.a, job.b);
         let (na, nb) = (chain_len(&ca), chain_len(&cb));
+        let last = |c: &[usize]| c.last().map_or(1.0, |&j| scene.joints[j].axis.count as f64);
+        let reuse = cpu::TABULATE_REUSE as f64;
+        let tab = |other: f64| if other >= reuse { 1.0 } else { 0.0 };
         let in_place = ca.is_empty() || cb.is_empty() || ca.iter().max() < cb.iter().min();
-        let cpu_transient = 120.0 * na + 184.0 * nb + if in_place { 0.0 } else { 5.0 * m };
+        let cpu_transient = cpu::pose_bytes(na, nb, last(&ca))
+            + cpu::pose_bytes(nb, na, last(&cb))
+            + 48.0 * na * tab(nb)
+            + 112.0 * nb * tab(na)
+            + if in_place { 0.0 } else { 5.0 * m };
         if on != MemoryFor::Gpu {
             peak = peak.max(held + table * m + cpu_transient + device);
         }
         // What the tables so far settled for later pairs (`known`): a bit each (occupancy),
-        // an f16 clearance (clearance).
-        held += table * m + (1.0 - c) * m / 8.0 + 2.0 * c * m;
+        // an f16 clearance (clearance), one set per joint set (`known::eval_tables_on`: the
+        // cpu's table joints, the gpu's own joints; a key of both counts each at least once).
+        held += table * m;
+        let key = (job.joints.clone(), job.own_joints(scene));
+        if !settled.contains(&key) {
+            settled.push(key);
+            held += (1.0 - c) * m / 8.0 + 2.0 * c * m;
+        }
         // `gpu::pack::PairPlan::new`, over each chain less the joints both share: chain poses
         // (64 B; B's and their inverses, 128 B), the f32 pose list (64 B), the bounds' world
         // points (48 B) and table offsets (8 B) per configuration; once built only the last
