@@ -265,25 +265,29 @@ fn every_order_of_tables_on_the_same_joints_gives_the_same_build() {
         ranks.push(r);
     }
     let mut skipped = Vec::new();
+    let fold = |tables: known::Merged| {
+        let t0 = std::time::Instant::now();
+        engine::finish(&scene, tables, None, t0, "cpu", None, false)
+    };
     for rank in &ranks {
         let mut n = 0;
-        let Ok(tables) = known::eval_tables(&scene, &jobs, &[], true, rank, |j, kn| {
+        let mut eval = |j: &engine::pairs::PairJob, kn: Option<&known::Known>| {
             let hidden = indicatif::ProgressBar::hidden();
             let (t, st) = engine::block::eval_pair_known(&scene, &prep, j, None, kn, &hidden);
             n += st.known_configs;
             Ok::<_, std::convert::Infallible>((t, st.known_configs))
-        });
-        let got = engine::finish(
-            &scene,
-            tables,
-            None,
-            std::time::Instant::now(),
-            "cpu",
-            None,
-            false,
-        );
+        };
+        // Each pair's own table, and the tables merged per joint set as they come.
+        let Ok(tables) = known::eval_tables(&scene, &jobs, &[], true, rank, &mut eval);
+        let got = fold(known::Merged::of(tables));
         same_build(&format!("rank {rank:?}"), &got, &want);
-        skipped.push(n);
+        let Ok(merged) = known::eval_tables_merged(&scene, &jobs, &[], true, rank, &mut eval);
+        assert!(
+            merged.tables.len() < jobs.len(),
+            "tables on the same joints merged"
+        );
+        same_build(&format!("rank {rank:?}, merged"), &fold(merged), &want);
+        skipped.push(n / 2);
     }
     eprintln!("configurations skipped per order (probe, reverse, shuffles): {skipped:?}");
     assert!(skipped.iter().all(|&n| n > 0), "every order skips some");

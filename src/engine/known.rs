@@ -240,14 +240,109 @@ pub fn eval_tables_on<E>(
     skip: bool,
     rank: &[usize],
     joints_of: impl Fn(&PairJob) -> Vec<usize>,
-    mut eval: impl FnMut(&PairJob, Option<&Known>) -> Result<(PairTable, u64), E>,
+    eval: impl FnMut(&PairJob, Option<&Known>) -> Result<(PairTable, u64), E>,
 ) -> Result<Vec<PairTable>, E> {
+    let mut out: Vec<Option<PairTable>> = vec![None; jobs.len()];
+    eval_tables_into(scene, jobs, seed, skip, rank, joints_of, eval, |k, t| {
+        out[k] = Some(t)
+    })?;
+    Ok(out.into_iter().map(|t| t.expect("every job")).collect())
+}
+
+/// The tables of [`eval_tables`] folded per joint set as each one is done: what a build folds
+/// into its bits, without holding every pair's table until then.
+pub struct Merged {
+    /// One table per joint set (`pair`: that pair's while the set has one table, else
+    /// `None`), with the codes OR-ed and the clearance the least: the fold's own rule, which
+    /// is associative and commutative, so the bits and clearance are the fold of the pairs'
+    /// tables.
+    pub tables: Vec<PairTable>,
+    /// The pairs whose own table collides at every configuration ([`super::always_colliding`]
+    /// of the pairs' tables), in `jobs`' order; `None` where no table is one pair's (the
+    /// reference backend's).
+    pub always: Option<Vec<(usize, usize)>>,
+}
+
+impl Merged {
+    /// The pairs' own tables as they are (none merged).
+    pub fn of(tables: Vec<PairTable>) -> Self {
+        Merged {
+            always: super::always_colliding(&tables),
+            tables,
+        }
+    }
+}
+
+/// [`eval_tables`], each table merged into the one on its joints as soon as it is done
+/// ([`Merged`]): a build holds one table per joint set, not one per pair (the panda's 33
+/// tables over its whole 3-axis grid: a byte a configuration each until the fold).
+pub fn eval_tables_merged<E>(
+    scene: &Scene,
+    jobs: &[PairJob],
+    seed: &[PairTable],
+    skip: bool,
+    rank: &[usize],
+    eval: impl FnMut(&PairJob, Option<&Known>) -> Result<(PairTable, u64), E>,
+) -> Result<Merged, E> {
+    let mut tables: Vec<PairTable> = Vec::new();
+    let mut always: Vec<(usize, (usize, usize))> = Vec::new();
+    let joints_of = |j: &PairJob| j.joints.clone();
+    eval_tables_into(scene, jobs, seed, skip, rank, joints_of, eval, |k, t| {
+        if let Some(p) = super::always_colliding(std::slice::from_ref(&t)) {
+            always.extend(p.into_iter().map(|p| (k, p)));
+        }
+        match tables.iter_mut().find(|m| m.joints == t.joints) {
+            Some(m) => merge_into(m, &t),
+            None => tables.push(t),
+        }
+    })?;
+    always.sort_by_key(|&(k, _)| k);
+    Ok(Merged {
+        tables,
+        always: Some(always.into_iter().map(|(_, p)| p).collect()),
+    })
+}
+
+/// OR `t`'s codes into `m`'s and take the least clearance (tables on the same joints). Only
+/// the runs where `t` has a code are written: `m`'s pages that no table wrote stay untouched
+/// (zero, never resident), as the block stage leaves a free block's.
+fn merge_into(m: &mut PairTable, t: &PairTable) {
+    use rayon::prelude::*;
+    const RUN: usize = 64;
+    debug_assert_eq!(m.joints, t.joints);
+    m.pair = None;
+    m.codes
+        .par_chunks_mut(1 << 16)
+        .zip(t.codes.par_chunks(1 << 16))
+        .for_each(|(a, b)| {
+            for (a, b) in a.chunks_mut(RUN).zip(b.chunks(RUN)) {
+                if b.iter().any(|&x| x != 0) {
+                    a.iter_mut().zip(b).for_each(|(x, y)| *x |= *y);
+                }
+            }
+        });
+    if let (Some(a), Some(b)) = (m.clearance.as_mut(), t.clearance.as_ref()) {
+        a.par_iter_mut().zip(b).for_each(|(x, y)| *x = x.min(*y));
+    }
+}
+
+/// The loop of [`eval_tables_on`]: each job's final table goes to `done(job index, table)`.
+#[allow(clippy::too_many_arguments)]
+fn eval_tables_into<E>(
+    scene: &Scene,
+    jobs: &[PairJob],
+    seed: &[PairTable],
+    skip: bool,
+    rank: &[usize],
+    joints_of: impl Fn(&PairJob) -> Vec<usize>,
+    mut eval: impl FnMut(&PairJob, Option<&Known>) -> Result<(PairTable, u64), E>,
+    mut done: impl FnMut(usize, PairTable),
+) -> Result<(), E> {
     let len = |j: &PairJob| j.grid(scene).len();
     let mut order: Vec<usize> = (0..jobs.len()).collect();
     // Stable: scene order among equals.
     order.sort_by_key(|&k| (len(&jobs[k]), rank.get(k).copied().unwrap_or(0)));
     let mut sets: Vec<Settled> = Vec::new();
-    let mut out: Vec<Option<PairTable>> = vec![None; jobs.len()];
     if skip {
         for t in seed {
             add_deep(scene, &mut sets, t, jobs.iter());
@@ -271,9 +366,9 @@ pub fn eval_tables_on<E>(
                 order[n + 1..].iter().map(|&k| &jobs[k]),
             );
         }
-        out[k] = Some(t);
+        done(k, t);
     }
-    Ok(out.into_iter().map(|t| t.expect("every job")).collect())
+    Ok(())
 }
 
 /// Add what `t` settled to the set on its joints, if some job of `later` has a superset of

@@ -150,7 +150,9 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
 }
 
 /// Bytes a build on backend `on` holds at its peak, an upper bound, walking the stages in order:
-/// - pair tables (1 code byte per configuration, + 4 B clearance) are all held until the fold;
+/// - pair tables (1 code byte per configuration, + 4 B clearance) are held until the fold, the
+///   `cpu` backend's one per joint set (each pair's merged into it when done, and the new one
+///   beside it meanwhile), the `gpu` backend's one per pair;
 ///   while one `cpu` job runs it also holds its chains' poses ([`cpu::pose_bytes`]: 64 B a
 ///   pose where tabulated, per row of the last joint where not), and where the other chain
 ///   has [`cpu::TABULATE_REUSE`] poses their centres and capsule ends (48 B a pose, B's
@@ -187,8 +189,11 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
         MemoryFor::Auto if cfg!(feature = "gpu") => GPU_PROBE,
         _ => 0.0,
     };
-    // cpu: tables held until the fold, one job's transients at a time.
-    let (mut held, mut peak) = (0.0f64, 0.0f64);
+    // Tables held until the fold: the cpu's one per joint set (`known::eval_tables_merged`),
+    // the gpu's one per pair; what `known` settled for later pairs; one job's transients at a
+    // time.
+    let (mut held, mut held_cpu, mut peak) = (0.0f64, 0.0f64, 0.0f64);
+    let mut joint_sets: Vec<Vec<usize>> = Vec::new();
     let mut settled: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
     // gpu: the largest pair plan (one is held at a time), batch buffers, survivors.
     let (mut plan_gpu, mut tile_gpu, mut surv_gpu) = (0.0f64, 0.0f64, 0.0f64);
@@ -212,16 +217,22 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
             + 112.0 * nb * tab(na)
             + if in_place { 0.0 } else { 5.0 * m };
         if on != MemoryFor::Gpu {
-            peak = peak.max(held + table * m + cpu_transient + device);
+            peak = peak.max(held_cpu + table * m + cpu_transient + device);
         }
         // What the tables so far settled for later pairs (`known`): a bit each (occupancy),
         // an f16 clearance (clearance), one set per joint set (`known::eval_tables_on`: the
         // cpu's table joints, the gpu's own joints; a key of both counts each at least once).
         held += table * m;
+        if !joint_sets.contains(&job.joints) {
+            joint_sets.push(job.joints.clone());
+            held_cpu += table * m;
+        }
         let key = (job.joints.clone(), job.own_joints(scene));
         if !settled.contains(&key) {
             settled.push(key);
-            held += (1.0 - c) * m / 8.0 + 2.0 * c * m;
+            let bits = (1.0 - c) * m / 8.0 + 2.0 * c * m;
+            held += bits;
+            held_cpu += bits;
         }
         // `gpu::pack::PairPlan::new`, over each chain less the joints both share: chain poses
         // (64 B; B's and their inverses, 128 B), the f32 pose list (64 B), the bounds' world
@@ -253,6 +264,7 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
         peak = plan_gpu + held + tile_gpu * (4.0 + 4.0 * c) + surv_gpu + GPU_FIXED;
     }
     // The fold: the result beside the tables (the device still open).
+    let held = if on == MemoryFor::Gpu { held } else { held_cpu };
     peak = peak.max(held + n / 8.0 + 2.0 * c * n + device);
     let points = scene.point_count() as f64 * crate::scene::bounds::BYTES_PER_SAMPLE;
     crate::resources::estimate(1, peak + points, 64 << 20)
@@ -434,7 +446,7 @@ pub fn build_cpu_with(
         true => known::probe_rank(scene, &prep, &jobs),
         false => Vec::new(),
     };
-    let tables = known::eval_tables(scene, &jobs, &[], skip, &rank, |j, known| {
+    let tables = known::eval_tables_merged(scene, &jobs, &[], skip, &rank, |j, known| {
         let t1 = Instant::now();
         let before = pb.position();
         let (t, st) = match method {
@@ -478,18 +490,19 @@ pub fn trace() -> bool {
     std::env::var_os("CONFMAP_TRACE").is_some_and(|v| v != "0") // any value but 0: on
 }
 
-/// Fold pair tables straight into bits ([`fold_bits`]).
+/// Fold pair tables straight into bits ([`fold_bits`]): the pairs' own tables
+/// ([`known::Merged::of`]) or those merged per joint set ([`known::eval_tables_merged`]).
 pub fn finish(
     scene: &Scene,
-    tables: Vec<PairTable>,
+    merged: known::Merged,
     cap: Option<f32>,
     t0: Instant,
     backend: &'static str,
     adapter: Option<serde_json::Value>,
     progress: bool,
 ) -> BuildOutput {
+    let known::Merged { tables, always } = merged;
     let t1 = Instant::now();
-    let always = always_colliding(&tables);
     let n: u64 = scene.axes().iter().map(|a| a.count as u64).product();
     // A bar only where the fold takes long (the 6-D grid), not on every bench run.
     let pb = crate::progress::bar_if(progress && n >= FOLD_BAR_MIN, n, "fold");

@@ -201,7 +201,7 @@ pub fn build_reference(scene: &Scene, opts: &BuildOptions) -> BuildOutput {
     };
     super::finish(
         scene,
-        vec![table],
+        super::known::Merged::of(vec![table]),
         cap.map(|c| c as f32),
         t0,
         "reference",

@@ -278,7 +278,7 @@ pub fn cpu_eval_counted(
     };
     let fixed_rank = rank(scene, &prep, &fixed_jobs);
     let Ok(fixed) =
-        super::known::eval_tables(scene, &fixed_jobs, &[], skip, &fixed_rank, |j, k| {
+        super::known::eval_tables_merged(scene, &fixed_jobs, &[], skip, &fixed_rank, |j, k| {
             Ok::<_, std::convert::Infallible>(eval(scene, &prep, j, k))
         });
     drop(prep);
@@ -290,11 +290,17 @@ pub fn cpu_eval_counted(
             .filter(|j| j.joints.contains(&0))
             .collect();
         let r = rank(sub, &prep, &jobs);
-        let mut tables = super::known::eval_tables(sub, &jobs, &fixed, skip, &r, |j, k| {
-            Ok(eval(sub, &prep, j, k))
-        })?;
+        let mut merged =
+            super::known::eval_tables_merged(sub, &jobs, &fixed.tables, skip, &r, |j, k| {
+                Ok(eval(sub, &prep, j, k))
+            })?;
         drop(prep); // before the fold
-        tables.extend(fixed.iter().cloned());
-        Ok(super::finish(sub, tables, cap, t0, "cpu", None, o.progress))
+                    // The slab's pairs and then the fixed ones, as the tables were listed before slabs
+                    // merged them (their joint sets differ: the slab's have the first joint).
+        merged.tables.extend(fixed.tables.iter().cloned());
+        if let (Some(a), Some(f)) = (merged.always.as_mut(), fixed.always.as_ref()) {
+            a.extend(f.iter().copied());
+        }
+        Ok(super::finish(sub, merged, cap, t0, "cpu", None, o.progress))
     }
 }

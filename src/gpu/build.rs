@@ -31,6 +31,7 @@ pub fn build_gpu_stats(
     let (tables, stats) = pair_tables_with(scene, opts, ctx, debug, true)?;
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
     let adapter = Some(ctx.adapter_json());
+    let tables = engine::known::Merged::of(tables);
     let out = engine::finish(scene, tables, cap, t0, "gpu", adapter, opts.progress);
     Ok((out, stats))
 }
