@@ -284,9 +284,23 @@ pub fn eval_tables_merged<E>(
     rank: &[usize],
     eval: impl FnMut(&PairJob, Option<&Known>) -> Result<(PairTable, u64), E>,
 ) -> Result<Merged, E> {
+    let joints_of = |j: &PairJob| j.joints.clone();
+    eval_tables_merged_on(scene, jobs, seed, skip, rank, joints_of, eval)
+}
+
+/// [`eval_tables_merged`] for tables on `joints_of(job)`, as [`eval_tables_on`] (the gpu
+/// backend's tables are on each pair's own joints).
+pub fn eval_tables_merged_on<E>(
+    scene: &Scene,
+    jobs: &[PairJob],
+    seed: &[PairTable],
+    skip: bool,
+    rank: &[usize],
+    joints_of: impl Fn(&PairJob) -> Vec<usize>,
+    eval: impl FnMut(&PairJob, Option<&Known>) -> Result<(PairTable, u64), E>,
+) -> Result<Merged, E> {
     let mut tables: Vec<PairTable> = Vec::new();
     let mut always: Vec<(usize, (usize, usize))> = Vec::new();
-    let joints_of = |j: &PairJob| j.joints.clone();
     eval_tables_into(scene, jobs, seed, skip, rank, joints_of, eval, |k, t| {
         if let Some(p) = super::always_colliding(std::slice::from_ref(&t)) {
             always.extend(p.into_iter().map(|p| (k, p)));

@@ -150,9 +150,9 @@ pub fn memory_needed(scene: &Scene, opts: &BuildOptions) -> u64 {
 }
 
 /// Bytes a build on backend `on` holds at its peak, an upper bound, walking the stages in order:
-/// - pair tables (1 code byte per configuration, + 4 B clearance) are held until the fold, the
-///   `cpu` backend's one per joint set (each pair's merged into it when done, and the new one
-///   beside it meanwhile), the `gpu` backend's one per pair;
+/// - pair tables (1 code byte per configuration, + 4 B clearance) are held until the fold, one
+///   per joint set (each pair's merged into it when done, the new one beside it meanwhile; the
+///   `gpu` backend's tables are on each pair's own joints);
 ///   while one `cpu` job runs it also holds its chains' poses ([`cpu::pose_bytes`]: 64 B a
 ///   pose where tabulated, per row of the last joint where not), and where the other chain
 ///   has [`cpu::TABULATE_REUSE`] poses their centres and capsule ends (48 B a pose, B's
@@ -189,11 +189,11 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
         MemoryFor::Auto if cfg!(feature = "gpu") => GPU_PROBE,
         _ => 0.0,
     };
-    // Tables held until the fold: the cpu's one per joint set (`known::eval_tables_merged`),
-    // the gpu's one per pair; what `known` settled for later pairs; one job's transients at a
-    // time.
-    let (mut held, mut held_cpu, mut peak) = (0.0f64, 0.0f64, 0.0f64);
-    let mut joint_sets: Vec<Vec<usize>> = Vec::new();
+    // Tables held until the fold, one per joint set (`known::eval_tables_merged_on`: the cpu's
+    // on each pair's joints, the gpu's on its own joints), and the one being done beside them;
+    // what `known` settled for later pairs; one job's transients at a time.
+    let (mut held_cpu, mut held_gpu, mut largest, mut peak) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let (mut joint_sets, mut own_sets): (Vec<Vec<usize>>, Vec<Vec<usize>>) = (vec![], vec![]);
     let mut settled: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
     // gpu: the largest pair plan (one is held at a time), batch buffers, survivors.
     let (mut plan_gpu, mut tile_gpu, mut surv_gpu) = (0.0f64, 0.0f64, 0.0f64);
@@ -222,16 +222,24 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
         // What the tables so far settled for later pairs (`known`): a bit each (occupancy),
         // an f16 clearance (clearance), one set per joint set (`known::eval_tables_on`: the
         // cpu's table joints, the gpu's own joints; a key of both counts each at least once).
-        held += table * m;
         if !joint_sets.contains(&job.joints) {
             joint_sets.push(job.joints.clone());
             held_cpu += table * m;
         }
-        let key = (job.joints.clone(), job.own_joints(scene));
+        let own = job.own_joints(scene);
+        match own_sets.contains(&own) {
+            // Merged into the set's table once done: both held meanwhile.
+            true => largest = largest.max(table * m),
+            false => {
+                own_sets.push(own.clone());
+                held_gpu += table * m;
+            }
+        }
+        let key = (job.joints.clone(), own);
         if !settled.contains(&key) {
             settled.push(key);
             let bits = (1.0 - c) * m / 8.0 + 2.0 * c * m;
-            held += bits;
+            held_gpu += bits;
             held_cpu += bits;
         }
         // `gpu::pack::PairPlan::new`, over each chain less the joints both share: chain poses
@@ -261,10 +269,14 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
         // a batch) all four are host memory, on GPUs (2²³) only the staging copies: the larger
         // of the two is 4 B · (1 + c) · 2²³. The lanes' save slots (issue 20) are 1.2 MiB on
         // software adapters, in the fixed part.
-        peak = plan_gpu + held + tile_gpu * (4.0 + 4.0 * c) + surv_gpu + GPU_FIXED;
+        peak = plan_gpu + held_gpu + largest + tile_gpu * (4.0 + 4.0 * c) + surv_gpu + GPU_FIXED;
     }
     // The fold: the result beside the tables (the device still open).
-    let held = if on == MemoryFor::Gpu { held } else { held_cpu };
+    let held = if on == MemoryFor::Gpu {
+        held_gpu
+    } else {
+        held_cpu
+    };
     peak = peak.max(held + n / 8.0 + 2.0 * c * n + device);
     let points = scene.point_count() as f64 * crate::scene::bounds::BYTES_PER_SAMPLE;
     crate::resources::estimate(1, peak + points, 64 << 20)

@@ -31,7 +31,6 @@ pub fn build_gpu_stats(
     let (tables, stats) = pair_tables_with(scene, opts, ctx, debug, true)?;
     let cap = opts.clearance.then_some(scene.clearance_cap as f32);
     let adapter = Some(ctx.adapter_json());
-    let tables = engine::known::Merged::of(tables);
     let out = engine::finish(scene, tables, cap, t0, "gpu", adapter, opts.progress);
     Ok((out, stats))
 }
@@ -50,19 +49,21 @@ pub fn pair_tables_stats(
     ctx: &GpuContext,
     debug: bool,
 ) -> Result<(Vec<PairTable>, pair_query::Stats)> {
-    pair_tables_with(scene, opts, ctx, debug, false)
+    let (tables, stats) = pair_tables_with(scene, opts, ctx, debug, false)?;
+    Ok((tables.tables, stats))
 }
 
-/// [`pair_tables_stats`]; `skip_known` (occupancy builds): configurations an earlier pair's
-/// table says deep are not evaluated, code [`CODE_KNOWN`] (`engine::known`: the fold's bits
-/// and band are the same, a pair's own table is not).
+/// [`pair_tables_stats`]; `build` (what a build folds): configurations an earlier pair's table
+/// says deep are not evaluated, code [`CODE_KNOWN`] (`engine::known`: the fold's bits and band
+/// are the same, a pair's own table is not), and the tables are merged per joint set as they
+/// are done ([`known::eval_tables_merged_on`]); else each pair's own table.
 pub fn pair_tables_with(
     scene: &Scene,
     opts: &BuildOptions,
     ctx: &GpuContext,
     debug: bool,
-    skip_known: bool,
-) -> Result<(Vec<PairTable>, pair_query::Stats)> {
+    build: bool,
+) -> Result<(known::Merged, pair_query::Stats)> {
     let t_setup = Instant::now();
     let prep = Prepared::with_leaf(scene, super::GPU_LEAF_SIZE);
     let pack = ScenePack::new(&prep);
@@ -103,13 +104,13 @@ pub fn pair_tables_with(
     let mut total = pair_query::Stats::default();
     // Occupancy: configurations an earlier pair settled deep are not sent; clearance: each
     // survivor's search is bounded by what the earlier tables store there (`engine::known`).
-    let skip = skip_known;
+    let skip = build;
     let own = |j: &engine::pairs::PairJob| j.own_joints(scene);
     let rank = match skip {
         true => known::probe_rank(scene, &prep, &jobs),
         false => Vec::new(),
     };
-    let tables = known::eval_tables_on(scene, &jobs, &[], skip, &rank, own, |job, known| {
+    let eval_pair = |job: &engine::pairs::PairJob, known: Option<&known::Known>| {
         let t1 = Instant::now();
         let plan = &PairPlan::new(scene, &prep, &pack, job, cap);
         let mut kernel = PairKernel::new(ctx, &bufs, plan, mode)?;
@@ -223,7 +224,19 @@ pub fn pair_tables_with(
         }
         total.merge(&stats);
         Ok((table, stats.blocks.known_configs))
-    })?;
+    };
+    let tables = match build {
+        true => known::eval_tables_merged_on(scene, &jobs, &[], skip, &rank, own, eval_pair)?,
+        false => known::Merged::of(known::eval_tables_on(
+            scene,
+            &jobs,
+            &[],
+            skip,
+            &rank,
+            own,
+            eval_pair,
+        )?),
+    };
     pb.finish_and_clear();
     ctx.check()?;
     Ok((tables, total))
