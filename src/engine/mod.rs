@@ -219,9 +219,9 @@ pub fn memory_needed_for(scene: &Scene, opts: &BuildOptions, on: MemoryFor) -> u
         if on != MemoryFor::Gpu {
             peak = peak.max(held_cpu + table * m + cpu_transient + device);
         }
-        // What the tables so far settled for later pairs (`known`): a bit each (occupancy),
-        // an f16 clearance (clearance), one set per joint set (`known::eval_tables_on`: the
-        // cpu's table joints, the gpu's own joints; a key of both counts each at least once).
+        // The tables so far, one per joint set; and what they settled for later pairs
+        // (`known`): a bit each (occupancy), an f16 clearance (clearance), one set per joint
+        // set (the cpu's table joints, the gpu's own joints: a key of both counts each once).
         if !joint_sets.contains(&job.joints) {
             joint_sets.push(job.joints.clone());
             held_cpu += table * m;

@@ -295,8 +295,9 @@ pub fn cpu_eval_counted(
                 Ok(eval(sub, &prep, j, k))
             })?;
         drop(prep); // before the fold
-                    // The slab's pairs and then the fixed ones, as the tables were listed before slabs
-                    // merged them (their joint sets differ: the slab's have the first joint).
+
+        // The slab's pairs and then the fixed ones, as the tables were listed before slabs
+        // merged them (their joint sets differ: the slab's have the first joint).
         merged.tables.extend(fixed.tables.iter().cloned());
         if let (Some(a), Some(f)) = (merged.always.as_mut(), fixed.always.as_ref()) {
             a.extend(f.iter().copied());
